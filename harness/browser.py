@@ -1,0 +1,427 @@
+"""Drives the system's Chromium headless with Playwright's async API.
+
+One browser serves many images: :class:`AsyncHarness` starts the aiohttp app of ``server.py`` on
+a free loopback port, launches Chromium with a fresh temporary profile, opens a page of ``web/``,
+waits for its ready signal, checks that a real WebGL2 context exists and records the renderer.
+Images go in and results come out as base64 of raw bytes. Everything it started — browser,
+server, profile directory — is cleaned up on errors, timeouts and Ctrl-C.
+
+:class:`Harness` is the same thing for synchronous code: it runs the async harness on an event
+loop in a background thread, so it also works where a loop is already running (Jupyter).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import base64
+import contextlib
+import os
+import shutil
+import tempfile
+import threading
+import time
+from collections.abc import Coroutine
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, TypeVar
+
+import numpy as np
+from aiohttp import web
+
+import server
+
+from .result import Detection
+
+T = TypeVar("T")
+
+DEFAULT_PAGE = "harness.html"
+INSTALL_HINT = (
+    "install it with `apt-get install chromium` (Debian/Ubuntu), or point --chromium / "
+    "LINEMAPS_CHROMIUM at a Chromium or Chrome binary"
+)
+
+# Flags that give a working WebGL2 (SwiftShader when there is no GPU) in a closed sandbox.
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--no-first-run",
+    "--no-default-browser-check",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--disable-extensions",
+    "--disable-quic",
+    "--enable-unsafe-swiftshader",
+    "--ignore-gpu-blocklist",
+]
+
+
+class HarnessError(RuntimeError):
+    """The browser side failed: no WebGL2, a page error, a time-out."""
+
+
+class ChromiumNotFoundError(HarnessError):
+    """No Chromium binary could be found."""
+
+
+def find_chromium(explicit: str | os.PathLike[str] | None = None) -> Path:
+    """The Chromium executable: ``explicit``, else $LINEMAPS_CHROMIUM, else the system's.
+
+    Debian's ``/usr/bin/chromium`` is a wrapper script; the real binary is
+    ``/usr/lib/chromium/chromium``, which Playwright can drive directly.
+    """
+    wanted = explicit or os.environ.get("LINEMAPS_CHROMIUM")
+    if wanted:
+        path = Path(wanted)
+        if not path.is_file():
+            found = shutil.which(str(wanted))
+            if found is None:
+                raise ChromiumNotFoundError(f"Chromium not found at {wanted}: {INSTALL_HINT}")
+            path = Path(found)
+        if not os.access(path, os.X_OK):
+            raise ChromiumNotFoundError(f"{path} is not executable: {INSTALL_HINT}")
+        return path
+    for candidate in ("/usr/lib/chromium/chromium", "/usr/lib/chromium-browser/chromium-browser"):
+        if os.access(candidate, os.X_OK):
+            return Path(candidate)
+    for name in ("chromium", "chromium-browser", "google-chrome", "chrome"):
+        found = shutil.which(name)
+        if found:
+            return Path(found)
+    raise ChromiumNotFoundError(f"no Chromium found: {INSTALL_HINT}")
+
+
+def encode(array: np.ndarray) -> str:
+    """Base64 of an array's raw bytes (C order)."""
+    return base64.b64encode(np.ascontiguousarray(array).tobytes()).decode("ascii")
+
+
+def decode(b64: str, dtype: np.dtype | type) -> np.ndarray:
+    """The inverse of :func:`encode` for a flat array of ``dtype``."""
+    return np.frombuffer(base64.b64decode(b64), dtype=dtype)
+
+
+@dataclass
+class BrowserInfo:
+    """What rendered: recorded with every run (and in every golden file)."""
+
+    chromium: str
+    renderer: str
+    unmasked_renderer: str | None
+    vendor: str
+    version: str
+    max_texture_size: int
+    user_agent: str
+    raw: dict[str, Any] = field(default_factory=dict, repr=False)
+
+    @property
+    def renderer_string(self) -> str:
+        """The most specific renderer name (the unmasked one names the WebGL implementation)."""
+        return self.unmasked_renderer or self.renderer
+
+
+def to_rgba(image: np.ndarray) -> np.ndarray:
+    """An HxW, HxWx3 or HxWx4 uint8 array as contiguous HxWx4 RGBA."""
+    image = np.asarray(image)
+    if image.dtype != np.uint8:
+        raise TypeError(f"image must be uint8, got {image.dtype}")
+    if image.ndim == 2:
+        image = np.repeat(image[:, :, None], 3, axis=2)
+    if image.ndim != 3 or image.shape[2] not in (3, 4):
+        raise ValueError(f"image must be HxW, HxWx3 or HxWx4, got shape {image.shape}")
+    if image.shape[2] == 3:
+        alpha = np.full((*image.shape[:2], 1), 255, np.uint8)
+        image = np.concatenate([image, alpha], axis=2)
+    return np.ascontiguousarray(image)
+
+
+class AsyncHarness:
+    """One headless Chromium with one page of ``web/``; use ``async with``."""
+
+    def __init__(
+        self,
+        *,
+        chromium: str | os.PathLike[str] | None = None,
+        root: Path | None = None,
+        page: str = DEFAULT_PAGE,
+        ready_timeout: float = 30.0,
+        call_timeout: float = 300.0,
+        extra_args: list[str] | None = None,
+    ) -> None:
+        self.executable = find_chromium(chromium)
+        self.root = root
+        self.page_path = page
+        self.ready_timeout = ready_timeout
+        self.call_timeout = call_timeout
+        self.extra_args = list(extra_args or [])
+        self.info: BrowserInfo | None = None
+        self.console: list[str] = []
+        self.base_url: str | None = None
+        self.profile_dir: Path | None = None
+        self._playwright: Any = None
+        self._context: Any = None
+        self._page: Any = None
+        self._runner: web.AppRunner | None = None
+
+    async def __aenter__(self) -> AsyncHarness:
+        try:
+            await self.start()
+        except BaseException:
+            await self.close()
+            raise
+        return self
+
+    async def __aexit__(self, *exc: object) -> None:
+        await self.close()
+
+    async def start(self) -> None:
+        """Server, browser, page; then the page's ready signal and the WebGL2 check."""
+        from playwright.async_api import async_playwright
+
+        self._runner = web.AppRunner(server.create_app(self.root, access_log=False))
+        await self._runner.setup()
+        site = web.TCPSite(self._runner, "127.0.0.1", 0)
+        await site.start()
+        port = self._runner.addresses[0][1]
+        self.base_url = f"http://127.0.0.1:{port}/"
+
+        self.profile_dir = Path(tempfile.mkdtemp(prefix="linemaps-chromium-"))
+        self._playwright = await async_playwright().start()
+        try:
+            self._context = await self._playwright.chromium.launch_persistent_context(
+                str(self.profile_dir),
+                executable_path=str(self.executable),
+                headless=True,
+                args=CHROMIUM_ARGS + self.extra_args,
+                viewport={"width": 1280, "height": 800},
+                timeout=self.ready_timeout * 1000,
+            )
+        except Exception as error:
+            raise HarnessError(f"could not launch {self.executable}: {error}") from error
+        self._page = (
+            self._context.pages[0] if self._context.pages else await self._context.new_page()
+        )
+        self._page.on("console", self._on_console)
+        self._page.on("pageerror", lambda error: self.console.append(f"pageerror: {error}"))
+        await self.open(self.page_path)
+
+    def _on_console(self, message: Any) -> None:
+        if message.type in ("error", "warning"):
+            self.console.append(f"{message.type}: {message.text}")
+
+    async def open(self, page: str) -> None:
+        """Navigates to a page of ``web/`` and waits until it says it is ready."""
+        assert self._page is not None
+        self.page_path = page
+        url = self.base_url + page.lstrip("/")
+        deadline = time.monotonic() + self.ready_timeout
+        try:
+            await self._page.goto(url, timeout=self.ready_timeout * 1000)
+            remaining = max(0.1, deadline - time.monotonic())
+            await self._page.wait_for_function(
+                "() => window.harnessPage && window.harnessPage.state !== 'loading'",
+                timeout=remaining * 1000,
+            )
+        except Exception as error:
+            if "Timeout" in type(error).__name__ or "Timeout" in str(error):
+                detail = "; ".join(self.console[-5:]) or "no console errors"
+                raise HarnessError(
+                    f"page {page} did not become ready within {self.ready_timeout:g} s ({detail})"
+                ) from error
+            raise HarnessError(f"page {page} failed to load: {error}") from error
+        state = await self._page.evaluate(
+            "() => ({state: window.harnessPage.state, error: window.harnessPage.error})"
+        )
+        if state["state"] != "ready":
+            raise HarnessError(f"page {page} failed: {state['error']}")
+        await self._record_info()
+
+    async def _record_info(self) -> None:
+        # Prove that a real WebGL2 context exists, independently of the page's own code.
+        probe = await self._page.evaluate(
+            """() => {
+                const gl = document.createElement('canvas').getContext('webgl2');
+                if (!gl) return null;
+                const debug = gl.getExtension('WEBGL_debug_renderer_info');
+                return {
+                    renderer: gl.getParameter(gl.RENDERER),
+                    vendor: gl.getParameter(gl.VENDOR),
+                    version: gl.getParameter(gl.VERSION),
+                    unmaskedRenderer: debug && gl.getParameter(debug.UNMASKED_RENDERER_WEBGL),
+                    maxTextureSize: gl.getParameter(gl.MAX_TEXTURE_SIZE),
+                    userAgent: navigator.userAgent,
+                };
+            }"""
+        )
+        if probe is None or not str(probe.get("version", "")).startswith("WebGL 2"):
+            raise HarnessError(
+                "no WebGL2 context in headless Chromium (getContext('webgl2') returned null); "
+                "Chromium needs --enable-unsafe-swiftshader without a GPU"
+            )
+        cdp = await self._context.new_cdp_session(self._page)
+        try:
+            version = await cdp.send("Browser.getVersion")
+        finally:
+            await cdp.detach()
+        self.info = BrowserInfo(
+            chromium=version.get("product", "unknown"),
+            renderer=probe["renderer"],
+            unmasked_renderer=probe.get("unmaskedRenderer"),
+            vendor=probe["vendor"],
+            version=probe["version"],
+            max_texture_size=int(probe["maxTextureSize"]),
+            user_agent=probe["userAgent"],
+            raw=probe,
+        )
+
+    async def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:  # noqa: ASYNC109
+        """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result."""
+        if self._page is None:
+            raise HarnessError("the harness is not started")
+        script = "([method, args]) => window.harnessPage[method](...args)"
+        limit = self.call_timeout if timeout is None else timeout
+        try:
+            return await asyncio.wait_for(self._page.evaluate(script, [method, list(args)]), limit)
+        except TimeoutError as error:
+            raise HarnessError(f"{method} did not finish within {limit:g} s") from error
+        except Exception as error:
+            if type(error).__name__ == "Error" and "harnessPage" not in str(error):
+                raise HarnessError(
+                    f"{method} failed in the page: {_page_message(error)}"
+                ) from error
+            raise
+
+    async def luminance(self, image: np.ndarray) -> np.ndarray:
+        """The GPU luminance pass of an image, read back: HxW uint8."""
+        rgba = to_rgba(image)
+        height, width = rgba.shape[:2]
+        b64 = await self.call("luminance", encode(rgba), width, height)
+        return decode(b64, np.uint8).reshape(height, width)
+
+    async def detect_raw(self, image: np.ndarray, options: dict[str, Any] | None = None) -> dict:
+        """Runs the detector on one image; segments as an (N, stride) float32 array."""
+        rgba = to_rgba(image)
+        height, width = rgba.shape[:2]
+        result = await self.call("detect", encode(rgba), width, height, options or {})
+        stride = int(result["stride"])
+        flat = decode(result["segments"], np.float32)
+        result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
+        return result
+
+    async def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
+        """The line list of one image, as a :class:`Detection`."""
+        raw = await self.detect_raw(image, options)
+        return Detection(
+            width=int(raw["width"]),
+            height=int(raw["height"]),
+            segments=raw["segments"],
+            fields=list(raw["fields"]),
+            ms=float(raw["ms"]),
+            timings={k: float(v) for k, v in raw.get("timings", {}).items()},
+        )
+
+    async def close(self) -> None:
+        """Closes the page, the browser, the server and removes the profile; never raises."""
+        if self._context is not None:
+            with contextlib.suppress(Exception):
+                await self._context.close()
+            self._context = None
+            self._page = None
+        if self._playwright is not None:
+            with contextlib.suppress(Exception):
+                await self._playwright.stop()
+            self._playwright = None
+        if self._runner is not None:
+            with contextlib.suppress(Exception):
+                await self._runner.cleanup()
+            self._runner = None
+        if self.profile_dir is not None:
+            shutil.rmtree(self.profile_dir, ignore_errors=True)
+            self.profile_dir = None
+
+
+def _page_message(error: Exception) -> str:
+    text = str(error)
+    # Playwright prefixes "Page.evaluate: Error: ..." and appends a call log.
+    text = text.split("\nCall log:")[0]
+    for prefix in ("Page.evaluate: ", "Error: "):
+        if text.startswith(prefix):
+            text = text[len(prefix) :]
+    return text.strip()
+
+
+class Harness:
+    """Synchronous facade: ``with Harness() as h: h.detect(image)``.
+
+    The async harness runs on its own event loop in a daemon thread; each call blocks until the
+    page answers. Ctrl-C in the calling thread still closes the browser and server.
+    """
+
+    def __init__(self, **kwargs: Any) -> None:
+        self._async = AsyncHarness(**kwargs)
+        self._loop: asyncio.AbstractEventLoop | None = None
+        self._thread: threading.Thread | None = None
+
+    def _run(self, coro: Coroutine[Any, Any, T]) -> T:
+        assert self._loop is not None
+        future = asyncio.run_coroutine_threadsafe(coro, self._loop)
+        try:
+            return future.result()
+        except BaseException:
+            future.cancel()
+            raise
+
+    def __enter__(self) -> Harness:
+        self._loop = asyncio.new_event_loop()
+        self._thread = threading.Thread(
+            target=self._loop.run_forever, name="linemaps-harness", daemon=True
+        )
+        self._thread.start()
+        try:
+            self._run(self._async.start())
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def close(self) -> None:
+        if self._loop is None:
+            return
+        with contextlib.suppress(Exception):
+            asyncio.run_coroutine_threadsafe(self._async.close(), self._loop).result(30)
+        self._loop.call_soon_threadsafe(self._loop.stop)
+        if self._thread is not None:
+            self._thread.join(10)
+        self._loop.close()
+        self._loop = None
+        self._thread = None
+
+    @property
+    def info(self) -> BrowserInfo:
+        assert self._async.info is not None
+        return self._async.info
+
+    @property
+    def profile_dir(self) -> Path | None:
+        return self._async.profile_dir
+
+    @property
+    def console(self) -> list[str]:
+        return self._async.console
+
+    def luminance(self, image: np.ndarray) -> np.ndarray:
+        return self._run(self._async.luminance(image))
+
+    def detect_raw(self, image: np.ndarray, options: dict[str, Any] | None = None) -> dict:
+        return self._run(self._async.detect_raw(image, options))
+
+    def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
+        return self._run(self._async.detect(image, options))
+
+    def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:
+        return self._run(self._async.call(method, *args, timeout=timeout))
+
+    def open(self, page: str) -> None:
+        self._run(self._async.open(page))

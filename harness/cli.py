@@ -1,0 +1,174 @@
+"""``python -m harness``: the command line.
+
+``python -m harness detect [options] IMAGE...`` prints ONE JSON document on stdout (or one result
+per line with ``--jsonl``); messages and the progress bar go to stderr. Exit codes: 0 all images
+processed, 1 some inputs failed (each named on stderr), 2 no Chromium or bad usage, 3 the browser
+side failed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+from typing import Any, TextIO
+
+from .browser import ChromiumNotFoundError, Harness, HarnessError
+from .images import ImageError, expand_inputs, load_image
+from .overlay import draw_overlay
+
+EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER = 0, 1, 2, 3
+
+
+class Progress:
+    """A one-line progress bar on stderr, only when stderr is a terminal."""
+
+    def __init__(self, total: int, stream: TextIO = sys.stderr) -> None:
+        self.total = total
+        self.stream = stream
+        self.enabled = total > 1 and stream.isatty()
+        self.start = time.monotonic()
+
+    def update(self, done: int, name: str) -> None:
+        if not self.enabled:
+            return
+        width = 30
+        filled = int(width * done / self.total)
+        rate = done / max(time.monotonic() - self.start, 1e-9)
+        self.stream.write(
+            f"\r[{'#' * filled}{'.' * (width - filled)}] {done}/{self.total} "
+            f"{rate:.1f} img/s {Path(name).name[:30]:<30}"
+        )
+        self.stream.flush()
+
+    def close(self) -> None:
+        if self.enabled:
+            self.stream.write("\n")
+            self.stream.flush()
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="python -m harness",
+        description="Line Segment Maps: GPU line segment detection in headless Chromium.",
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    detect = sub.add_parser(
+        "detect",
+        help="detect line segments in images and print JSON",
+        description="Detect line segments; prints one JSON document on stdout.",
+    )
+    detect.add_argument("images", nargs="+", metavar="IMAGE", help="image files, folders or globs")
+    detect.add_argument(
+        "--overlay", metavar="DIR", type=Path, help="write PNGs with segments drawn"
+    )
+    detect.add_argument(
+        "--jsonl", action="store_true", help="stream one JSON result per line instead"
+    )
+    detect.add_argument(
+        "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
+    )
+    detect.add_argument(
+        "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
+    )
+    detect.add_argument("--indent", type=int, default=None, help="indent the JSON document")
+    return parser
+
+
+def _results(
+    paths: list[str], harness: Harness, options: dict[str, Any], overlay: Path | None
+) -> Iterator[tuple[dict[str, Any], bool]]:
+    """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
+    used_names: set[str] = set()
+    for path in paths:
+        try:
+            image = load_image(path)
+        except ImageError as error:
+            print(f"error: {error}", file=sys.stderr)
+            yield {"image": path, "error": str(error)}, False
+            continue
+        try:
+            detection = harness.detect(image, options)
+        except HarnessError as error:
+            print(f"error: {path}: {error}", file=sys.stderr)
+            yield {"image": path, "error": str(error)}, False
+            continue
+        result = detection.to_json(path)
+        if overlay is not None:
+            name = Path(path).stem
+            candidate, n = name, 1
+            while candidate in used_names:
+                n += 1
+                candidate = f"{name}-{n}"
+            used_names.add(candidate)
+            overlay.mkdir(parents=True, exist_ok=True)
+            out = overlay / f"{candidate}.png"
+            draw_overlay(image, detection.lines).save(out)
+            result["overlay"] = str(out)
+        yield result, True
+
+
+def run_detect(args: argparse.Namespace) -> int:
+    paths = expand_inputs(args.images)
+    if not paths:
+        print("error: no images given (folders and globs matched nothing)", file=sys.stderr)
+        return EXIT_INPUT
+    options: dict[str, Any] = {}
+    try:
+        harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
+    except ChromiumNotFoundError as error:
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    failed = 0
+    progress = Progress(len(paths))
+    try:
+        with harness:
+            info = harness.info
+            header = {
+                "renderer": info.renderer_string,
+                "chromium": info.chromium,
+                "webgl": info.version,
+                "options": options,
+            }
+            results: list[dict[str, Any]] = []
+            if args.jsonl:
+                _emit({"header": header}, None)
+            for done, (result, ok) in enumerate(
+                _results(paths, harness, options, args.overlay), start=1
+            ):
+                failed += not ok
+                progress.update(done, result["image"])
+                if args.jsonl:
+                    _emit(result, None)
+                else:
+                    results.append(result)
+            progress.close()
+            if not args.jsonl:
+                _emit({**header, "results": results}, args.indent)
+    except HarnessError as error:
+        progress.close()
+        print(f"error: {error}", file=sys.stderr)
+        return EXIT_BROWSER
+    if failed:
+        print(f"{failed} of {len(paths)} inputs failed", file=sys.stderr)
+        return EXIT_INPUT
+    return EXIT_OK
+
+
+def _emit(document: dict[str, Any], indent: int | None) -> None:
+    sys.stdout.write(json.dumps(document, indent=indent) + "\n")
+    sys.stdout.flush()
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        if args.command == "detect":
+            return run_detect(args)
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    return EXIT_USAGE

@@ -1,0 +1,31 @@
+"""Shared fixtures: one headless Chromium per test session (browser tests), test images."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness import Harness, load_image
+
+ROOT = Path(__file__).resolve().parent.parent
+DATA = Path(__file__).resolve().parent / "data"
+PHOTOS = DATA / "photos"
+SHARED = ROOT.parent / "shared" / "data"
+
+
+@pytest.fixture(scope="session")
+def harness() -> Iterator[Harness]:
+    """One browser for the whole session: launching one per test would dominate the run time."""
+    with Harness() as h:
+        yield h
+
+
+def photo(name: str) -> np.ndarray:
+    return load_image(PHOTOS / name)
+
+
+def photo_names() -> list[str]:
+    return sorted(p.name for p in PHOTOS.iterdir() if p.suffix in {".png", ".jpg"})

@@ -1,0 +1,85 @@
+"""The command line: one JSON document, several images per run, bad inputs named, overlays."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from .conftest import PHOTOS, ROOT
+
+pytestmark = pytest.mark.browser
+
+
+def run_cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "harness", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=180,
+        env={**os.environ, **(env or {})},
+        check=False,
+    )
+
+
+def test_detect_prints_one_json_document_for_several_images(tmp_path: Path) -> None:
+    broken = tmp_path / "broken.png"
+    broken.write_text("this is not a PNG")
+    missing = tmp_path / "missing.jpg"
+    good = [str(PHOTOS / "building.jpg"), str(PHOTOS / "box.png")]
+    overlay = tmp_path / "overlay"
+    proc = run_cli("detect", good[0], str(broken), str(missing), good[1], "--overlay", str(overlay))
+
+    assert proc.returncode == 1, proc.stderr
+    document = json.loads(proc.stdout)  # stdout is pure JSON, nothing else
+    assert document["renderer"], "the renderer string must name the WebGL implementation"
+    assert document["chromium"].split("/")[0] in {"Chrome", "HeadlessChrome", "Chromium"}
+    assert isinstance(document["options"], dict)
+    results = document["results"]
+    assert [r["image"] for r in results] == [good[0], str(broken), str(missing), good[1]]
+    sizes = {r["image"]: (r["width"], r["height"]) for r in results if "error" not in r}
+    assert sizes == {good[0]: (868, 600), good[1]: (324, 223)}
+    for result in results:
+        if "error" in result:
+            continue
+        assert result["ms"] > 0
+        assert isinstance(result["segments"], list)
+        for segment in result["segments"]:
+            assert {"x1", "y1", "x2", "y2"} <= segment.keys()
+    # Each bad input is named on stderr, and the good ones were still processed.
+    assert "broken.png: not an image" in proc.stderr
+    assert "missing.jpg: no such file" in proc.stderr
+    # Overlays: one PNG per good image, the image's size.
+    written = sorted(p.name for p in overlay.iterdir())
+    assert written == ["box.png", "building.png"]
+    with Image.open(overlay / "building.png") as im:
+        assert im.size == (868, 600)
+
+
+def test_folder_input_and_jsonl_stream(tmp_path: Path) -> None:
+    folder = tmp_path / "images"
+    folder.mkdir()
+    for name in ("home.jpg", "left01.jpg"):
+        (folder / name).write_bytes((PHOTOS / name).read_bytes())
+    (folder / "notes.txt").write_text("not an image, and not picked up by folder expansion")
+    proc = run_cli("detect", "--jsonl", str(folder))
+    assert proc.returncode == 0, proc.stderr
+    lines = [json.loads(line) for line in proc.stdout.splitlines()]
+    assert "header" in lines[0]
+    assert lines[0]["header"]["renderer"]
+    assert [Path(r["image"]).name for r in lines[1:]] == ["home.jpg", "left01.jpg"]
+
+
+def test_missing_chromium_exits_2_with_install_hint(tmp_path: Path) -> None:
+    proc = run_cli(
+        "detect", str(PHOTOS / "box.png"), env={"LINEMAPS_CHROMIUM": str(tmp_path / "nope")}
+    )
+    assert proc.returncode == 2
+    assert "apt-get install chromium" in proc.stderr
+    assert proc.stdout == ""

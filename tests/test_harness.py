@@ -1,0 +1,121 @@
+"""The harness: launch, WebGL2 and renderer recorded, the exact luminance round trip, errors."""
+
+from __future__ import annotations
+
+import shutil
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harness import ChromiumNotFoundError, Harness, HarnessError, find_chromium, luminance
+
+from .conftest import ROOT, photo, photo_names
+
+pytestmark = pytest.mark.browser
+
+
+def test_launch_records_webgl2_renderer_and_chromium(harness: Harness) -> None:
+    info = harness.info
+    assert info.version.startswith("WebGL 2.0")
+    assert info.renderer_string  # e.g. "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device ...))"
+    assert info.chromium.split("/")[0] in {"Chrome", "HeadlessChrome", "Chromium"}
+    assert int(info.chromium.split("/")[1].split(".")[0]) >= 100
+    assert info.max_texture_size >= 4096
+
+
+def _random_images() -> list[np.ndarray]:
+    rng = np.random.default_rng(7)
+    ramp = np.tile(np.arange(256, dtype=np.uint8), (3, 1))
+    return [
+        rng.integers(0, 256, (37, 53, 3), dtype=np.uint8),  # odd sizes: no row-alignment luck
+        rng.integers(0, 256, (64, 64, 4), dtype=np.uint8),  # alpha must be ignored
+        np.stack([ramp, ramp[:, ::-1], np.roll(ramp, 77, axis=1)], axis=2),
+        np.full((1, 1, 3), 255, np.uint8),
+    ]
+
+
+def test_luminance_round_trip_is_exact_on_synthetic_images(harness: Harness) -> None:
+    for image in _random_images():
+        expected = luminance(image)
+        got = harness.luminance(image)
+        assert got.shape == expected.shape
+        np.testing.assert_array_equal(got, expected)
+
+
+@pytest.mark.parametrize("name", photo_names())
+def test_luminance_round_trip_is_exact_on_photos(harness: Harness, name: str) -> None:
+    image = photo(name)
+    got = harness.luminance(image)
+    np.testing.assert_array_equal(got, luminance(image))
+    # Not trivially equal: a real photo has many gray levels and the rows are not flipped.
+    assert len(np.unique(got)) > 50
+    assert not np.array_equal(got, got[::-1])
+
+
+def _web_copy(tmp_path: Path) -> Path:
+    root = tmp_path / "web"
+    shutil.copytree(ROOT / "web", root, ignore=shutil.ignore_patterns("*.mp4", "*.webm"))
+    return root
+
+
+def test_broken_shader_reports_pass_file_and_line(tmp_path: Path) -> None:
+    root = _web_copy(tmp_path)
+    shader = root / "shaders" / "luminance.frag"
+    lines = shader.read_text().splitlines()
+    index = next(i for i, line in enumerate(lines) if "uint y =" in line)
+    lines[index] = "  uint y = undefined_thing + 1u;"
+    shader.write_text("\n".join(lines) + "\n")
+    with pytest.raises(HarnessError) as caught, Harness(root=root, ready_timeout=30):
+        pass
+    message = str(caught.value)
+    assert 'pass "luminance"' in message
+    assert f"luminance.frag:{index + 1}" in message
+    assert "undefined_thing" in message
+
+
+def _processes_mentioning(text: str) -> list[int]:
+    found = []
+    for proc in Path("/proc").iterdir():
+        if not proc.name.isdigit():
+            continue
+        try:
+            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
+        except OSError:
+            continue
+        if text in cmdline:
+            found.append(int(proc.name))
+    return found
+
+
+def test_page_that_never_becomes_ready_times_out_and_leaves_nothing(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    root = tmp_path / "web"
+    root.mkdir()
+    (root / "never.html").write_text(
+        "<!doctype html><script>window.harnessPage = {state: 'loading'};</script>"
+    )
+    profiles = tmp_path / "profiles"
+    profiles.mkdir()
+    monkeypatch.setattr(tempfile, "tempdir", str(profiles))
+    with pytest.raises(HarnessError, match=r"never\.html did not become ready within 2 s"):
+        Harness(root=root, page="never.html", ready_timeout=2).__enter__()
+    assert list(profiles.iterdir()) == [], "the temporary Chromium profile was left behind"
+    assert _processes_mentioning(str(profiles)) == [], "a Chromium process was left running"
+
+
+def test_missing_chromium_says_how_to_install(monkeypatch: pytest.MonkeyPatch) -> None:
+    with pytest.raises(ChromiumNotFoundError, match="apt-get install chromium"):
+        Harness(chromium="/nonexistent/chromium")
+    monkeypatch.setenv("LINEMAPS_CHROMIUM", "/nonexistent/chromium")
+    with pytest.raises(ChromiumNotFoundError, match="/nonexistent/chromium"):
+        find_chromium()
+
+
+def test_one_browser_serves_many_images(harness: Harness) -> None:
+    rng = np.random.default_rng(1)
+    for size in [(10, 10), (480, 640), (10, 10), (33, 1)]:
+        image = rng.integers(0, 256, (*size, 3), dtype=np.uint8)
+        np.testing.assert_array_equal(harness.luminance(image), luminance(image))
