@@ -4,7 +4,7 @@ import { execFileSync, spawnSync } from 'node:child_process';
 import { readdirSync, readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { shaderHeader } from '../web/lib/gl.js';
+import { shaderHeader, shaderIncludes } from '../web/lib/gl.js';
 
 const root = join(dirname(fileURLToPath(import.meta.url)), '..', 'web', 'shaders');
 const stages = { '.frag': 'frag', '.vert': 'vert' };
@@ -17,12 +17,14 @@ try {
 }
 
 // Defines that some passes expect from the loader; values only need to be valid.
-const defines = { ANGLE_BINS: 32, MAX_LEVELS: 13, GAP: 1 };
+const defines = { ANGLE_BINS: 32 };
 let failed = 0;
 const files = readdirSync(root).filter((f) => Object.keys(stages).some((e) => f.endsWith(e)));
 for (const file of files.sort()) {
   const ext = file.slice(file.lastIndexOf('.'));
-  const source = shaderHeader(defines) + readFileSync(join(root, file), 'utf8');
+  const body = readFileSync(join(root, file), 'utf8');
+  const prelude = shaderIncludes(body).map((name) => readFileSync(join(root, name), 'utf8'));
+  const source = shaderHeader(defines, prelude.join('\n')) + body;
   const result = spawnSync('glslangValidator', ['--stdin', '-S', stages[ext]],
     { input: source, encoding: 'utf8' });
   if (result.status !== 0) {

@@ -58,6 +58,22 @@ async function start() {
       timings: result.timings,
     };
   };
+  // Intermediate textures of the pipeline, for stage-by-stage comparison with the reference.
+  page.stages = (b64, width, height, options, names) => {
+    const data = fromBase64(b64);
+    const det = withOptions(options);
+    const result = det.detect({ data, width, height });
+    const out = { segments: toBase64(result.segments), count: result.count, stride: result.stride };
+    for (const name of names) out[name] = toBase64(det.readStage(name));
+    return out;
+  };
+  page.profile = (b64, width, height, options, repeats) => {
+    const data = fromBase64(b64);
+    const det = withOptions(options);
+    const runs = [];
+    for (let i = 0; i < repeats; i++) runs.push(det.detect({ data, width, height }, { profile: true }).timings);
+    return runs;
+  };
   page.recreate = async (options) => {
     detector.dispose();
     detector = await createLineDetector(canvas, options || {});

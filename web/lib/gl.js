@@ -2,14 +2,23 @@
 // named textures and framebuffers, and "a pass is a value" (one fragment shader, named inputs,
 // named outputs, run with per-call uniforms).
 
-/** Prepended to every shader file, so the files themselves hold only the body. */
-export function shaderHeader(defines = {}) {
+/**
+ * Prepended to every shader file, so the files themselves hold only the body. `prelude` is the
+ * text of the files the body names with `// @include NAME` (shared functions); it goes before
+ * `#line 1`, so compile errors in the body carry the body file's own line numbers.
+ */
+export function shaderHeader(defines = {}, prelude = '') {
   const lines = ['#version 300 es', 'precision highp float;', 'precision highp int;',
     'precision highp sampler2D;', 'precision highp usampler2D;', 'precision highp isampler2D;'];
   for (const [key, value] of Object.entries(defines)) {
     lines.push(`#define ${key} ${value}`);
   }
-  return lines.join('\n') + '\n#line 1\n';
+  return lines.join('\n') + '\n' + prelude + '\n#line 1\n';
+}
+
+/** The files a shader body includes with `// @include NAME` lines. */
+export function shaderIncludes(body) {
+  return [...body.matchAll(/^\/\/ @include (\S+)\s*$/gm)].map((m) => m[1]);
 }
 
 const VERTEX_SOURCE = `#version 300 es
@@ -41,6 +50,13 @@ export function shaderUrl(file) {
 }
 
 const sourceCache = new Map();
+
+/** Fetches a shader body and the text of the files it includes: `{body, prelude}`. */
+export async function fetchShader(file) {
+  const body = await fetchShaderSource(file);
+  const included = await Promise.all(shaderIncludes(body).map(fetchShaderSource));
+  return { body, prelude: included.join('\n') };
+}
 
 /** Fetches the body of a shader file (cached per URL). */
 export async function fetchShaderSource(file) {
@@ -105,10 +121,10 @@ function compileShader(gl, type, source, passName, file, body) {
 }
 
 /** Compiles and links one pass's program. Fails at start-up, with the pass name and file line. */
-export function createProgram(gl, passName, file, body, defines = {}) {
+export function createProgram(gl, passName, file, body, defines = {}, prelude = '') {
   const vertex = compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)',
     VERTEX_SOURCE);
-  const fragment = compileShader(gl, gl.FRAGMENT_SHADER, shaderHeader(defines) + body,
+  const fragment = compileShader(gl, gl.FRAGMENT_SHADER, shaderHeader(defines, prelude) + body,
     passName, file, body);
   const program = gl.createProgram();
   gl.attachShader(program, vertex);
@@ -186,8 +202,10 @@ export function deleteTarget(gl, target) {
  * a full-screen triangle into `target`. Uniform setters are chosen by JS type:
  * number → float unless the name is listed in `ints`; arrays of 2–4 numbers → vecN / ivecN.
  */
-export function createPass(gl, { name, file, body, defines = {}, inputs = [], ints = [] }) {
-  const program = createProgram(gl, name, file, body, defines);
+export function createPass(gl, {
+  name, file, body, prelude = '', defines = {}, inputs = [], ints = [],
+}) {
+  const program = createProgram(gl, name, file, body, defines, prelude);
   const samplerLocations = inputs.map((input) => gl.getUniformLocation(program, input));
   const intNames = new Set(ints);
   const uniformLocations = new Map();

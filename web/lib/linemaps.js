@@ -1,38 +1,117 @@
 // Line Segment Maps: fast, deterministic line segment detection on the GPU (WebGL2).
 // After Gernot Ziegler, "Line Segment Maps: Fast and Deterministic Line Detection on the GPU",
 // GTC 2016. This module is the library's entry point; it has no runtime dependencies.
+//
+//   const detector = await createLineDetector(canvas, { minLength: 20 });
+//   const { segments, stride, count } = detector.detect(videoElement);
+//
+// The pipeline, in the order of the talk (one file per pass in ../shaders/):
+//   smooth.x, smooth.y → gradient → atoms → link (fill-in) → winner → scan.init →
+//   scan.step × ⌈log2(W+H)⌉ (segmented scan) → starts → pyramid × levels (HistoPyramid) →
+//   linelist (one traversal per output segment). Only the compact line list is read back.
 
 import {
-  createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShaderSource,
+  createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
   getContext, readTexture, rendererInfo,
 } from './gl.js';
 import { sourceSize, uploadSource } from './source.js';
+import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
 
 export { CapabilityError, ShaderError } from './gl.js';
 
-/** The columns of one segment record in `detect().segments`. */
-export const SEGMENT_FIELDS = Object.freeze(['x1', 'y1', 'x2', 'y2']);
+/** The columns of one segment record in `detect().segments` (stride = their count). */
+export const SEGMENT_FIELDS = Object.freeze([
+  'x1', 'y1', 'x2', 'y2', // endpoints, pixels, pixel centres at integers, y down
+  'length', // |p2 - p1|, pixels
+  'angle', // direction p1 → p2 in degrees [0, 360), y down; the bright side is on its left
+  'bin', // layer of the line segment map the segment was found in
+  'score', // length × mean contrast / 255: the ranking
+  'contrast', // mean luma difference across the line (bright minus dark side)
+  'polarity', // +1 when angle < 180°, else -1: the two sides of a thin bar differ
+  'atoms', // number of line atoms in the run
+  'rms', // root-mean-square distance of the atoms from the fitted line, pixels
+]);
 
-/** Default detector options, in one place. */
-export const DEFAULT_OPTIONS = Object.freeze({});
+/** Default detector options, in one place (harness/reference.py has the same table). */
+export const DEFAULT_OPTIONS = Object.freeze({
+  angleBins: 32, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
+  threshold: 40, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
+  minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
+  gap: 1, // missing atoms bridged by the fill-in
+  blur: 1, // 1: binomial 5×5 pre-smoothing (σ ≈ 1), 0: none
+  maxSegments: 4096, // capacity of the line list
+});
 
-/** Validated copy of `options` merged over the defaults; unknown keys throw, naming the key. */
-export function validateOptions(options = {}) {
+const OPTION_LIMITS = {
+  angleBins: [8, 64, true],
+  threshold: [1, 1442, false],
+  minLength: [2, 100000, true],
+  gap: [0, 3, true],
+  blur: [0, 1, true],
+  maxSegments: [1, 65536, true],
+};
+
+/** Validated copy of `options` merged over `base`; unknown keys and bad values throw. */
+export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
   if (options === null || typeof options !== 'object') {
     throw new TypeError(`options must be an object, got ${options === null ? 'null' : typeof options}`);
   }
-  for (const key of Object.keys(options)) {
+  const merged = { ...base };
+  for (const [key, value] of Object.entries(options)) {
     if (!(key in DEFAULT_OPTIONS)) {
-      throw new RangeError(`unknown option "${key}" (known: ${Object.keys(DEFAULT_OPTIONS).join(', ') || 'none'})`);
+      throw new RangeError(`unknown option "${key}" (known: ${Object.keys(DEFAULT_OPTIONS).join(', ')})`);
     }
+    const [low, high, integer] = OPTION_LIMITS[key];
+    if (typeof value !== 'number' || !Number.isFinite(value)) {
+      throw new TypeError(`option "${key}" must be a number, got ${JSON.stringify(value)}`);
+    }
+    if (integer && !Number.isInteger(value)) {
+      throw new RangeError(`option "${key}" must be an integer, got ${value}`);
+    }
+    if (value < low || value > high) {
+      throw new RangeError(`option "${key}" must be in [${low}, ${high}], got ${value}`);
+    }
+    merged[key] = value;
   }
-  return { ...DEFAULT_OPTIONS, ...options };
+  return merged;
 }
 
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
+  { name: 'smooth.x', file: 'smooth_x.frag', inputs: ['u_frame'], ints: ['u_blur'] },
+  { name: 'smooth.y', file: 'smooth_y.frag', inputs: ['u_smoothX'], ints: ['u_blur'] },
+  { name: 'gradient', file: 'gradient.frag', inputs: ['u_level'] },
+  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
+  { name: 'link', file: 'link.frag', inputs: ['u_atoms', 'u_offsets'], ints: ['u_offsetCount'] },
+  {
+    name: 'winner', file: 'winner.frag', inputs: ['u_links', 'u_offsets'],
+    ints: ['u_offsetCount'],
+  },
+  {
+    name: 'scan.init', file: 'scan_init.frag',
+    inputs: ['u_atoms', 'u_links', 'u_winners', 'u_offsets'],
+  },
+  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a0', 'u_b0', 'u_a1', 'u_b1'] },
+  {
+    name: 'starts', file: 'starts.frag',
+    inputs: ['u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins'], ints: ['u_minLength2'],
+  },
+  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  {
+    name: 'linelist', file: 'linelist.frag',
+    inputs: ['u_pyramid', 'u_atoms', 'u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins',
+      'u_level'],
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
+  },
 ];
+
+const OUT_WIDTH = 256;
+
+/** Pointer-jumping steps that cover any run of up to W + H atoms. */
+export function scanSteps(width, height) {
+  return Math.max(1, Math.ceil(Math.log2(width + height)));
+}
 
 /**
  * Creates a detector on a canvas (or an existing WebGL2 context).
@@ -41,16 +120,120 @@ const PASSES = [
 export async function createLineDetector(canvasOrGl, options = {}) {
   const gl = getContext(canvasOrGl);
   let opts = validateOptions(options);
-  const bodies = await Promise.all(PASSES.map((pass) => fetchShaderSource(pass.file)));
-  const passes = {};
-  PASSES.forEach((pass, i) => {
-    passes[pass.name] = createPass(gl, { ...pass, body: bodies[i] });
-  });
+  const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
+  let passes = {};
+  let compiledBins = null;
+
+  function compile() {
+    if (compiledBins === opts.angleBins) return;
+    const next = {};
+    try {
+      PASSES.forEach((pass, i) => {
+        next[pass.name] = createPass(gl, {
+          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins },
+        });
+      });
+    } catch (error) {
+      Object.values(next).forEach((p) => p.dispose());
+      throw error;
+    }
+    Object.values(passes).forEach((p) => p.dispose());
+    passes = next;
+    compiledBins = opts.angleBins;
+  }
 
   const maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
   let size = null;
   let textures = {};
   let targets = {};
+  let tables = null;
+  let output = null;
+  let pyramid = null;
+
+  function buildTables() {
+    if (tables) {
+      deleteTexture(gl, tables.offsets);
+      deleteTexture(gl, tables.bins);
+    }
+    const bins = opts.angleBins;
+    const offsets = layerOffsets(bins, opts.gap);
+    const count = offsets[0].length;
+    const offsetData = new Int32Array(count * bins * 4);
+    offsets.forEach((layer, k) => layer.forEach(([dx, dy], i) => {
+      offsetData.set([dx, dy, 0, 0], (k * count + i) * 4);
+    }));
+    const boundaries = sectorBoundaries(bins);
+    const { centres, layers } = binVectors(bins);
+    const binData = new Float32Array(bins * 2 * 4);
+    for (let j = 0; j < bins; j++) {
+      binData.set([boundaries[j][0], boundaries[j][1], centres[j][0], centres[j][1]], j * 4);
+      binData.set([layers[j][0], layers[j][1], 0, 0], (bins + j) * 4);
+    }
+    const offsetTex = createTexture(gl, 'tables.offsets', count, bins, 'rgba32i');
+    upload2D(offsetTex, offsetData);
+    const binTex = createTexture(gl, 'tables.bins', bins, 2, 'rgba32f');
+    upload2D(binTex, binData);
+    tables = { offsets: offsetTex, bins: binTex, offsetCount: count, key: `${bins}/${opts.gap}` };
+  }
+
+  function upload2D(tex, data) {
+    gl.bindTexture(gl.TEXTURE_2D, tex.texture);
+    gl.pixelStorei(gl.UNPACK_ALIGNMENT, 1);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, tex.width, tex.height, gl[tex.spec[1]],
+      gl[tex.spec[2]], data);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+  }
+
+  function buildOutput() {
+    if (output) {
+      output.textures.forEach((t) => deleteTexture(gl, t));
+      deleteTarget(gl, output.target);
+    }
+    const rows = Math.ceil(opts.maxSegments / OUT_WIDTH);
+    const texs = ['ends', 'shape', 'extra'].map((name) =>
+      createTexture(gl, `linelist.${name}`, OUT_WIDTH, rows, 'rgba32f'));
+    output = { textures: texs, target: createTarget(gl, 'linelist', texs), rows,
+      capacity: opts.maxSegments };
+  }
+
+  // The HistoPyramid: one r32i texture with a mip level per pyramid level, padded to powers
+  // of two. Each reduction renders level l while sampling only level l-1 (BASE/MAX_LEVEL).
+  function buildPyramid(width, height) {
+    const pw = 2 ** Math.ceil(Math.log2(width));
+    const ph = 2 ** Math.ceil(Math.log2(height));
+    const levels = Math.max(Math.log2(pw), Math.log2(ph));
+    const texture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, texture);
+    gl.texStorage2D(gl.TEXTURE_2D, levels + 1, gl.R32I, pw, ph);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+    const framebuffers = [];
+    for (let l = 0; l <= levels; l++) {
+      const fb = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l);
+      framebuffers.push({
+        name: `pyramid.level${l}`, framebuffer: fb,
+        width: Math.max(1, pw >> l), height: Math.max(1, ph >> l),
+      });
+    }
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    // The base level's viewport is the image: the padding stays zero (WebGL zero-fills).
+    framebuffers[0] = { ...framebuffers[0], width, height };
+    return {
+      tex: { name: 'pyramid', texture, width: pw, height: ph, format: 'r32i',
+        spec: ['R32I', 'RED_INTEGER', 'INT'] },
+      framebuffers, levels,
+    };
+  }
+
+  function setLevelRange(base, max) {
+    gl.bindTexture(gl.TEXTURE_2D, pyramid.tex.texture);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, base);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, max);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+  }
 
   // Allocate per size, never per frame.
   function resize(width, height) {
@@ -59,22 +242,51 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       throw new RangeError(`image ${width}×${height} is larger than this GPU's ` +
         `MAX_TEXTURE_SIZE (${maxTextureSize}); downscale it first`);
     }
+    if (width * height > 2 ** 24) {
+      throw new RangeError(`image ${width}×${height} has more than 2^24 pixels; downscale it`);
+    }
     releaseSized();
+    const t = (name, format) => createTexture(gl, name, width, height, format);
     textures = {
-      frame: createTexture(gl, 'frame', width, height, 'rgba8'),
-      luminance: createTexture(gl, 'luminance', width, height, 'r32f'),
+      frame: t('frame', 'rgba8'),
+      luminance: t('luminance', 'r32f'),
+      smoothX: t('smooth.x', 'rgba32i'),
+      level: t('level', 'rgba32i'),
+      gradient: t('gradient', 'rgba32i'),
+      atoms: t('atoms', 'rgba32f'),
+      links: t('links', 'rgba32i'),
+      winners: t('winners', 'rgba32i'),
     };
+    const scanSet = (tag) => ['a0', 'b0', 'a1', 'b1'].map((n) => t(`scan.${tag}.${n}`, 'rgba32i'));
+    const ping = scanSet('ping');
+    const pong = scanSet('pong');
+    ping.forEach((tex) => { textures[tex.name] = tex; });
+    pong.forEach((tex) => { textures[tex.name] = tex; });
     targets = {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
+      smoothX: createTarget(gl, 'smooth.x', [textures.smoothX]),
+      level: createTarget(gl, 'level', [textures.level]),
+      gradient: createTarget(gl, 'gradient', [textures.gradient]),
+      atoms: createTarget(gl, 'atoms', [textures.atoms]),
+      links: createTarget(gl, 'links', [textures.links]),
+      winners: createTarget(gl, 'winners', [textures.winners]),
+      ping: createTarget(gl, 'scan.ping', ping),
+      pong: createTarget(gl, 'scan.pong', pong),
     };
+    pyramid = buildPyramid(width, height);
     size = { width, height };
   }
 
   function releaseSized() {
     Object.values(targets).forEach((t) => deleteTarget(gl, t));
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
+    if (pyramid) {
+      pyramid.framebuffers.forEach((f) => gl.deleteFramebuffer(f.framebuffer));
+      gl.deleteTexture(pyramid.tex.texture);
+    }
     targets = {};
     textures = {};
+    pyramid = null;
     size = null;
   }
 
@@ -85,22 +297,151 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { width, height };
   }
 
-  function runLuminance() {
-    passes.luminance.run(targets.luminance, { u_frame: textures.frame });
+  function prepare() {
+    compile();
+    if (!tables || tables.key !== `${opts.angleBins}/${opts.gap}`) buildTables();
+    if (!output || output.capacity !== opts.maxSegments) buildOutput();
   }
 
-  return {
+  const syncPixel = new Int32Array(4);
+  function sync(target) {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
+    const tex = target.textures ? target.textures[0] : pyramid.tex;
+    const integer = tex.spec[1].endsWith('_INTEGER');
+    if (integer) gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
+    else gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  }
+
+  /** Runs every pass; with `profile`, waits after each and returns per-pass milliseconds. */
+  function runPipeline(profile) {
+    const timings = {};
+    let mark = performance.now();
+    const done = (name, target) => {
+      if (!profile) return;
+      sync(target);
+      const now = performance.now();
+      timings[name] = (timings[name] || 0) + (now - mark);
+      mark = now;
+    };
+    const { width, height } = size;
+    const tex = textures;
+    const common = { u_offsets: tables.offsets, u_bins: tables.bins };
+    passes['smooth.x'].run(targets.smoothX, { u_frame: tex.frame }, { u_blur: opts.blur });
+    done('smooth.x', targets.smoothX);
+    passes['smooth.y'].run(targets.level, { u_smoothX: tex.smoothX }, { u_blur: opts.blur });
+    done('smooth.y', targets.level);
+    passes.gradient.run(targets.gradient, { u_level: tex.level });
+    done('gradient', targets.gradient);
+    passes.atoms.run(targets.atoms, { u_gradient: tex.gradient, ...common },
+      { u_threshold2: Math.ceil((16 * opts.threshold) ** 2) });
+    done('atoms', targets.atoms);
+    passes.link.run(targets.links, { u_atoms: tex.atoms, ...common },
+      { u_offsetCount: tables.offsetCount });
+    done('link', targets.links);
+    passes.winner.run(targets.winners, { u_links: tex.links, ...common },
+      { u_offsetCount: tables.offsetCount });
+    done('winner', targets.winners);
+    passes['scan.init'].run(targets.ping,
+      { u_atoms: tex.atoms, u_links: tex.links, u_winners: tex.winners, ...common });
+    done('scan.init', targets.ping);
+    let read = targets.ping;
+    let write = targets.pong;
+    const steps = scanSteps(width, height);
+    for (let i = 0; i < steps; i++) {
+      const [a0, b0, a1, b1] = read.textures;
+      passes['scan.step'].run(write, { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 });
+      [read, write] = [write, read];
+      done('scan.step', read);
+    }
+    const [a0, b0, a1, b1] = read.textures;
+    const scan = { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 };
+    setLevelRange(0, pyramid.levels);
+    passes.starts.run(pyramid.framebuffers[0], { u_winners: tex.winners, ...scan, ...common },
+      { u_minLength2: (opts.minLength - 1) ** 2 });
+    done('starts', pyramid.framebuffers[0]);
+    for (let l = 1; l <= pyramid.levels; l++) {
+      setLevelRange(l - 1, l - 1);
+      passes.pyramid.run(pyramid.framebuffers[l], { u_below: pyramid.tex },
+        { u_fromMask: l === 1 ? 1 : 0 });
+      done('pyramid', pyramid.framebuffers[l]);
+    }
+    setLevelRange(0, pyramid.levels);
+    passes.linelist.run(output.target, {
+      u_pyramid: pyramid.tex, u_atoms: tex.atoms, u_winners: tex.winners, ...scan, ...common,
+      u_level: tex.level,
+    }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
+    done('linelist', output.target);
+    return { timings, scan: read };
+  }
+
+  function readCount() {
+    const top = pyramid.framebuffers[pyramid.levels];
+    gl.bindFramebuffer(gl.FRAMEBUFFER, top.framebuffer);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return { total: syncPixel[0], count: Math.min(syncPixel[0], opts.maxSegments) };
+  }
+
+  /** Interleaves the three output planes into records of SEGMENT_FIELDS. */
+  function interleave(planes, count) {
+    const stride = SEGMENT_FIELDS.length;
+    const segments = new Float32Array(count * stride);
+    for (let i = 0; i < count; i++) {
+      for (let p = 0; p < 3; p++) {
+        for (let c = 0; c < 4; c++) segments[i * stride + p * 4 + c] = planes[p][i * 4 + c];
+      }
+    }
+    return segments;
+  }
+
+  function readSegments(count) {
+    const rows = Math.ceil(count / OUT_WIDTH);
+    if (rows === 0) return new Float32Array(0);
+    const planes = output.textures.map((tex) => readTexture(gl, tex, 0, 0, OUT_WIDTH, rows));
+    return interleave(planes, count);
+  }
+
+  let lastScan = null;
+
+  const detector = {
     gl,
     get options() { return { ...opts }; },
-    setOptions(next) { opts = validateOptions({ ...opts, ...next }); },
-    /** Named GPU textures of the current frame (for debug views and the primitives stage). */
-    get textures() { return { ...textures }; },
+    /** Changes options live; angleBins recompiles the passes, gap rebuilds the tables. */
+    setOptions(next) {
+      const merged = validateOptions(next, opts);
+      const previous = opts;
+      opts = merged;
+      try {
+        prepare();
+      } catch (error) {
+        opts = previous;
+        throw error;
+      }
+    },
+    /**
+     * Named GPU textures of the last frame, for debug views and the primitives stage.
+     * `lineSegmentMap` is the segmented scan's result: four RGBA32I textures per pixel,
+     * (a0, b0) for slot 0 (layer = bin) and (a1, b1) for slot 1 (layer = bin - 1), with
+     * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy, cyy);
+     * node code = (y·W + x)·2 + slot. `pyramid` is the HistoPyramid (one mip level per level).
+     */
+    get textures() {
+      const out = { ...textures };
+      if (lastScan) {
+        out.lineSegmentMap = Object.fromEntries(['a0', 'b0', 'a1', 'b1'].map((n, i) =>
+          [n, lastScan.textures[i]]));
+      }
+      if (pyramid) out.pyramid = { ...pyramid.tex, levels: pyramid.levels };
+      return out;
+    },
     info() { return rendererInfo(gl); },
 
     /** Runs the luminance pass and reads it back: Uint8Array, one byte per pixel, top row first. */
     luminance(source) {
+      prepare();
       const { width, height } = upload(source);
-      runLuminance();
+      passes.luminance.run(targets.luminance, { u_frame: textures.frame });
       const rgba = readTexture(gl, textures.luminance);
       const out = new Uint8Array(width * height);
       for (let i = 0; i < out.length; i++) out[i] = rgba[i * 4];
@@ -108,24 +449,52 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     },
 
     /**
-     * The line list of one frame. Until the detector passes land this runs the luminance pass
-     * only and returns no segments.
+     * The line list of one frame (synchronous read-back). `timings.total` covers upload to
+     * read-back; with `{profile: true}` each pass is timed (each then waits for the GPU).
      */
-    detect(source) {
+    detect(source, { profile = false } = {}) {
+      prepare();
       const t0 = performance.now();
       const { width, height } = upload(source);
-      runLuminance();
-      readTexture(gl, textures.luminance, 0, 0, 1, 1);
-      const total = performance.now() - t0;
+      const t1 = performance.now();
+      const { timings, scan } = runPipeline(profile);
+      lastScan = scan;
+      const { total, count } = readCount();
+      const t2 = performance.now();
+      const segments = readSegments(count);
+      const t3 = performance.now();
       return {
-        segments: new Float32Array(0), stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
-        count: 0, width, height, timings: { total },
+        segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS, count, total,
+        width, height,
+        timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
+          total: t3 - t0 },
       };
+    },
+
+    /** Reads back named intermediate textures of the last frame (tests, debug views). */
+    readStage(name) {
+      const tex = name.startsWith('scan.') && lastScan
+        ? lastScan.textures[['a0', 'b0', 'a1', 'b1'].indexOf(name.slice(5))]
+        : textures[name];
+      if (!tex) throw new RangeError(`no stage texture "${name}"`);
+      return readTexture(gl, tex);
     },
 
     dispose() {
       releaseSized();
+      if (tables) {
+        deleteTexture(gl, tables.offsets);
+        deleteTexture(gl, tables.bins);
+      }
+      if (output) {
+        output.textures.forEach((t) => deleteTexture(gl, t));
+        deleteTarget(gl, output.target);
+      }
       Object.values(passes).forEach((pass) => pass.dispose());
+      passes = {};
+      tables = output = null;
     },
   };
+  prepare();
+  return detector;
 }

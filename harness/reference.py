@@ -1,0 +1,577 @@
+"""The NumPy reference twin of the WebGL2 pipeline (``web/lib/linemaps.js``, ``web/shaders/``).
+
+Every stage computes what its fragment pass computes, vectorised over pixels, with the same
+integer rules where a comparison decides (so starts, bins and lengths match the GPU exactly) and
+float32 where it does not (the least-squares geometry, within a documented tolerance).
+See ``docs/ALGORITHM.md`` for the algorithm in the talk's words.
+
+Stages, in the order of the talk:
+
+1. ``luminance``  integer BT.601 luma.
+2. ``gradient``   integer Sobel gradient (gx, gy), computed once.
+3. ``atoms``      line atoms: an edge across the hypothesis (|g| ≥ threshold), none along it
+                  (non-maximum suppression across the edge), the angle bin from exact integer
+                  sector tests, and the sub-pixel edge offset.
+4. ``link``       fill-in and successor: each atom's next atom along its layer's direction,
+                  bridging up to ``gap`` missing atoms; ``winner``: one predecessor per atom.
+5. ``scan``       segmented scan by pointer jumping: every atom of the line segment map gets
+                  the moments and the end of the run from it to the end.
+6. ``starts``     segment starts (no predecessor, long enough, in the central half of their
+                  layer), ordered as the HistoPyramid traversal orders them.
+7. ``line list``  least-squares segment geometry per start.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .images import luminance
+
+FIELDS = (
+    "x1",
+    "y1",
+    "x2",
+    "y2",
+    "length",
+    "angle",
+    "bin",
+    "score",
+    "contrast",
+    "polarity",
+    "atoms",
+    "rms",
+)
+
+DEFAULT_OPTIONS: dict[str, Any] = {
+    "angleBins": 32,
+    "threshold": 40.0,
+    "minLength": 10,
+    "gap": 1,
+    "blur": 1,
+    "maxSegments": 4096,
+}
+
+OPTION_LIMITS: dict[str, tuple[float, float, type]] = {
+    "angleBins": (8, 64, int),
+    "threshold": (1.0, 1442.0, float),
+    "minLength": (2, 100000, int),
+    "gap": (0, 3, int),
+    "blur": (0, 1, int),
+    "maxSegments": (1, 65536, int),
+}
+
+FIXED_ONE = 16384  # fixed-point scale of the sector boundary vectors
+TAN_22_5 = 13573  # round(tan(22.5°) · 2^15): NMS direction classes, integer-exact
+TAN_67_5 = 79109  # round(tan(67.5°) · 2^15)
+NONE = -1
+
+
+def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
+    merged = dict(DEFAULT_OPTIONS)
+    for key, value in (options or {}).items():
+        if key not in DEFAULT_OPTIONS:
+            known = ", ".join(DEFAULT_OPTIONS)
+            raise ValueError(f'unknown option "{key}" (known: {known})')
+        low, high, kind = OPTION_LIMITS[key]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f'option "{key}" must be a number, got {value!r}')
+        if kind is int and int(value) != value:
+            raise ValueError(f'option "{key}" must be an integer, got {value!r}')
+        if not low <= value <= high:
+            raise ValueError(f'option "{key}" must be in [{low:g}, {high:g}], got {value!r}')
+        merged[key] = kind(value)
+    return merged
+
+
+# --- tables shared with the GPU (web/lib/tables.js computes the same) -------------------------
+
+
+def sector_boundaries(bins: int) -> np.ndarray:
+    """(bins, 2) int32: fixed-point unit vectors at angles (j - 0.5)·Δ, Δ = 360°/bins.
+
+    Angle bin j is the sector [B_j, B_j+1), centred on j·Δ; membership is decided with integer
+    cross products, so the GPU and this reference agree on every pixel.
+    """
+    delta = 2.0 * math.pi / bins
+    out = np.empty((bins, 2), np.int32)
+    for j in range(bins):
+        a = (j - 0.5) * delta
+        out[j] = (round(math.cos(a) * FIXED_ONE), round(math.sin(a) * FIXED_ONE))
+    return out
+
+
+def layer_offsets(bins: int, gap: int) -> np.ndarray:
+    """(bins, K, 2) int32: per layer k, the forward neighbour offsets in order of preference.
+
+    Layer k holds the atoms of bins k and k+1; its direction is the angle (k + 0.5)·Δ. Ring r
+    (Chebyshev distance r) contributes its 2r+1 offsets nearest in angle to that direction;
+    rings 2 .. gap+1 bridge gaps of up to ``gap`` missing atoms (the fill-in). In ring 1 the
+    axis-aligned steps come first (stable sort), then the diagonal.
+    """
+    delta = 360.0 / bins
+    per_layer = []
+    for k in range(bins):
+        direction = (k + 0.5) * delta
+        chosen: list[tuple[int, int]] = []
+        for r in range(1, gap + 2):
+            ring = [
+                (dx, dy)
+                for dy in range(-r, r + 1)
+                for dx in range(-r, r + 1)
+                if max(abs(dx), abs(dy)) == r
+            ]
+
+            def distance(o: tuple[int, int], direction: float = direction) -> tuple[float, int]:
+                a = math.degrees(math.atan2(o[1], o[0]))
+                d = abs((a - direction + 180.0) % 360.0 - 180.0)
+                return (round(d, 9), (o[1] + r) * (2 * r + 1) + (o[0] + r))
+
+            ring.sort(key=distance)
+            ring = ring[: 2 * r + 1]
+            if r == 1:
+                # Axis steps before the diagonal one: a 4-connected staircase is then walked
+                # pixel by pixel as one run, instead of as two interleaved runs that cut each
+                # other at every merge.
+                ring.sort(key=lambda o: o[0] != 0 and o[1] != 0)
+            chosen.extend(ring)
+        per_layer.append(chosen)
+    return np.asarray(per_layer, np.int32)
+
+
+def layer_directions(bins: int) -> np.ndarray:
+    """(bins, 2) float32 unit vectors of the layer directions (k + 0.5)·Δ."""
+    a = (np.arange(bins) + 0.5) * (2.0 * np.pi / bins)
+    return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
+
+
+def bin_centres(bins: int) -> np.ndarray:
+    """(bins, 2) float32 unit vectors of the bin centres j·Δ."""
+    a = np.arange(bins) * (2.0 * np.pi / bins)
+    return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
+
+
+# --- stages -------------------------------------------------------------------------------------
+
+
+def _shift(a: np.ndarray, dx: int, dy: int) -> np.ndarray:
+    """a[y + dy, x + dx] with coordinates clamped to the image (texelFetch of clamped coords)."""
+    h, w = a.shape[:2]
+    ys = np.clip(np.arange(h) + dy, 0, h - 1)
+    xs = np.clip(np.arange(w) + dx, 0, w - 1)
+    return a[ys][:, xs]
+
+
+BINOMIAL_5 = (1, 4, 6, 4, 1)  # σ ≈ 1; sums to 16
+
+
+def smooth(luma: np.ndarray, blur: int) -> np.ndarray:
+    """Luma in 1/16 gray levels (int32, 0..4080), binomial-blurred when ``blur`` is 1.
+
+    Two separable integer passes: horizontal sums (≤ 16·255), then vertical sums rounded back to
+    1/16 levels, so every value is exact and the Sobel magnitude² stays inside int32.
+    """
+    y = luma.astype(np.int32)
+    if not blur:
+        return y * 16
+    horizontal = sum(w * _shift(y, d - 2, 0) for d, w in enumerate(BINOMIAL_5))
+    vertical = sum(w * _shift(horizontal, 0, d - 2) for d, w in enumerate(BINOMIAL_5))
+    return (vertical + 8) >> 4
+
+
+def gradient(level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integer Sobel gradient (gx, gy) of the smoothed luma, x right and y down; borders clamp
+    to the edge. Units: 1/16 gray level × Sobel gain (8 for a unit ramp)."""
+    y = level.astype(np.int32)
+    s = {(dx, dy): _shift(y, dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)}
+    gx = (s[1, -1] + 2 * s[1, 0] + s[1, 1]) - (s[-1, -1] + 2 * s[-1, 0] + s[-1, 1])
+    gy = (s[-1, 1] + 2 * s[0, 1] + s[1, 1]) - (s[-1, -1] + 2 * s[0, -1] + s[1, -1])
+    return gx, gy
+
+
+@dataclass
+class Atoms:
+    """The line atoms of a frame: ``bin`` is -1 where there is none."""
+
+    bin: np.ndarray  # int32 HxW
+    offset: np.ndarray  # float32 HxWx2, sub-pixel edge position relative to the pixel centre
+    magnitude: np.ndarray  # float32 HxW, |g|
+
+
+def nms_direction(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integer neighbour offset (dx, dy) across the edge: the gradient quantised to 4 classes."""
+    ax = np.abs(gx).astype(np.int64)
+    ay = np.abs(gy).astype(np.int64)
+    horizontal = ay * 32768 <= TAN_22_5 * ax
+    vertical = ay * 32768 >= TAN_67_5 * ax
+    same_sign = (gx.astype(np.int64) * gy) > 0
+    dx = np.where(vertical, 0, 1)
+    dy = np.where(horizontal, 0, np.where(vertical, 1, np.where(same_sign, 1, -1)))
+    return dx.astype(np.int32), dy.astype(np.int32)
+
+
+def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
+    """Angle bin of the edge direction t = (-gy, gx) (bright side on the left), exact."""
+    boundaries = sector_boundaries(bins)
+    tx = (-gy).astype(np.int64)
+    ty = gx.astype(np.int64)
+    phi = np.degrees(np.arctan2(ty.astype(np.float32), tx.astype(np.float32))) % 360.0
+    j = np.floor(phi / (360.0 / bins) + 0.5).astype(np.int64) % bins
+
+    def cross(idx: np.ndarray) -> np.ndarray:
+        b = boundaries[idx % bins].astype(np.int64)
+        return b[..., 0] * ty - b[..., 1] * tx
+
+    j = np.where(cross(j) < 0, j - 1, np.where(cross(j + 1) >= 0, j + 1, j))
+    return (j % bins).astype(np.int32)
+
+
+def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
+    """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin."""
+    mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2
+    dx, dy = nms_direction(gx, gy)
+    h, w = gx.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    xp, yp = np.clip(xx + dx, 0, w - 1), np.clip(yy + dy, 0, h - 1)
+    xm, ym = np.clip(xx - dx, 0, w - 1), np.clip(yy - dy, 0, h - 1)
+    m_plus, m_minus = mag2[yp, xp], mag2[ym, xm]
+    t2 = np.int32(math.ceil((16.0 * threshold) ** 2))
+    is_atom = (mag2 >= t2) & (mag2 > m_minus) & (mag2 >= m_plus)
+
+    m0 = np.sqrt(mag2.astype(np.float32))
+    mp = np.sqrt(m_plus.astype(np.float32))
+    mm = np.sqrt(m_minus.astype(np.float32))
+    denom = mm - np.float32(2.0) * m0 + mp
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = np.where(denom < 0, np.float32(0.5) * (mm - mp) / denom, np.float32(0.0))
+    delta = np.clip(delta, -0.5, 0.5).astype(np.float32)
+    offset = np.stack([delta * dx, delta * dy], axis=2).astype(np.float32)
+
+    b = np.where(is_atom, angle_bins(gx, gy, bins), -1).astype(np.int32)
+    offset[~is_atom] = 0.0
+    return Atoms(bin=b, offset=offset, magnitude=np.where(is_atom, m0, 0).astype(np.float32))
+
+
+def slot_layer(bin_: np.ndarray, slot: int, bins: int) -> np.ndarray:
+    """Layer of an atom's slot: slot 0 → layer bin (as its lower bin), slot 1 → layer bin-1."""
+    return (bin_ - slot) % bins
+
+
+def in_layer(bin_: np.ndarray, layer: np.ndarray, bins: int) -> np.ndarray:
+    return (bin_ >= 0) & (((bin_ - layer) % bins) <= 1)
+
+
+def link(at: Atoms, bins: int, gap: int) -> np.ndarray:
+    """Fill-in + successor: HxWx2 int32 code (0 none, i+1 = offset i of the layer's list)."""
+    offsets = layer_offsets(bins, gap)
+    h, w = at.bin.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    succ = np.zeros((h, w, 2), np.int32)
+    for slot in (0, 1):
+        layer = slot_layer(at.bin, slot, bins)
+        pending = at.bin >= 0
+        for i in range(offsets.shape[1]):
+            o = offsets[layer, i]
+            qx, qy = xx + o[..., 0], yy + o[..., 1]
+            inside = (qx >= 0) & (qx < w) & (qy >= 0) & (qy < h)
+            qb = at.bin[np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)]
+            ok = pending & inside & in_layer(qb, layer, bins)
+            succ[..., slot][ok] = i + 1
+            pending &= ~ok
+    return succ
+
+
+def slot_in(bin_: np.ndarray, layer: np.ndarray) -> np.ndarray:
+    """Which slot of an atom holds layer ``layer`` (0 if its bin is the layer's lower bin)."""
+    return np.where(bin_ == layer, 0, 1)
+
+
+def winner(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
+    """One predecessor per atom: the first, in the layer's order, whose successor it is."""
+    offsets = layer_offsets(bins, gap)
+    h, w = at.bin.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    pred = np.zeros((h, w, 2), np.int32)
+    for slot in (0, 1):
+        layer = slot_layer(at.bin, slot, bins)
+        pending = at.bin >= 0
+        for i in range(offsets.shape[1]):
+            o = offsets[layer, i]
+            rx, ry = xx - o[..., 0], yy - o[..., 1]
+            inside = (rx >= 0) & (rx < w) & (ry >= 0) & (ry < h)
+            rxc, ryc = np.clip(rx, 0, w - 1), np.clip(ry, 0, h - 1)
+            rb = at.bin[ryc, rxc]
+            rslot = slot_in(rb, layer)
+            rsucc = succ[ryc, rxc, rslot]
+            ok = pending & inside & in_layer(rb, layer, bins) & (rsucc == i + 1)
+            pred[..., slot][ok] = i + 1
+            pending &= ~ok
+    return pred
+
+
+@dataclass
+class ScanState:
+    """Per atom and slot: the run from it to the end of its segment (after the full scan).
+
+    ``nxt`` / ``last`` are node codes ``(y·W + x)·2 + slot`` (-1 none); ``n`` the atom count;
+    ``mean`` the centroid relative to the node's pixel centre; ``cov`` the centred second moments
+    (xx, xy, yy), combined with Chan's parallel formula.
+    """
+
+    nxt: np.ndarray  # int32 HxWx2
+    last: np.ndarray  # int32 HxWx2
+    n: np.ndarray  # int32 HxWx2
+    mean: np.ndarray  # float32 HxWx2x2
+    cov: np.ndarray  # float32 HxWx2x3
+
+
+def scan_passes(width: int, height: int) -> int:
+    """Pointer-jumping passes: enough for a run of width + height atoms."""
+    return max(1, math.ceil(math.log2(width + height)))
+
+
+def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int) -> ScanState:
+    """Keeps a successor only where that successor chose this atom as its one predecessor."""
+    offsets = layer_offsets(bins, gap)
+    h, w = at.bin.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    idx = yy * w + xx
+    nxt = np.full((h, w, 2), NONE, np.int32)
+    for slot in (0, 1):
+        layer = slot_layer(at.bin, slot, bins)
+        code = succ[..., slot]
+        has = (at.bin >= 0) & (code > 0)
+        o = offsets[layer, np.maximum(code - 1, 0)]
+        qx = np.clip(xx + o[..., 0], 0, w - 1)
+        qy = np.clip(yy + o[..., 1], 0, h - 1)
+        qslot = slot_in(at.bin[qy, qx], layer)
+        valid = has & (pred[qy, qx, qslot] == code)
+        nxt[..., slot] = np.where(valid, (qy * w + qx) * 2 + qslot, NONE)
+    atom = (at.bin >= 0)[..., None]
+    last = np.where(atom, idx[..., None] * 2 + np.array([0, 1]), NONE).astype(np.int32)
+    n = np.broadcast_to(np.where(atom, 1, 0), (h, w, 2)).astype(np.int32)
+    mean = np.where(atom[..., None], at.offset[:, :, None, :], 0).astype(np.float32)
+    mean = np.broadcast_to(mean, (h, w, 2, 2)).copy()
+    cov = np.zeros((h, w, 2, 3), np.float32)
+    return ScanState(nxt=nxt, last=last, n=n, mean=mean, cov=cov)
+
+
+def scan_step(state: ScanState, width: int) -> ScanState:
+    """One pointer-jumping pass: each run absorbs the run its pointer reaches, then jumps."""
+    nxt = state.nxt
+    has = nxt >= 0
+    q = np.where(has, nxt, 0)
+    qi, qs = q // 2, q % 2
+    qy, qx = qi // width, qi % width
+    h, w = nxt.shape[:2]
+    yy, xx = np.mgrid[0:h, 0:w]
+    f32 = np.float32
+    ddx = (qx - xx[..., None]).astype(f32)
+    ddy = (qy - yy[..., None]).astype(f32)
+
+    n_p = state.n
+    n_q = np.where(has, state.n[qy, qx, qs], 0)
+    n = n_p + n_q
+    np_f, nq_f, n_f = n_p.astype(f32), n_q.astype(f32), np.maximum(n, 1).astype(f32)
+    mq = state.mean[qy, qx, qs]
+    mp = state.mean
+    dmx = (mq[..., 0] + ddx) - mp[..., 0]
+    dmy = (mq[..., 1] + ddy) - mp[..., 1]
+    frac = nq_f / n_f
+    g = (np_f * nq_f) / n_f
+    mean = np.stack([mp[..., 0] + dmx * frac, mp[..., 1] + dmy * frac], axis=-1)
+    cq = state.cov[qy, qx, qs]
+    cp = state.cov
+    cov = np.stack(
+        [
+            (cp[..., 0] + cq[..., 0]) + (dmx * dmx) * g,
+            (cp[..., 1] + cq[..., 1]) + (dmx * dmy) * g,
+            (cp[..., 2] + cq[..., 2]) + (dmy * dmy) * g,
+        ],
+        axis=-1,
+    )
+    h3 = has[..., None]
+    return ScanState(
+        nxt=np.where(has, state.nxt[qy, qx, qs], nxt).astype(np.int32),
+        last=np.where(has, state.last[qy, qx, qs], state.last).astype(np.int32),
+        n=np.where(has, n, n_p).astype(np.int32),
+        mean=np.where(h3, mean, mp).astype(f32),
+        cov=np.where(h3, cov, cp).astype(f32),
+    )
+
+
+def fitted_direction(cov: np.ndarray, toward: np.ndarray) -> np.ndarray:
+    """Principal axis of centred moments (…, 3), oriented along ``toward`` (…, 2); float32."""
+    f32 = np.float32
+    cxx, cxy, cyy = cov[..., 0], cov[..., 1], cov[..., 2]
+    half = (cxx - cyy) * f32(0.5)
+    lam = (cxx + cyy) * f32(0.5) + np.sqrt(half * half + cxy * cxy)
+    ax, ay = cxy, lam - cxx
+    bx, by = lam - cyy, cxy
+    use_a = (ax * ax + ay * ay) >= (bx * bx + by * by)
+    vx, vy = np.where(use_a, ax, bx), np.where(use_a, ay, by)
+    norm = np.sqrt(vx * vx + vy * vy)
+    degenerate = norm <= f32(1e-12)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        vx = np.where(degenerate, toward[..., 0], vx / norm)
+        vy = np.where(degenerate, toward[..., 1], vy / norm)
+    flip = (vx * toward[..., 0] + vy * toward[..., 1]) < 0
+    return np.stack([np.where(flip, -vx, vx), np.where(flip, -vy, vy)], axis=-1).astype(f32)
+
+
+def starts(
+    at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length: int
+) -> np.ndarray:
+    """HxWx2 bool: segment starts — no predecessor, long enough, fitted angle in the layer's
+    central half (between the centres of its two bins), so a segment found in both layers that
+    hold its atoms is reported once."""
+    h, w = at.bin.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    out = np.zeros((h, w, 2), bool)
+    centres = bin_centres(bins)
+    directions = layer_directions(bins)
+    for slot in (0, 1):
+        layer = slot_layer(at.bin, slot, bins)
+        last = np.maximum(state.last[..., slot], 0) // 2
+        ex, ey = last % w, last // w
+        d2 = (ex - xx) ** 2 + (ey - yy) ** 2
+        long_enough = d2 >= (min_length - 1) ** 2
+        v = fitted_direction(state.cov[..., slot, :], directions[layer])
+        c0, c1 = centres[layer], centres[(layer + 1) % bins]
+        cross0 = c0[..., 0] * v[..., 1] - c0[..., 1] * v[..., 0]
+        cross1 = c1[..., 0] * v[..., 1] - c1[..., 1] * v[..., 0]
+        central = (cross0 >= 0) & (cross1 < 0)
+        out[..., slot] = (at.bin >= 0) & (pred[..., slot] == 0) & long_enough & central
+    return out
+
+
+def morton_order(xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+    """Sort key of the HistoPyramid traversal: children (0,0), (1,0), (0,1), (1,1) per level."""
+    key = np.zeros(xs.shape, np.int64)
+    for bit in range(16):
+        key |= ((xs >> bit) & 1).astype(np.int64) << (2 * bit)
+        key |= ((ys >> bit) & 1).astype(np.int64) << (2 * bit + 1)
+    return key
+
+
+def sample_bilinear(luma: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Bilinear luma at sub-pixel positions (pixel centres at integers, clamped), float32."""
+    h, w = luma.shape
+    f32 = np.float32
+    x = np.clip(x.astype(f32), 0, w - 1)
+    y = np.clip(y.astype(f32), 0, h - 1)
+    x0 = np.floor(x).astype(np.int32)
+    y0 = np.floor(y).astype(np.int32)
+    fx, fy = x - x0, y - y0
+    x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+    lf = luma.astype(f32)
+    top = lf[y0, x0] + (lf[y0, x1] - lf[y0, x0]) * fx
+    bottom = lf[y1, x0] + (lf[y1, x1] - lf[y1, x0]) * fx
+    return top + (bottom - top) * fy
+
+
+# The first and last atoms of a run sit about one pixel inside the true ends (the 3×3 gradient
+# support blurs the corner out of the layer's angle window), plus half a sample spacing.
+END_EXTENSION = 1.5
+CONTRAST_SAMPLES = 16
+CONTRAST_REACH = 1.5  # px either side of the line, where the two regions are
+
+
+def line_list(
+    luma: np.ndarray,
+    at: Atoms,
+    state: ScanState,
+    start: np.ndarray,
+    bins: int,
+    max_segments: int,
+) -> np.ndarray:
+    """(N, len(FIELDS)) float32: one record per start, in HistoPyramid order."""
+    h, w = at.bin.shape
+    ys, xs, slots = np.nonzero(start)
+    order = np.lexsort((slots, morton_order(xs, ys)))
+    ys, xs, slots = ys[order], xs[order], slots[order]
+    ys, xs, slots = ys[:max_segments], xs[:max_segments], slots[:max_segments]
+    f32 = np.float32
+    layer = slot_layer(at.bin[ys, xs], slots, bins)
+    directions = layer_directions(bins)
+    cov = state.cov[ys, xs, slots]
+    v = fitted_direction(cov, directions[layer])
+    px, py = xs.astype(f32), ys.astype(f32)
+    cx = px + state.mean[ys, xs, slots, 0]
+    cy = py + state.mean[ys, xs, slots, 1]
+    sx, sy = px + at.offset[ys, xs, 0], py + at.offset[ys, xs, 1]
+    last = state.last[ys, xs, slots] // 2
+    ex_i, ey_i = last % w, last // w
+    ex = ex_i.astype(f32) + at.offset[ey_i, ex_i, 0]
+    ey = ey_i.astype(f32) + at.offset[ey_i, ex_i, 1]
+    t1 = (sx - cx) * v[:, 0] + (sy - cy) * v[:, 1] - f32(END_EXTENSION)
+    t2 = (ex - cx) * v[:, 0] + (ey - cy) * v[:, 1] + f32(END_EXTENSION)
+    x1, y1 = cx + v[:, 0] * t1, cy + v[:, 1] * t1
+    x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
+    length = t2 - t1
+    angle = (np.degrees(np.arctan2(v[:, 1], v[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
+    n = state.n[ys, xs, slots].astype(f32)
+    c = cov
+    half = (c[:, 0] - c[:, 2]) * f32(0.5)
+    lam_min = (c[:, 0] + c[:, 2]) * f32(0.5) - np.sqrt(half * half + c[:, 1] * c[:, 1])
+    rms = np.sqrt(np.maximum(lam_min, 0) / np.maximum(n, 1)).astype(f32)
+
+    # Mean contrast across the line: the bright side is on the left of the direction.
+    k = (np.arange(CONTRAST_SAMPLES, dtype=f32) + f32(0.5)) / f32(CONTRAST_SAMPLES)
+    sxk = x1[:, None] + (x2 - x1)[:, None] * k[None, :]
+    syk = y1[:, None] + (y2 - y1)[:, None] * k[None, :]
+    nx, ny = v[:, 1:2] * f32(CONTRAST_REACH), -v[:, 0:1] * f32(CONTRAST_REACH)
+    bright = sample_bilinear(luma, sxk + nx, syk + ny)
+    dark = sample_bilinear(luma, sxk - nx, syk - ny)
+    contrast = np.mean(bright - dark, axis=1, dtype=f32).astype(f32)
+    score = (length * np.maximum(contrast, 0) / f32(255.0)).astype(f32)
+    polarity = np.where(angle < 180.0, 1.0, -1.0).astype(f32)
+    return np.stack(
+        [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms],
+        axis=1,
+    ).astype(f32)
+
+
+@dataclass
+class Stages:
+    """Every intermediate of one frame, for stage-by-stage comparison with the GPU."""
+
+    luma: np.ndarray
+    level: np.ndarray
+    gx: np.ndarray
+    gy: np.ndarray
+    atoms: Atoms
+    succ: np.ndarray
+    pred: np.ndarray
+    scan: ScanState
+    start: np.ndarray
+    segments: np.ndarray
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
+    """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
+    opts = validate_options(options)
+    bins, gap = opts["angleBins"], opts["gap"]
+    luma = luminance(image)
+    h, w = luma.shape
+    level = smooth(luma, opts["blur"])
+    gx, gy = gradient(level)
+    at = atoms(gx, gy, opts["threshold"], bins)
+    succ = link(at, bins, gap)
+    pred = winner(at, succ, bins, gap)
+    state = scan_init(at, succ, pred, bins, gap)
+    for _ in range(scan_passes(w, h)):
+        state = scan_step(state, w)
+    start = starts(at, pred, state, bins, opts["minLength"])
+    segments = line_list(luma, at, state, start, bins, opts["maxSegments"])
+    return Stages(luma, level, gx, gy, at, succ, pred, state, start, segments, opts)
+
+
+def detect(image: np.ndarray, options: dict[str, Any] | None = None) -> np.ndarray:
+    """The line list: (N, len(FIELDS)) float32 records (see ``FIELDS``)."""
+    return run(image, options).segments

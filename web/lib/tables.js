@@ -1,0 +1,83 @@
+// Integer tables shared by the passes, computed exactly as harness/reference.py computes them:
+// angle-bin sector boundaries (fixed point) and each layer's ordered neighbour offsets.
+
+export const FIXED_ONE = 16384;
+
+/** Fixed-point unit vectors at angles (j - 0.5)·Δ: angle bin j is the sector [B_j, B_j+1). */
+export function sectorBoundaries(bins) {
+  const out = [];
+  const delta = (2 * Math.PI) / bins;
+  for (let j = 0; j < bins; j++) {
+    const a = (j - 0.5) * delta;
+    out.push([pyRound(Math.cos(a) * FIXED_ONE), pyRound(Math.sin(a) * FIXED_ONE)]);
+  }
+  return out;
+}
+
+/** Python's round(): half to even, so both sides agree on ties. */
+function pyRound(x) {
+  const r = Math.round(x);
+  return Math.abs(x % 1) === 0.5 && r % 2 !== 0 ? r - 1 : r;
+}
+
+function roundTo9(x) {
+  return Math.round(x * 1e9) / 1e9;
+}
+
+/**
+ * Per layer k (bins k and k+1, direction (k + 0.5)·Δ): the forward offsets in order of
+ * preference. Ring r contributes its 2r+1 offsets nearest in angle; in ring 1 the axis steps
+ * come before the diagonal one. Rings 2 .. gap+1 are the fill-in.
+ */
+export function layerOffsets(bins, gap) {
+  const delta = 360 / bins;
+  const layers = [];
+  for (let k = 0; k < bins; k++) {
+    const direction = (k + 0.5) * delta;
+    const chosen = [];
+    for (let r = 1; r <= gap + 1; r++) {
+      let ring = [];
+      for (let dy = -r; dy <= r; dy++) {
+        for (let dx = -r; dx <= r; dx++) {
+          if (Math.max(Math.abs(dx), Math.abs(dy)) === r) ring.push([dx, dy]);
+        }
+      }
+      const key = ([dx, dy]) => {
+        const a = Math.atan2(dy, dx) * (180 / Math.PI); // as math.degrees
+        const d = Math.abs(mod(a - direction + 180, 360) - 180);
+        return [roundTo9(d), (dy + r) * (2 * r + 1) + (dx + r)];
+      };
+      ring.sort((p, q) => {
+        const [a0, a1] = key(p);
+        const [b0, b1] = key(q);
+        return a0 - b0 || a1 - b1;
+      });
+      ring = ring.slice(0, 2 * r + 1);
+      if (r === 1) {
+        const diagonal = ([dx, dy]) => (dx !== 0 && dy !== 0 ? 1 : 0);
+        ring.sort((p, q) => diagonal(p) - diagonal(q)); // stable: keeps the angular order
+      }
+      chosen.push(...ring);
+    }
+    layers.push(chosen);
+  }
+  return layers;
+}
+
+/** Python's % on floats: the result has the divisor's sign. */
+function mod(a, n) {
+  return a - n * Math.floor(a / n);
+}
+
+/** Float32 unit vectors of the bin centres j·Δ and layer directions (k + 0.5)·Δ. */
+export function binVectors(bins) {
+  const centres = [];
+  const layers = [];
+  for (let j = 0; j < bins; j++) {
+    const a = j * ((2 * Math.PI) / bins);
+    const b = (j + 0.5) * ((2 * Math.PI) / bins);
+    centres.push([Math.fround(Math.cos(a)), Math.fround(Math.sin(a))]);
+    layers.push([Math.fround(Math.cos(b)), Math.fround(Math.sin(b))]);
+  }
+  return { centres, layers };
+}

@@ -1,0 +1,57 @@
+// Pass "atoms": the line atoms. An atom is a pixel with an edge across its hypothesis
+// (|g| ≥ threshold) and no stronger edge beside it across the edge (non-maximum suppression:
+// a blurred edge gives one line of atoms, not a band). Its angle bin comes from exact integer
+// sector tests, so every GPU and the NumPy reference agree; polarity is kept (360° of bins).
+// Out: (sub-pixel offset x, y, bin or -1, |g|).
+uniform isampler2D u_gradient;
+uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
+uniform int u_threshold2;     // ceil((16·threshold)²)
+out vec4 o_atom;
+
+const int TAN_22_5 = 13573;   // round(tan(22.5°)·2^15)
+const int TAN_67_5 = 79109;   // round(tan(67.5°)·2^15)
+
+ivec2 boundary(int j) {
+  return ivec2(texelFetch(u_bins, ivec2((j + ANGLE_BINS) % ANGLE_BINS, 0), 0).xy);
+}
+
+int crossB(int j, ivec2 t) {
+  ivec2 b = boundary(j);
+  return b.x * t.y - b.y * t.x;
+}
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  ivec4 g = texelFetch(u_gradient, p, 0);
+  o_atom = vec4(0.0, 0.0, -1.0, 0.0);
+  if (g.z < u_threshold2) return;  // most pixels leave here, after one fetch
+
+  int ax = abs(g.x), ay = abs(g.y);
+  bool horizontal = ay * 32768 <= TAN_22_5 * ax;
+  bool vertical = ay * 32768 >= TAN_67_5 * ax;
+  ivec2 d = ivec2(vertical ? 0 : 1,
+                  horizontal ? 0 : (vertical ? 1 : (g.x * g.y > 0 ? 1 : -1)));
+  ivec2 hi = textureSize(u_gradient, 0) - 1;
+  int mPlus = texelFetch(u_gradient, clamp(p + d, ivec2(0), hi), 0).z;
+  int mMinus = texelFetch(u_gradient, clamp(p - d, ivec2(0), hi), 0).z;
+  if (!(g.z > mMinus && g.z >= mPlus)) return;
+
+  float m0 = sqrt(float(g.z));
+  float mp = sqrt(float(mPlus));
+  float mm = sqrt(float(mMinus));
+  float denom = mm - 2.0 * m0 + mp;
+  float delta = denom < 0.0 ? 0.5 * (mm - mp) / denom : 0.0;
+  delta = clamp(delta, -0.5, 0.5);
+
+  // Edge direction t = (-gy, gx): the bright side is on its left.
+  ivec2 t = ivec2(-g.y, g.x);
+  float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
+  int j = int(floor(phi / (360.0 / float(ANGLE_BINS)) + 0.5)) % ANGLE_BINS;
+  if (crossB(j, t) < 0) {
+    j -= 1;
+  } else if (crossB(j + 1, t) >= 0) {
+    j += 1;
+  }
+  j = (j + ANGLE_BINS) % ANGLE_BINS;
+  o_atom = vec4(delta * vec2(d), float(j), m0);
+}

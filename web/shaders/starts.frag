@@ -1,0 +1,44 @@
+// @include fit.glsl
+// Pass "starts": the HistoPyramid's base level. A node starts a segment when it has no
+// predecessor, its run is at least minLength long, and its fitted direction lies in the
+// central half of its layer (between the centres of the layer's two bins) — so a segment
+// whose atoms sit in two layers is reported by one of them only.
+// Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
+uniform isampler2D u_winners;
+uniform isampler2D u_a0;
+uniform isampler2D u_b0;
+uniform isampler2D u_a1;
+uniform isampler2D u_b1;
+uniform sampler2D u_bins;   // row 0: (B_j, centre j), row 1: layer direction k
+uniform int u_minLength2;   // (minLength - 1)²
+out ivec4 o_mask;
+
+bool isStart(ivec2 p, int width, int layer, int pred, ivec4 a, ivec4 b) {
+  if (pred != 0) return false;
+  int last = max(a.y, 0) >> 1;
+  ivec2 e = ivec2(last % width, last / width) - p;
+  if (e.x * e.x + e.y * e.y < u_minLength2) return false;
+  vec2 v = fittedDirection(intBitsToFloat(b.yzw), texelFetch(u_bins, ivec2(layer, 1), 0).xy);
+  vec2 c0 = texelFetch(u_bins, ivec2(layer, 0), 0).zw;
+  vec2 c1 = texelFetch(u_bins, ivec2((layer + 1) % ANGLE_BINS, 0), 0).zw;
+  return (c0.x * v.y - c0.y * v.x) >= 0.0 && (c1.x * v.y - c1.y * v.x) < 0.0;
+}
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  ivec4 w = texelFetch(u_winners, p, 0);
+  if (w.z < 0) {
+    o_mask = ivec4(0);
+    return;
+  }
+  int width = textureSize(u_winners, 0).x;
+  int mask = 0;
+  if (w.x == 0 && isStart(p, width, w.z, 0, texelFetch(u_a0, p, 0), texelFetch(u_b0, p, 0))) {
+    mask |= 1;
+  }
+  int upper = (w.z + ANGLE_BINS - 1) % ANGLE_BINS;
+  if (w.y == 0 && isStart(p, width, upper, 0, texelFetch(u_a1, p, 0), texelFetch(u_b1, p, 0))) {
+    mask |= 2;
+  }
+  o_mask = ivec4(mask, 0, 0, 0);
+}
