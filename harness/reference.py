@@ -60,7 +60,7 @@ OPTION_LIMITS: dict[str, tuple[float, float, type]] = {
     "threshold": (1.0, 1442.0, float),
     "minLength": (2, 100000, int),
     "gap": (0, 3, int),
-    "blur": (0, 1, int),
+    "blur": (0, 2, int),
     "maxSegments": (1, 65536, int),
 }
 
@@ -166,31 +166,32 @@ def _shift(a: np.ndarray, dx: int, dy: int) -> np.ndarray:
     return a[ys][:, xs]
 
 
-BINOMIAL_5 = (1, 4, 6, 4, 1)  # σ ≈ 1; sums to 16
+# Separable gradient kernels, 7 taps (zero-padded): smoothing S across the derivative D, and a
+# right shift after the second pass. All three have the same gain (128 per gray level of slope),
+# so one threshold means the same edge strength: blur 0 is Sobel ×16, blur 1 a binomial (σ ≈ 1)
+# and its derivative, blur 2 a wider binomial (σ ≈ 1.2).
+GRADIENT_KERNELS: dict[int, tuple[tuple[int, ...], tuple[int, ...], int]] = {
+    0: ((0, 0, 16, 32, 16, 0, 0), (0, 0, -1, 0, 1, 0, 0), 0),
+    1: ((0, 1, 4, 6, 4, 1, 0), (0, -1, -2, 0, 2, 1, 0), 0),
+    2: ((1, 6, 15, 20, 15, 6, 1), (-1, -4, -5, 0, 5, 4, 1), 4),
+}
 
 
-def smooth(luma: np.ndarray, blur: int) -> np.ndarray:
-    """Luma in 1/16 gray levels (int32, 0..4080), binomial-blurred when ``blur`` is 1.
-
-    Two separable integer passes: horizontal sums (≤ 16·255), then vertical sums rounded back to
-    1/16 levels, so every value is exact and the Sobel magnitude² stays inside int32.
-    """
+def gradient(luma: np.ndarray, blur: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Integer gradient (gx, gy), x right and y down, in two separable passes; borders clamp to
+    the edge. Pass x: (S·L, D·L) along rows; pass y: gx = S·(D·L), gy = D·(S·L) along columns,
+    then ``(v + half) >> shift``. Every intermediate stays below 2^31 (|g| ≤ 24480)."""
+    smooth_k, diff_k, shift = GRADIENT_KERNELS[blur]
     y = luma.astype(np.int32)
-    if not blur:
-        return y * 16
-    horizontal = sum(w * _shift(y, d - 2, 0) for d, w in enumerate(BINOMIAL_5))
-    vertical = sum(w * _shift(horizontal, 0, d - 2) for d, w in enumerate(BINOMIAL_5))
-    return (vertical + 8) >> 4
-
-
-def gradient(level: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Integer Sobel gradient (gx, gy) of the smoothed luma, x right and y down; borders clamp
-    to the edge. Units: 1/16 gray level × Sobel gain (8 for a unit ramp)."""
-    y = level.astype(np.int32)
-    s = {(dx, dy): _shift(y, dx, dy) for dx in (-1, 0, 1) for dy in (-1, 0, 1)}
-    gx = (s[1, -1] + 2 * s[1, 0] + s[1, 1]) - (s[-1, -1] + 2 * s[-1, 0] + s[-1, 1])
-    gy = (s[-1, 1] + 2 * s[0, 1] + s[1, 1]) - (s[-1, -1] + 2 * s[0, -1] + s[1, -1])
-    return gx, gy
+    rows = [_shift(y, d - 3, 0) for d in range(7)]
+    smooth_x = sum(k * r for k, r in zip(smooth_k, rows, strict=True))
+    diff_x = sum(k * r for k, r in zip(diff_k, rows, strict=True))
+    gx = sum(k * _shift(diff_x, 0, d - 3) for d, k in enumerate(smooth_k))
+    gy = sum(k * _shift(smooth_x, 0, d - 3) for d, k in enumerate(diff_k))
+    if shift:
+        half = 1 << (shift - 1)
+        gx, gy = (gx + half) >> shift, (gy + half) >> shift
+    return gx.astype(np.int32), gy.astype(np.int32)
 
 
 @dataclass
@@ -232,14 +233,14 @@ def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
 
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin."""
-    mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2
+    mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2  # < 2^31: |g| ≤ 24480
     dx, dy = nms_direction(gx, gy)
     h, w = gx.shape
     yy, xx = np.mgrid[0:h, 0:w]
     xp, yp = np.clip(xx + dx, 0, w - 1), np.clip(yy + dy, 0, h - 1)
     xm, ym = np.clip(xx - dx, 0, w - 1), np.clip(yy - dy, 0, h - 1)
     m_plus, m_minus = mag2[yp, xp], mag2[ym, xm]
-    t2 = np.int32(math.ceil((16.0 * threshold) ** 2))
+    t2 = np.int64(math.ceil((16.0 * threshold) ** 2))
     is_atom = (mag2 >= t2) & (mag2 > m_minus) & (mag2 >= m_plus)
 
     m0 = np.sqrt(mag2.astype(np.float32))
@@ -318,8 +319,8 @@ class ScanState:
     """Per atom and slot: the run from it to the end of its segment (after the full scan).
 
     ``nxt`` / ``last`` are node codes ``(y·W + x)·2 + slot`` (-1 none); ``n`` the atom count;
-    ``mean`` the centroid relative to the node's pixel centre; ``cov`` the centred second moments
-    (xx, xy, yy), combined with Chan's parallel formula.
+    ``mean`` the centroid in image coordinates; ``cov`` the centred second moments (xx, xy, yy),
+    combined with Chan's parallel formula (stable in float32: no large sums cancel).
     """
 
     nxt: np.ndarray  # int32 HxWx2
@@ -354,7 +355,8 @@ def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int
     atom = (at.bin >= 0)[..., None]
     last = np.where(atom, idx[..., None] * 2 + np.array([0, 1]), NONE).astype(np.int32)
     n = np.broadcast_to(np.where(atom, 1, 0), (h, w, 2)).astype(np.int32)
-    mean = np.where(atom[..., None], at.offset[:, :, None, :], 0).astype(np.float32)
+    position = np.stack([xx + at.offset[..., 0], yy + at.offset[..., 1]], axis=2)
+    mean = np.where(atom[..., None], position[:, :, None, :].astype(np.float32), 0)
     mean = np.broadcast_to(mean, (h, w, 2, 2)).copy()
     cov = np.zeros((h, w, 2, 3), np.float32)
     return ScanState(nxt=nxt, last=last, n=n, mean=mean, cov=cov)
@@ -367,11 +369,7 @@ def scan_step(state: ScanState, width: int) -> ScanState:
     q = np.where(has, nxt, 0)
     qi, qs = q // 2, q % 2
     qy, qx = qi // width, qi % width
-    h, w = nxt.shape[:2]
-    yy, xx = np.mgrid[0:h, 0:w]
     f32 = np.float32
-    ddx = (qx - xx[..., None]).astype(f32)
-    ddy = (qy - yy[..., None]).astype(f32)
 
     n_p = state.n
     n_q = np.where(has, state.n[qy, qx, qs], 0)
@@ -379,8 +377,8 @@ def scan_step(state: ScanState, width: int) -> ScanState:
     np_f, nq_f, n_f = n_p.astype(f32), n_q.astype(f32), np.maximum(n, 1).astype(f32)
     mq = state.mean[qy, qx, qs]
     mp = state.mean
-    dmx = (mq[..., 0] + ddx) - mp[..., 0]
-    dmy = (mq[..., 1] + ddy) - mp[..., 1]
+    dmx = mq[..., 0] - mp[..., 0]
+    dmy = mq[..., 1] - mp[..., 1]
     frac = nq_f / n_f
     g = (np_f * nq_f) / n_f
     mean = np.stack([mp[..., 0] + dmx * frac, mp[..., 1] + dmy * frac], axis=-1)
@@ -501,8 +499,8 @@ def line_list(
     cov = state.cov[ys, xs, slots]
     v = fitted_direction(cov, directions[layer])
     px, py = xs.astype(f32), ys.astype(f32)
-    cx = px + state.mean[ys, xs, slots, 0]
-    cy = py + state.mean[ys, xs, slots, 1]
+    cx = state.mean[ys, xs, slots, 0]
+    cy = state.mean[ys, xs, slots, 1]
     sx, sy = px + at.offset[ys, xs, 0], py + at.offset[ys, xs, 1]
     last = state.last[ys, xs, slots] // 2
     ex_i, ey_i = last % w, last // w
@@ -541,7 +539,6 @@ class Stages:
     """Every intermediate of one frame, for stage-by-stage comparison with the GPU."""
 
     luma: np.ndarray
-    level: np.ndarray
     gx: np.ndarray
     gy: np.ndarray
     atoms: Atoms
@@ -559,8 +556,7 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     bins, gap = opts["angleBins"], opts["gap"]
     luma = luminance(image)
     h, w = luma.shape
-    level = smooth(luma, opts["blur"])
-    gx, gy = gradient(level)
+    gx, gy = gradient(luma, opts["blur"])
     at = atoms(gx, gy, opts["threshold"], bins)
     succ = link(at, bins, gap)
     pred = winner(at, succ, bins, gap)
@@ -569,7 +565,7 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
         state = scan_step(state, w)
     start = starts(at, pred, state, bins, opts["minLength"])
     segments = line_list(luma, at, state, start, bins, opts["maxSegments"])
-    return Stages(luma, level, gx, gy, at, succ, pred, state, start, segments, opts)
+    return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 
 def detect(image: np.ndarray, options: dict[str, Any] | None = None) -> np.ndarray:

@@ -6,9 +6,11 @@
 //   const { segments, stride, count } = detector.detect(videoElement);
 //
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
-//   smooth.x, smooth.y → gradient → atoms → link (fill-in) → winner → scan.init →
-//   scan.step × ⌈log2(W+H)⌉ (segmented scan) → starts → pyramid × levels (HistoPyramid) →
-//   linelist (one traversal per output segment). Only the compact line list is read back.
+//   gradient.x, gradient.y (computed once) → atoms (line atoms + mask) → pyramid (compaction)
+//   → gather (dense node list) → rank (pixel → node map) → link (fill-in) → winner →
+//   scan.init → scan.step × ⌈log2(W+H)⌉ (segmented scan) → starts → pyramid (HistoPyramid) →
+//   linelist (one traversal per output segment). Only the compact line list is read back;
+//   after the gather, every pass of the scan runs over atoms only.
 
 import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
@@ -38,7 +40,7 @@ export const DEFAULT_OPTIONS = Object.freeze({
   threshold: 40, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
   minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
   gap: 1, // missing atoms bridged by the fill-in
-  blur: 1, // 1: binomial 5×5 pre-smoothing (σ ≈ 1), 0: none
+  blur: 1, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
   maxSegments: 4096, // capacity of the line list
 });
 
@@ -47,7 +49,7 @@ const OPTION_LIMITS = {
   threshold: [1, 1442, false],
   minLength: [2, 100000, true],
   gap: [0, 3, true],
-  blur: [0, 1, true],
+  blur: [0, 2, true],
   maxSegments: [1, 65536, true],
 };
 
@@ -79,32 +81,59 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
-  { name: 'smooth.x', file: 'smooth_x.frag', inputs: ['u_frame'], ints: ['u_blur'] },
-  { name: 'smooth.y', file: 'smooth_y.frag', inputs: ['u_smoothX'], ints: ['u_blur'] },
-  { name: 'gradient', file: 'gradient.frag', inputs: ['u_level'] },
-  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
-  { name: 'link', file: 'link.frag', inputs: ['u_atoms', 'u_offsets'], ints: ['u_offsetCount'] },
   {
-    name: 'winner', file: 'winner.frag', inputs: ['u_links', 'u_offsets'],
+    name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'], ints: ['u_radius'],
+    arrays: ['u_smooth', 'u_diff'],
+  },
+  {
+    name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'],
+    ints: ['u_radius', 'u_shift'], arrays: ['u_smooth', 'u_diff'],
+  },
+  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
+  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  {
+    name: 'gather', file: 'gather.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
+    ints: ['u_levels'],
+  },
+  {
+    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
+    ints: ['u_levels'],
+  },
+  {
+    name: 'link', file: 'link.frag', inputs: ['u_nodes', 'u_index', 'u_offsets'],
+    ints: ['u_offsetCount'],
+  },
+  {
+    name: 'winner', file: 'winner.frag', inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets'],
     ints: ['u_offsetCount'],
   },
   {
     name: 'scan.init', file: 'scan_init.frag',
-    inputs: ['u_atoms', 'u_links', 'u_winners', 'u_offsets'],
+    inputs: ['u_nodes', 'u_geometry', 'u_links', 'u_winners'],
   },
   { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a0', 'u_b0', 'u_a1', 'u_b1'] },
   {
     name: 'starts', file: 'starts.frag',
-    inputs: ['u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins'], ints: ['u_minLength2'],
+    inputs: ['u_index', 'u_nodes', 'u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins'],
+    ints: ['u_minLength2'],
   },
-  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_pyramid', 'u_atoms', 'u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins',
-      'u_level'],
+    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a0',
+      'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
 ];
+
+/** Gradient kernels (7 taps), as harness/reference.py GRADIENT_KERNELS: [S, D, shift, radius]. */
+const GRADIENT_KERNELS = [
+  [[0, 0, 16, 32, 16, 0, 0], [0, 0, -1, 0, 1, 0, 0], 0, 1],
+  [[0, 1, 4, 6, 4, 1, 0], [0, -1, -2, 0, 2, 1, 0], 0, 2],
+  [[1, 6, 15, 20, 15, 6, 1], [-1, -4, -5, 0, 5, 4, 1], 4, 3],
+];
+
+/** Width of the dense node list texture (node i at (i % NODE_WIDTH, i / NODE_WIDTH)). */
+export const NODE_WIDTH = 1024;
 
 const OUT_WIDTH = 256;
 
@@ -120,7 +149,11 @@ export function scanSteps(width, height) {
 export async function createLineDetector(canvasOrGl, options = {}) {
   const gl = getContext(canvasOrGl);
   let opts = validateOptions(options);
-  const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
+  const sources = await Promise.all(PASSES.map(async (pass) => ({
+    ...await fetchShader(pass.file),
+    vertex: pass.vertexFile ? { ...await fetchShader(pass.vertexFile), file: pass.vertexFile }
+      : null,
+  })));
   let passes = {};
   let compiledBins = null;
 
@@ -130,7 +163,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     try {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
-          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins },
+          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH },
         });
       });
     } catch (error) {
@@ -196,33 +229,34 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       capacity: opts.maxSegments };
   }
 
-  // The HistoPyramid: one r32i texture with a mip level per pyramid level, padded to powers
-  // of two. Each reduction renders level l while sampling only level l-1 (BASE/MAX_LEVEL).
+  // The HistoPyramid: the base level is a W×H r32i bit mask (`base`); levels 1..L are the mip
+  // levels of one r32i texture of half the power-of-two-padded size. Each reduction renders a
+  // level while sampling only the level below (TEXTURE_BASE/MAX_LEVEL: no feedback loop).
+  // It serves twice per frame: to compact the atoms, then to compact the segment starts.
   function buildPyramid(width, height) {
-    const pw = 2 ** Math.ceil(Math.log2(width));
-    const ph = 2 ** Math.ceil(Math.log2(height));
+    const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
+    const ph = Math.max(2, 2 ** Math.ceil(Math.log2(height)));
     const levels = Math.max(Math.log2(pw), Math.log2(ph));
     const texture = gl.createTexture();
     gl.bindTexture(gl.TEXTURE_2D, texture);
-    gl.texStorage2D(gl.TEXTURE_2D, levels + 1, gl.R32I, pw, ph);
+    gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
     gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
     gl.bindTexture(gl.TEXTURE_2D, null);
-    const framebuffers = [];
-    for (let l = 0; l <= levels; l++) {
+    const framebuffers = [null];
+    for (let l = 1; l <= levels; l++) {
       const fb = gl.createFramebuffer();
       gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture,
+        l - 1);
       framebuffers.push({
         name: `pyramid.level${l}`, framebuffer: fb,
-        width: Math.max(1, pw >> l), height: Math.max(1, ph >> l),
+        width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)),
       });
     }
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    // The base level's viewport is the image: the padding stays zero (WebGL zero-fills).
-    framebuffers[0] = { ...framebuffers[0], width, height };
     return {
-      tex: { name: 'pyramid', texture, width: pw, height: ph, format: 'r32i',
+      tex: { name: 'pyramid', texture, width: pw / 2, height: ph / 2, format: 'r32i',
         spec: ['R32I', 'RED_INTEGER', 'INT'] },
       framebuffers, levels,
     };
@@ -250,38 +284,67 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     textures = {
       frame: t('frame', 'rgba8'),
       luminance: t('luminance', 'r32f'),
-      smoothX: t('smooth.x', 'rgba32i'),
-      level: t('level', 'rgba32i'),
+      half: t('gradient.half', 'rgba32i'),
       gradient: t('gradient', 'rgba32i'),
       atoms: t('atoms', 'rgba32f'),
+      base: t('pyramid.base', 'r32i'),
+      index: t('index', 'rgba32i'),
+    };
+    targets = {
+      luminance: createTarget(gl, 'luminance', [textures.luminance]),
+      half: createTarget(gl, 'gradient.half', [textures.half]),
+      gradient: createTarget(gl, 'gradient', [textures.gradient]),
+      atoms: createTarget(gl, 'atoms', [textures.atoms, textures.base]),
+      base: createTarget(gl, 'pyramid.base', [textures.base]),
+      index: createTarget(gl, 'index', [textures.index]),
+    };
+    pyramid = buildPyramid(width, height);
+    size = { width, height };
+  }
+
+  // The dense node list: NODE_WIDTH wide, as many rows as the atoms need; it grows (to the next
+  // power of two of rows) and never shrinks, so steady video allocates nothing per frame.
+  let nodes = null;
+  function ensureNodes(count) {
+    const rows = Math.max(1, Math.ceil(count / NODE_WIDTH));
+    if (nodes && nodes.rows >= rows) return;
+    releaseNodes();
+    const capacity = 2 ** Math.ceil(Math.log2(rows));
+    const t = (name, format) => createTexture(gl, name, NODE_WIDTH, capacity, format);
+    const tex = {
+      nodes: t('nodes', 'rgba32i'),
+      geometry: t('nodes.geometry', 'rgba32f'),
       links: t('links', 'rgba32i'),
       winners: t('winners', 'rgba32i'),
     };
     const scanSet = (tag) => ['a0', 'b0', 'a1', 'b1'].map((n) => t(`scan.${tag}.${n}`, 'rgba32i'));
     const ping = scanSet('ping');
     const pong = scanSet('pong');
-    ping.forEach((tex) => { textures[tex.name] = tex; });
-    pong.forEach((tex) => { textures[tex.name] = tex; });
-    targets = {
-      luminance: createTarget(gl, 'luminance', [textures.luminance]),
-      smoothX: createTarget(gl, 'smooth.x', [textures.smoothX]),
-      level: createTarget(gl, 'level', [textures.level]),
-      gradient: createTarget(gl, 'gradient', [textures.gradient]),
-      atoms: createTarget(gl, 'atoms', [textures.atoms]),
-      links: createTarget(gl, 'links', [textures.links]),
-      winners: createTarget(gl, 'winners', [textures.winners]),
-      ping: createTarget(gl, 'scan.ping', ping),
-      pong: createTarget(gl, 'scan.pong', pong),
+    nodes = {
+      rows: capacity, tex, ping, pong,
+      targets: {
+        gather: createTarget(gl, 'gather', [tex.nodes, tex.geometry]),
+        links: createTarget(gl, 'links', [tex.links]),
+        winners: createTarget(gl, 'winners', [tex.winners]),
+        ping: createTarget(gl, 'scan.ping', ping),
+        pong: createTarget(gl, 'scan.pong', pong),
+      },
     };
-    pyramid = buildPyramid(width, height);
-    size = { width, height };
+  }
+
+  function releaseNodes() {
+    if (!nodes) return;
+    Object.values(nodes.targets).forEach((t) => deleteTarget(gl, t));
+    Object.values(nodes.tex).forEach((t) => deleteTexture(gl, t));
+    nodes.ping.concat(nodes.pong).forEach((t) => deleteTexture(gl, t));
+    nodes = null;
   }
 
   function releaseSized() {
     Object.values(targets).forEach((t) => deleteTarget(gl, t));
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
     if (pyramid) {
-      pyramid.framebuffers.forEach((f) => gl.deleteFramebuffer(f.framebuffer));
+      pyramid.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
       gl.deleteTexture(pyramid.tex.texture);
     }
     targets = {};
@@ -307,10 +370,36 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   function sync(target) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
     const tex = target.textures ? target.textures[0] : pyramid.tex;
-    const integer = tex.spec[1].endsWith('_INTEGER');
-    if (integer) gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
-    else gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    if (tex.spec[1].endsWith('_INTEGER')) {
+      gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
+    } else {
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+    }
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  }
+
+  /** The count at the top of the HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
+  function readTotal() {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return syncPixel[0];
+  }
+
+  function reducePyramid(done) {
+    for (let l = 1; l <= pyramid.levels; l++) {
+      const below = l === 1 ? textures.base : pyramid.tex;
+      if (l > 1) setLevelRange(l - 2, l - 2);
+      passes.pyramid.run(pyramid.framebuffers[l], { u_below: below },
+        { u_fromMask: l === 1 ? 1 : 0 });
+      done('pyramid', pyramid.framebuffers[l]);
+    }
+    setLevelRange(0, pyramid.levels - 1);
+  }
+
+  /** A target restricted to the rows of the node list that hold nodes. */
+  function nodeRows(target, count) {
+    return { ...target, height: Math.max(1, Math.ceil(count / NODE_WIDTH)) };
   }
 
   /** Runs every pass; with `profile`, waits after each and returns per-pass milliseconds. */
@@ -327,60 +416,77 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { width, height } = size;
     const tex = textures;
     const common = { u_offsets: tables.offsets, u_bins: tables.bins };
-    passes['smooth.x'].run(targets.smoothX, { u_frame: tex.frame }, { u_blur: opts.blur });
-    done('smooth.x', targets.smoothX);
-    passes['smooth.y'].run(targets.level, { u_smoothX: tex.smoothX }, { u_blur: opts.blur });
-    done('smooth.y', targets.level);
-    passes.gradient.run(targets.gradient, { u_level: tex.level });
-    done('gradient', targets.gradient);
+    const [smooth, diff, shift, radius] = GRADIENT_KERNELS[opts.blur];
+    const kernel = { u_smooth: smooth, u_diff: diff, u_radius: radius, u_shift: shift };
+
+    // 1–2. The gradient, once; the line atoms and their mask (the HistoPyramid base).
+    passes['gradient.x'].run(targets.half, { u_frame: tex.frame }, kernel);
+    done('gradient.x', targets.half);
+    passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, kernel);
+    done('gradient.y', targets.gradient);
     passes.atoms.run(targets.atoms, { u_gradient: tex.gradient, ...common },
       { u_threshold2: Math.ceil((16 * opts.threshold) ** 2) });
     done('atoms', targets.atoms);
-    passes.link.run(targets.links, { u_atoms: tex.atoms, ...common },
+
+    // Stream compaction of the atoms into the dense node list, and its inverse map.
+    reducePyramid(done);
+    const atomCount = readTotal();
+    ensureNodes(atomCount);
+    const nt = nodes.targets;
+    const pyramidInputs = { u_base: tex.base, u_pyramid: pyramid.tex };
+    passes.gather.run(nodeRows(nt.gather, atomCount), { ...pyramidInputs, u_atoms: tex.atoms },
+      { u_levels: pyramid.levels });
+    done('gather', nt.gather);
+    passes.rank.run(targets.index, { ...pyramidInputs, u_atoms: tex.atoms },
+      { u_levels: pyramid.levels });
+    done('rank', targets.index);
+
+    // 3. Fill-in and successors, one predecessor per node.
+    const nodeInputs = { u_nodes: nodes.tex.nodes, u_index: tex.index, ...common };
+    passes.link.run(nodeRows(nt.links, atomCount), nodeInputs,
       { u_offsetCount: tables.offsetCount });
-    done('link', targets.links);
-    passes.winner.run(targets.winners, { u_links: tex.links, ...common },
-      { u_offsetCount: tables.offsetCount });
-    done('winner', targets.winners);
-    passes['scan.init'].run(targets.ping,
-      { u_atoms: tex.atoms, u_links: tex.links, u_winners: tex.winners, ...common });
-    done('scan.init', targets.ping);
-    let read = targets.ping;
-    let write = targets.pong;
+    done('link', nt.links);
+    passes.winner.run(nodeRows(nt.winners, atomCount),
+      { ...nodeInputs, u_links: nodes.tex.links }, { u_offsetCount: tables.offsetCount });
+    done('winner', nt.winners);
+
+    // 4. The segmented scan, by pointer jumping.
+    passes['scan.init'].run(nodeRows(nt.ping, atomCount), {
+      u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_links: nodes.tex.links,
+      u_winners: nodes.tex.winners,
+    });
+    done('scan.init', nt.ping);
+    let read = nt.ping;
+    let write = nt.pong;
     const steps = scanSteps(width, height);
     for (let i = 0; i < steps; i++) {
       const [a0, b0, a1, b1] = read.textures;
-      passes['scan.step'].run(write, { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 });
+      passes['scan.step'].run(nodeRows(write, atomCount), { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 });
       [read, write] = [write, read];
       done('scan.step', read);
     }
     const [a0, b0, a1, b1] = read.textures;
     const scan = { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 };
-    setLevelRange(0, pyramid.levels);
-    passes.starts.run(pyramid.framebuffers[0], { u_winners: tex.winners, ...scan, ...common },
-      { u_minLength2: (opts.minLength - 1) ** 2 });
-    done('starts', pyramid.framebuffers[0]);
-    for (let l = 1; l <= pyramid.levels; l++) {
-      setLevelRange(l - 1, l - 1);
-      passes.pyramid.run(pyramid.framebuffers[l], { u_below: pyramid.tex },
-        { u_fromMask: l === 1 ? 1 : 0 });
-      done('pyramid', pyramid.framebuffers[l]);
-    }
-    setLevelRange(0, pyramid.levels);
+
+    // 5. The line list: segment starts, their HistoPyramid, one traversal per segment.
+    passes.starts.run(targets.base, {
+      u_index: tex.index, u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan,
+      ...common,
+    }, { u_minLength2: (opts.minLength - 1) ** 2 });
+    done('starts', targets.base);
+    reducePyramid(done);
     passes.linelist.run(output.target, {
-      u_pyramid: pyramid.tex, u_atoms: tex.atoms, u_winners: tex.winners, ...scan, ...common,
-      u_level: tex.level,
+      ...pyramidInputs, u_index: tex.index, u_nodes: nodes.tex.nodes,
+      u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners, ...scan, ...common,
+      u_gradient: tex.gradient,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
     done('linelist', output.target);
-    return { timings, scan: read };
+    return { timings, scan: read, atomCount };
   }
 
   function readCount() {
-    const top = pyramid.framebuffers[pyramid.levels];
-    gl.bindFramebuffer(gl.FRAMEBUFFER, top.framebuffer);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    return { total: syncPixel[0], count: Math.min(syncPixel[0], opts.maxSegments) };
+    const total = readTotal();
+    return { total, count: Math.min(total, opts.maxSegments) };
   }
 
   /** Interleaves the three output planes into records of SEGMENT_FIELDS. */
@@ -402,7 +508,34 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return interleave(planes, count);
   }
 
-  let lastScan = null;
+  let last = null; // { scan target, atomCount } of the last frame
+
+  /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
+  function imageSpace(name) {
+    const { width, height } = size;
+    const n = last.atomCount;
+    const rows = Math.max(1, Math.ceil(n / NODE_WIDTH));
+    const read = (tex) => readTexture(gl, tex, 0, 0, NODE_WIDTH, rows);
+    const node = read(nodes.tex.nodes);
+    const pixelCode = (c) => (c < 0 ? -1
+      : (node[(c >> 1) * 4 + 1] * width + node[(c >> 1) * 4]) * 2 + (c & 1));
+    const isA = name === 'scan.a0' || name === 'scan.a1';
+    const source = name.startsWith('scan.')
+      ? read(last.scan.textures[['a0', 'b0', 'a1', 'b1'].indexOf(name.slice(5))])
+      : read(nodes.tex[name]);
+    const out = new Int32Array(width * height * 4);
+    const empty = { links: [0, 0, -1, 0], winners: [0, 0, -1, 0], a: [-1, -1, 0, 0] };
+    const fill = name === 'links' || name === 'winners' ? empty[name] : isA ? empty.a : null;
+    if (fill) for (let i = 0; i < width * height; i++) out.set(fill, i * 4);
+    for (let i = 0; i < n; i++) {
+      const o = (node[i * 4 + 1] * width + node[i * 4]) * 4;
+      const v = source.subarray(i * 4, i * 4 + 4);
+      if (name === 'links') out.set([v[0], v[1], node[i * 4 + 2], 0], o);
+      else if (isA) out.set([pixelCode(v[0]), pixelCode(v[1]), v[2], v[3]], o);
+      else out.set(v, o);
+    }
+    return out;
+  }
 
   const detector = {
     gl,
@@ -421,16 +554,20 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     },
     /**
      * Named GPU textures of the last frame, for debug views and the primitives stage.
-     * `lineSegmentMap` is the segmented scan's result: four RGBA32I textures per pixel,
-     * (a0, b0) for slot 0 (layer = bin) and (a1, b1) for slot 1 (layer = bin - 1), with
-     * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy, cyy);
-     * node code = (y·W + x)·2 + slot. `pyramid` is the HistoPyramid (one mip level per level).
+     * The line segment map lives on the dense node list (`nodes`: (x, y, bin) per atom, node i
+     * at texel (i % NODE_WIDTH, i / NODE_WIDTH); `index` maps each pixel to (node, bin), -1
+     * where there is no atom). `lineSegmentMap` is the segmented scan's result, four RGBA32I
+     * textures per node: (a0, b0) for slot 0 (layer = bin) and (a1, b1) for slot 1 (layer =
+     * bin - 1), a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y,
+     * cxx, cxy, cyy), node code = node·2 + slot: the run from each atom to the end of its
+     * segment. `pyramid` is the HistoPyramid (levels 1.. as mip levels; `base` is level 0).
      */
     get textures() {
       const out = { ...textures };
-      if (lastScan) {
+      if (last) {
         out.lineSegmentMap = Object.fromEntries(['a0', 'b0', 'a1', 'b1'].map((n, i) =>
-          [n, lastScan.textures[i]]));
+          [n, last.scan.textures[i]]));
+        Object.assign(out, nodes.tex);
       }
       if (pyramid) out.pyramid = { ...pyramid.tex, levels: pyramid.levels };
       return out;
@@ -457,31 +594,37 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t0 = performance.now();
       const { width, height } = upload(source);
       const t1 = performance.now();
-      const { timings, scan } = runPipeline(profile);
-      lastScan = scan;
+      const { timings, scan, atomCount } = runPipeline(profile);
+      last = { scan, atomCount };
       const { total, count } = readCount();
       const t2 = performance.now();
       const segments = readSegments(count);
       const t3 = performance.now();
       return {
         segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS, count, total,
-        width, height,
+        width, height, atoms: atomCount,
         timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
           total: t3 - t0 },
       };
     },
 
-    /** Reads back named intermediate textures of the last frame (tests, debug views). */
+    /**
+     * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient',
+     * 'atoms', 'index', 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes
+     * (y·W + x)·2 + slot, as harness/reference.py has them).
+     */
     readStage(name) {
-      const tex = name.startsWith('scan.') && lastScan
-        ? lastScan.textures[['a0', 'b0', 'a1', 'b1'].indexOf(name.slice(5))]
-        : textures[name];
-      if (!tex) throw new RangeError(`no stage texture "${name}"`);
-      return readTexture(gl, tex);
+      if (!last) throw new Error('readStage: run detect() first');
+      if (name === 'links' || name === 'winners' || name.startsWith('scan.')) {
+        return imageSpace(name);
+      }
+      if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
+      return readTexture(gl, textures[name]);
     },
 
     dispose() {
       releaseSized();
+      releaseNodes();
       if (tables) {
         deleteTexture(gl, tables.offsets);
         deleteTexture(gl, tables.bins);

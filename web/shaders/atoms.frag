@@ -2,11 +2,13 @@
 // (|g| ≥ threshold) and no stronger edge beside it across the edge (non-maximum suppression:
 // a blurred edge gives one line of atoms, not a band). Its angle bin comes from exact integer
 // sector tests, so every GPU and the NumPy reference agree; polarity is kept (360° of bins).
-// Out: (sub-pixel offset x, y, bin or -1, |g|).
+// Out: (sub-pixel offset x, y, bin or -1, |g|), and the atom mask: the HistoPyramid base
+// from which the atoms are compacted into a dense node list.
 uniform isampler2D u_gradient;
 uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
 uniform int u_threshold2;     // ceil((16·threshold)²)
-out vec4 o_atom;
+layout(location = 0) out vec4 o_atom;
+layout(location = 1) out ivec4 o_mask;
 
 const int TAN_22_5 = 13573;   // round(tan(22.5°)·2^15)
 const int TAN_67_5 = 79109;   // round(tan(67.5°)·2^15)
@@ -24,6 +26,7 @@ void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
   ivec4 g = texelFetch(u_gradient, p, 0);
   o_atom = vec4(0.0, 0.0, -1.0, 0.0);
+  o_mask = ivec4(0);
   if (g.z < u_threshold2) return;  // most pixels leave here, after one fetch
 
   int ax = abs(g.x), ay = abs(g.y);
@@ -54,4 +57,5 @@ void main() {
   }
   j = (j + ANGLE_BINS) % ANGLE_BINS;
   o_atom = vec4(delta * vec2(d), float(j), m0);
+  o_mask = ivec4(1, 0, 0, 0);
 }

@@ -1,21 +1,22 @@
+// @include nodes.glsl
 // @include fit.glsl
-// Pass "linelist": one fragment per output segment. It finds its start by traversing the
-// HistoPyramid from the top (one walk per output element: no atomics, no ordering races),
-// then fits the segment from the run's moments: endpoints are the first and last atoms
-// projected on the least-squares line. Only this compact list is read back.
+// @include histopyramid.glsl
+// Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
+// traversal, then fits the segment from the run's moments: the endpoints are the first and
+// last atoms projected on the least-squares line. Only this compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms)
-uniform isampler2D u_pyramid;  // all levels; level u_levels is 1×1
-uniform int u_levels;
 uniform int u_maxSegments;
 uniform int u_outWidth;
-uniform sampler2D u_atoms;
+uniform isampler2D u_index;
+uniform isampler2D u_nodes;
+uniform sampler2D u_geometry;
 uniform isampler2D u_winners;
 uniform isampler2D u_a0;
 uniform isampler2D u_b0;
 uniform isampler2D u_a1;
 uniform isampler2D u_b1;
 uniform sampler2D u_bins;
-uniform isampler2D u_level;    // .g: luma, for the contrast across the line
+uniform isampler2D u_gradient;  // .w: luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -24,15 +25,8 @@ const float END_EXTENSION = 1.5;
 const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
 
-int cell(ivec2 c, int level) {
-  ivec2 size = textureSize(u_pyramid, level);
-  if (c.x >= size.x || c.y >= size.y) return 0;
-  int v = texelFetch(u_pyramid, c, level).r;
-  return level == 0 ? (v & 1) + (v >> 1) : v;
-}
-
 float luma(ivec2 p, ivec2 hi) {
-  return float(texelFetch(u_level, clamp(p, ivec2(0), hi), 0).g);
+  return float(texelFetch(u_gradient, clamp(p, ivec2(0), hi), 0).w);
 }
 
 float bilinear(vec2 s, ivec2 hi) {
@@ -51,42 +45,24 @@ void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   int index = o.y * u_outWidth + o.x;
   o_ends = o_shape = o_extra = vec4(0.0);
-  int total = texelFetch(u_pyramid, ivec2(0), u_levels).r;
-  if (index >= min(total, u_maxSegments)) return;
+  if (index >= min(pyramidTotal(), u_maxSegments)) return;
 
-  // HistoPyramid traversal: descend into the child whose running count passes `index`.
-  ivec2 node = ivec2(0);
-  int r = index;
-  for (int level = u_levels - 1; level >= 0; level--) {
-    node *= 2;
-    for (int c = 0; c < 4; c++) {
-      ivec2 child = node + ivec2(c & 1, c >> 1);
-      int v = cell(child, level);
-      if (r < v) {
-        node = child;
-        break;
-      }
-      r -= v;
-    }
-  }
-  int mask = texelFetch(u_pyramid, node, 0).r;
-  int slot = mask == 3 ? r : (mask == 1 ? 0 : 1);
-
-  ivec2 size = textureSize(u_atoms, 0);
-  ivec2 hi = size - 1;
-  ivec4 a = slot == 0 ? texelFetch(u_a0, node, 0) : texelFetch(u_a1, node, 0);
-  ivec4 b = slot == 0 ? texelFetch(u_b0, node, 0) : texelFetch(u_b1, node, 0);
-  int bin = texelFetch(u_winners, node, 0).z;
-  int layer = (bin - slot + ANGLE_BINS) % ANGLE_BINS;
+  int rest;
+  ivec2 p = pyramidFind(index, rest);
+  int mask = texelFetch(u_base, p, 0).r;
+  int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
+  ivec2 t = nodeTexel(texelFetch(u_index, p, 0).x);
+  ivec4 a = slot == 0 ? texelFetch(u_a0, t, 0) : texelFetch(u_a1, t, 0);
+  ivec4 b = slot == 0 ? texelFetch(u_b0, t, 0) : texelFetch(u_b1, t, 0);
+  int layer = slotLayer(texelFetch(u_winners, t, 0).z, slot);
   vec3 cov = intBitsToFloat(b.yzw);
   vec2 v = fittedDirection(cov, texelFetch(u_bins, ivec2(layer, 1), 0).xy);
 
-  vec2 pf = vec2(node);
-  vec2 c = pf + vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
-  vec2 s = pf + texelFetch(u_atoms, node, 0).xy;
-  int last = a.y >> 1;
-  ivec2 ei = ivec2(last % size.x, last / size.x);
-  vec2 e = vec2(ei) + texelFetch(u_atoms, ei, 0).xy;
+  ivec2 hi = textureSize(u_gradient, 0) - 1;
+  vec2 c = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
+  vec2 s = vec2(p) + texelFetch(u_geometry, t, 0).xy;
+  ivec2 lt = nodeTexel(a.y >> 1);
+  vec2 e = vec2(texelFetch(u_nodes, lt, 0).xy) + texelFetch(u_geometry, lt, 0).xy;
   float t1 = (s.x - c.x) * v.x + (s.y - c.y) * v.y - END_EXTENSION;
   float t2 = (e.x - c.x) * v.x + (e.y - c.y) * v.y + END_EXTENSION;
   vec2 p1 = vec2(c.x + v.x * t1, c.y + v.y * t1);

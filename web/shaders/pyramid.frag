@@ -1,6 +1,7 @@
 // Pass "pyramid": one HistoPyramid reduction level — each texel sums its 2×2 children.
-// The base level holds start bit masks (two slots per pixel), so its children count bits.
-// The input is the same texture, restricted to the level below (TEXTURE_BASE/MAX_LEVEL).
+// Level 1 reads the base level, a W×H bit mask (atoms: bit 0; starts: bits 0 and 1 for the two
+// slots of a pixel), and counts bits; higher levels read the mip level below in the same
+// texture, restricted to it with TEXTURE_BASE/MAX_LEVEL.
 uniform isampler2D u_below;
 uniform int u_fromMask;
 out ivec4 o_count;

@@ -1,8 +1,9 @@
-// Pass "scan.step": one step of the segmented scan by pointer jumping. Each node absorbs the
-// run its pointer reaches (Chan's parallel formula for mean and centred moments) and jumps to
-// that run's pointer; after ceil(log2(W + H)) steps every node holds the count, centroid,
-// second moments and last node of the run from it to the end of its segment: the line segment
-// map (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
+// @include nodes.glsl
+// Pass "scan.step": one step of the segmented scan by pointer jumping, per node. Each node
+// absorbs the run its pointer reaches (Chan's parallel formula for mean and centred moments)
+// and jumps to that run's pointer; after ceil(log2(W + H)) steps every node holds the count,
+// centroid, second moments and last node of the run from it to the end of its segment: the
+// line segment map (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
 uniform isampler2D u_a0;
 uniform isampler2D u_b0;
 uniform isampler2D u_a1;
@@ -12,10 +13,9 @@ layout(location = 1) out ivec4 o_b0;
 layout(location = 2) out ivec4 o_a1;
 layout(location = 3) out ivec4 o_b1;
 
-void absorb(ivec2 p, int width, inout ivec4 a, inout ivec4 b) {
+void absorb(inout ivec4 a, inout ivec4 b) {
   if (a.x < 0) return;
-  int qi = a.x >> 1;
-  ivec2 q = ivec2(qi % width, qi / width);
+  ivec2 q = nodeTexel(a.x >> 1);
   ivec4 aq, bq;
   if ((a.x & 1) == 0) {
     aq = texelFetch(u_a0, q, 0);
@@ -24,16 +24,14 @@ void absorb(ivec2 p, int width, inout ivec4 a, inout ivec4 b) {
     aq = texelFetch(u_a1, q, 0);
     bq = texelFetch(u_b1, q, 0);
   }
-  float ddx = float(q.x - p.x);
-  float ddy = float(q.y - p.y);
   int n = a.z + aq.z;
   float npf = float(a.z), nqf = float(aq.z), nf = float(max(n, 1));
   vec2 mp = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
   vec2 mq = vec2(intBitsToFloat(aq.w), intBitsToFloat(bq.x));
   vec3 cp = intBitsToFloat(b.yzw);
   vec3 cq = intBitsToFloat(bq.yzw);
-  float dmx = (mq.x + ddx) - mp.x;
-  float dmy = (mq.y + ddy) - mp.y;
+  float dmx = mq.x - mp.x;
+  float dmy = mq.y - mp.y;
   float frac = nqf / nf;
   float g = (npf * nqf) / nf;
   vec2 mean = vec2(mp.x + dmx * frac, mp.y + dmy * frac);
@@ -45,19 +43,13 @@ void absorb(ivec2 p, int width, inout ivec4 a, inout ivec4 b) {
 }
 
 void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
-  ivec4 a0 = texelFetch(u_a0, p, 0);
-  if (a0.z == 0) {  // no atom here: one fetch and out
-    o_a0 = o_a1 = ivec4(-1, -1, 0, 0);
-    o_b0 = o_b1 = ivec4(0);
-    return;
-  }
-  int width = textureSize(u_a0, 0).x;
-  ivec4 b0 = texelFetch(u_b0, p, 0);
-  ivec4 a1 = texelFetch(u_a1, p, 0);
-  ivec4 b1 = texelFetch(u_b1, p, 0);
-  absorb(p, width, a0, b0);
-  absorb(p, width, a1, b1);
+  ivec2 t = ivec2(gl_FragCoord.xy);
+  ivec4 a0 = texelFetch(u_a0, t, 0);
+  ivec4 b0 = texelFetch(u_b0, t, 0);
+  ivec4 a1 = texelFetch(u_a1, t, 0);
+  ivec4 b1 = texelFetch(u_b1, t, 0);
+  absorb(a0, b0);
+  absorb(a1, b1);
   o_a0 = a0;
   o_b0 = b0;
   o_a1 = a1;

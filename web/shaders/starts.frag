@@ -1,9 +1,12 @@
+// @include nodes.glsl
 // @include fit.glsl
-// Pass "starts": the HistoPyramid's base level. A node starts a segment when it has no
-// predecessor, its run is at least minLength long, and its fitted direction lies in the
-// central half of its layer (between the centres of the layer's two bins) — so a segment
-// whose atoms sit in two layers is reported by one of them only.
+// Pass "starts": the base level of the line list's HistoPyramid, per pixel. A node starts a
+// segment when it has no predecessor, its run is at least minLength long, and its fitted
+// direction lies in the central half of its layer (between the centres of the layer's two
+// bins) — so a segment whose atoms sit in two layers is reported by one of them only.
 // Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
+uniform isampler2D u_index;
+uniform isampler2D u_nodes;
 uniform isampler2D u_winners;
 uniform isampler2D u_a0;
 uniform isampler2D u_b0;
@@ -13,10 +16,8 @@ uniform sampler2D u_bins;   // row 0: (B_j, centre j), row 1: layer direction k
 uniform int u_minLength2;   // (minLength - 1)²
 out ivec4 o_mask;
 
-bool isStart(ivec2 p, int width, int layer, int pred, ivec4 a, ivec4 b) {
-  if (pred != 0) return false;
-  int last = max(a.y, 0) >> 1;
-  ivec2 e = ivec2(last % width, last / width) - p;
+bool isStart(ivec2 p, int layer, ivec4 a, ivec4 b) {
+  ivec2 e = texelFetch(u_nodes, nodeTexel(a.y >> 1), 0).xy - p;
   if (e.x * e.x + e.y * e.y < u_minLength2) return false;
   vec2 v = fittedDirection(intBitsToFloat(b.yzw), texelFetch(u_bins, ivec2(layer, 1), 0).xy);
   vec2 c0 = texelFetch(u_bins, ivec2(layer, 0), 0).zw;
@@ -26,18 +27,18 @@ bool isStart(ivec2 p, int width, int layer, int pred, ivec4 a, ivec4 b) {
 
 void main() {
   ivec2 p = ivec2(gl_FragCoord.xy);
-  ivec4 w = texelFetch(u_winners, p, 0);
-  if (w.z < 0) {
-    o_mask = ivec4(0);
-    return;
-  }
-  int width = textureSize(u_winners, 0).x;
+  ivec4 m = texelFetch(u_index, p, 0);
+  o_mask = ivec4(0);
+  if (m.x < 0) return;  // no atom: one fetch and out
+  ivec2 t = nodeTexel(m.x);
+  ivec4 w = texelFetch(u_winners, t, 0);
   int mask = 0;
-  if (w.x == 0 && isStart(p, width, w.z, 0, texelFetch(u_a0, p, 0), texelFetch(u_b0, p, 0))) {
+  if (w.x == 0 && isStart(p, slotLayer(w.z, 0), texelFetch(u_a0, t, 0),
+                          texelFetch(u_b0, t, 0))) {
     mask |= 1;
   }
-  int upper = (w.z + ANGLE_BINS - 1) % ANGLE_BINS;
-  if (w.y == 0 && isStart(p, width, upper, 0, texelFetch(u_a1, p, 0), texelFetch(u_b1, p, 0))) {
+  if (w.y == 0 && isStart(p, slotLayer(w.z, 1), texelFetch(u_a1, t, 0),
+                          texelFetch(u_b1, t, 0))) {
     mask |= 2;
   }
   o_mask = ivec4(mask, 0, 0, 0);

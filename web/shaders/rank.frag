@@ -1,0 +1,22 @@
+// @include histopyramid.glsl
+// Pass "rank": the node index map, pixel → (node index, bin). A pixel's node index is its
+// rank in the HistoPyramid order: the counts of the cells before it among its siblings, summed
+// up the pyramid (at most 3 fetches a level). The inverse of "gather", without a scatter.
+// Out: (node, bin, 0, 0), or (-1, -1) where there is no atom.
+uniform sampler2D u_atoms;
+out ivec4 o_index;
+
+void main() {
+  ivec2 p = ivec2(gl_FragCoord.xy);
+  o_index = ivec4(-1, -1, 0, 0);
+  if (texelFetch(u_base, p, 0).r == 0) return;  // no atom: one fetch and out
+  int rank = 0;
+  ivec2 cell = p;
+  for (int level = 0; level < u_levels; level++) {
+    ivec2 first = (cell >> 1) << 1;
+    int self = (cell.x & 1) + 2 * (cell.y & 1);
+    for (int c = 0; c < self; c++) rank += pyramidCell(first + ivec2(c & 1, c >> 1), level);
+    cell >>= 1;
+  }
+  o_index = ivec4(rank, int(texelFetch(u_atoms, p, 0).z), 0, 0);
+}
