@@ -24,6 +24,7 @@ import contextlib
 import errno
 import ipaddress
 import logging
+import os
 import signal
 import socket
 import ssl
@@ -159,13 +160,20 @@ async def _handle_static(request: web.Request) -> web.StreamResponse:
     return web.FileResponse(target, headers=headers)
 
 
-def create_app(root: Path | None = None, *, access_log: bool = True) -> web.Application:
+def create_app(
+    root: Path | None = None,
+    *,
+    access_log: bool = True,
+    routes: Sequence[web.RouteDef] = (),
+) -> web.Application:
     """Build the static-file application.
 
     Args:
         root: folder to serve; defaults to the ``web/`` folder next to this file. It is
             resolved once here, and every served path must resolve to a location below it.
         access_log: stored under :data:`ACCESS_LOG_KEY`; :func:`make_runner` honours it.
+        routes: extra routes registered before the static catch-all (the Python harness
+            serves its image bytes this way).
             (A plain ``web.AppRunner(app)`` always uses aiohttp's access logger, which only
             prints when the ``aiohttp.access`` logger is enabled for INFO; pass
             ``access_log=None`` to the runner to silence it for good.)
@@ -176,6 +184,7 @@ def create_app(root: Path | None = None, *, access_log: bool = True) -> web.Appl
     app = web.Application()
     app[ROOT_KEY] = (root if root is not None else DEFAULT_ROOT).resolve()
     app[ACCESS_LOG_KEY] = access_log
+    app.router.add_routes(routes)
     app.router.add_get("/{path:.*}", _handle_static, allow_head=True)
     return app
 
@@ -273,7 +282,8 @@ def _bind_error(host: str, port: int, exc: OSError) -> str:
         return f"cannot listen on {where}: permission denied (ports below 1024 need root)"
     if isinstance(exc, socket.gaierror):
         return f"cannot listen on {where}: unknown host ({exc.strerror or exc})"
-    reason = exc.strerror or str(exc) or type(exc).__name__
+    # asyncio wraps bind errors in a long message; the errno text alone is clearer.
+    reason = os.strerror(exc.errno) if exc.errno else str(exc) or type(exc).__name__
     return f"cannot listen on {where}: {reason[:1].lower() + reason[1:]}"
 
 

@@ -3,7 +3,8 @@
 One browser serves many images: :class:`AsyncHarness` starts the aiohttp app of ``server.py`` on
 a free loopback port, launches Chromium with a fresh temporary profile, opens a page of ``web/``,
 waits for its ready signal, checks that a real WebGL2 context exists and records the renderer.
-Images go in and results come out as base64 of raw bytes. Everything it started — browser,
+Images go in as raw bytes that the page fetches from the harness's server, results come out as
+base64 of typed arrays (``numpy.frombuffer``). Everything it started — browser,
 server, profile directory — is cleaned up on errors, timeouts and Ctrl-C.
 
 :class:`Harness` is the same thing for synchronous code: it runs the async harness on an event
@@ -15,6 +16,7 @@ from __future__ import annotations
 import asyncio
 import base64
 import contextlib
+import itertools
 import os
 import shutil
 import tempfile
@@ -161,6 +163,8 @@ class AsyncHarness:
         self._context: Any = None
         self._page: Any = None
         self._runner: web.AppRunner | None = None
+        self._blobs: dict[str, bytes] = {}
+        self._blob_ids = itertools.count()
 
     async def __aenter__(self) -> AsyncHarness:
         try:
@@ -177,7 +181,10 @@ class AsyncHarness:
         """Server, browser, page; then the page's ready signal and the WebGL2 check."""
         from playwright.async_api import async_playwright
 
-        self._runner = web.AppRunner(server.create_app(self.root, access_log=False))
+        routes = [web.get("/_harness/blob/{key}", self._serve_blob)]
+        self._runner = web.AppRunner(
+            server.create_app(self.root, access_log=False, routes=routes), access_log=None
+        )
         await self._runner.setup()
         site = web.TCPSite(self._runner, "127.0.0.1", 0)
         await site.start()
@@ -203,6 +210,18 @@ class AsyncHarness:
         self._page.on("console", self._on_console)
         self._page.on("pageerror", lambda error: self.console.append(f"pageerror: {error}"))
         await self.open(self.page_path)
+
+    async def _serve_blob(self, request: web.Request) -> web.Response:
+        # Image bytes for the page: a binary fetch is far faster than base64 through CDP.
+        data = self._blobs.pop(request.match_info["key"], None)
+        if data is None:
+            raise web.HTTPNotFound()
+        return web.Response(body=data, content_type="application/octet-stream")
+
+    def _blob(self, array: np.ndarray) -> str:
+        key = f"{next(self._blob_ids)}"
+        self._blobs[key] = np.ascontiguousarray(array).tobytes()
+        return key
 
     def _on_console(self, message: Any) -> None:
         if message.type in ("error", "warning"):
@@ -294,18 +313,46 @@ class AsyncHarness:
         """The GPU luminance pass of an image, read back: HxW uint8."""
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
-        b64 = await self.call("luminance", encode(rgba), width, height)
+        b64 = await self.call("luminance", self._blob(rgba), width, height)
         return decode(b64, np.uint8).reshape(height, width)
 
     async def detect_raw(self, image: np.ndarray, options: dict[str, Any] | None = None) -> dict:
         """Runs the detector on one image; segments as an (N, stride) float32 array."""
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
-        result = await self.call("detect", encode(rgba), width, height, options or {})
+        result = await self.call("detect", self._blob(rgba), width, height, options or {})
         stride = int(result["stride"])
         flat = decode(result["segments"], np.float32)
         result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
         return result
+
+    async def stages(
+        self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None
+    ) -> dict[str, np.ndarray]:
+        """Intermediate textures in image space (HxWx4 arrays, int32 or float32 per stage)."""
+        rgba = to_rgba(image)
+        height, width = rgba.shape[:2]
+        out = await self.call("stages", self._blob(rgba), width, height, options or {}, names)
+        floats = {"atoms"}
+        return {
+            name: decode(out[name], np.float32 if name in floats else np.int32).reshape(
+                height, width, 4
+            )
+            for name in names
+        }
+
+    async def benchmark(
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        frames: int = 30,
+        profile: bool = False,
+    ) -> list[dict[str, float]]:
+        """Timings of ``frames`` runs of the pipeline on the same frame (uploaded each time)."""
+        rgba = to_rgba(image)
+        height, width = rgba.shape[:2]
+        key = self._blob(rgba)
+        return await self.call("benchmark", key, width, height, options or {}, frames, profile)
 
     async def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
         """The line list of one image, as a :class:`Detection`."""
@@ -419,6 +466,20 @@ class Harness:
 
     def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
         return self._run(self._async.detect(image, options))
+
+    def stages(
+        self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None
+    ) -> dict[str, np.ndarray]:
+        return self._run(self._async.stages(image, names, options))
+
+    def benchmark(
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        frames: int = 30,
+        profile: bool = False,
+    ) -> list[dict[str, float]]:
+        return self._run(self._async.benchmark(image, options, frames, profile))
 
     def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:
         return self._run(self._async.call(method, *args, timeout=timeout))

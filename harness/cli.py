@@ -16,9 +16,49 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, TextIO
 
+from . import reference
 from .browser import ChromiumNotFoundError, Harness, HarnessError
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
+from .result import Detection
+
+# Detector options as flags: --min-length for minLength, and so on.
+OPTION_HELP = {
+    "angleBins": "angle bins over 360° (polarity kept)",
+    "threshold": "minimum gradient magnitude of a line atom (Sobel units)",
+    "minLength": "minimum segment length in pixels",
+    "gap": "missing atoms bridged by the fill-in",
+    "blur": "gradient kernel: 0 Sobel 3×3, 1 binomial 5×5, 2 binomial 7×7",
+    "maxSegments": "capacity of the line list",
+}
+
+
+def flag_name(option: str) -> str:
+    return "--" + "".join("-" + c.lower() if c.isupper() else c for c in option)
+
+
+class ReferenceBackend:
+    """The NumPy twin, without a browser: same options, same records."""
+
+    header = {"renderer": "numpy-reference", "chromium": None, "webgl": None}
+
+    def detect(self, image: Any, options: dict[str, Any]) -> Detection:
+        start = time.perf_counter()
+        segments = reference.detect(image, options)
+        return Detection(
+            width=int(image.shape[1]),
+            height=int(image.shape[0]),
+            segments=segments,
+            fields=list(reference.FIELDS),
+            ms=(time.perf_counter() - start) * 1000.0,
+        )
+
+    def __enter__(self) -> ReferenceBackend:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
 
 EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER = 0, 1, 2, 3
 
@@ -75,11 +115,28 @@ def build_parser() -> argparse.ArgumentParser:
         "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
     )
     detect.add_argument("--indent", type=int, default=None, help="indent the JSON document")
+    detect.add_argument(
+        "--backend",
+        choices=("webgl", "reference"),
+        default="webgl",
+        help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
+    )
+    group = detect.add_argument_group("detector options (defaults in parentheses)")
+    for name, default in reference.DEFAULT_OPTIONS.items():
+        kind = reference.OPTION_LIMITS[name][2]
+        group.add_argument(
+            flag_name(name),
+            dest=name,
+            type=kind,
+            default=None,
+            metavar="N",
+            help=f"{OPTION_HELP[name]} ({default})",
+        )
     return parser
 
 
 def _results(
-    paths: list[str], harness: Harness, options: dict[str, Any], overlay: Path | None
+    paths: list[str], harness: Any, options: dict[str, Any], overlay: Path | None
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
     used_names: set[str] = set()
@@ -116,23 +173,39 @@ def run_detect(args: argparse.Namespace) -> int:
     if not paths:
         print("error: no images given (folders and globs matched nothing)", file=sys.stderr)
         return EXIT_INPUT
-    options: dict[str, Any] = {}
+    given = {
+        name: getattr(args, name)
+        for name in reference.DEFAULT_OPTIONS
+        if getattr(args, name) is not None
+    }
     try:
-        harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
-    except ChromiumNotFoundError as error:
+        options = reference.validate_options(given)
+    except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    harness: Any
+    if args.backend == "reference":
+        harness = ReferenceBackend()
+    else:
+        try:
+            harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
+        except ChromiumNotFoundError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
     failed = 0
     progress = Progress(len(paths))
     try:
         with harness:
-            info = harness.info
-            header = {
-                "renderer": info.renderer_string,
-                "chromium": info.chromium,
-                "webgl": info.version,
-                "options": options,
-            }
+            if isinstance(harness, Harness):
+                info = harness.info
+                header = {
+                    "renderer": info.renderer_string,
+                    "chromium": info.chromium,
+                    "webgl": info.version,
+                }
+            else:
+                header = dict(harness.header)
+            header["options"] = options
             results: list[dict[str, Any]] = []
             if args.jsonl:
                 _emit({"header": header}, None)

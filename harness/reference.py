@@ -92,15 +92,17 @@ def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
 
 
 def sector_boundaries(bins: int) -> np.ndarray:
-    """(bins, 2) int32: fixed-point unit vectors at angles (j - 0.5)·Δ, Δ = 360°/bins.
+    """(bins, 2) int32: fixed-point unit vectors at angles j·Δ, Δ = 360°/bins.
 
-    Angle bin j is the sector [B_j, B_j+1), centred on j·Δ; membership is decided with integer
-    cross products, so the GPU and this reference agree on every pixel.
+    Angle bin j is the sector [B_j, B_j+1), centred on (j + 0.5)·Δ; membership is decided with
+    integer cross products, so the GPU and this reference agree on every pixel. The axis
+    directions are sector boundaries, hence layer centres (see ``layer_directions``): an
+    axis-aligned edge sits in the middle of one layer's central half, far from the tie.
     """
     delta = 2.0 * math.pi / bins
     out = np.empty((bins, 2), np.int32)
     for j in range(bins):
-        a = (j - 0.5) * delta
+        a = j * delta
         out[j] = (round(math.cos(a) * FIXED_ONE), round(math.sin(a) * FIXED_ONE))
     return out
 
@@ -108,7 +110,7 @@ def sector_boundaries(bins: int) -> np.ndarray:
 def layer_offsets(bins: int, gap: int) -> np.ndarray:
     """(bins, K, 2) int32: per layer k, the forward neighbour offsets in order of preference.
 
-    Layer k holds the atoms of bins k and k+1; its direction is the angle (k + 0.5)·Δ. Ring r
+    Layer k holds the atoms of bins k and k+1; its direction is the angle (k + 1)·Δ. Ring r
     (Chebyshev distance r) contributes its 2r+1 offsets nearest in angle to that direction;
     rings 2 .. gap+1 bridge gaps of up to ``gap`` missing atoms (the fill-in). In ring 1 the
     axis-aligned steps come first (stable sort), then the diagonal.
@@ -116,7 +118,7 @@ def layer_offsets(bins: int, gap: int) -> np.ndarray:
     delta = 360.0 / bins
     per_layer = []
     for k in range(bins):
-        direction = (k + 0.5) * delta
+        direction = (k + 1) * delta
         chosen: list[tuple[int, int]] = []
         for r in range(1, gap + 2):
             ring = [
@@ -144,14 +146,14 @@ def layer_offsets(bins: int, gap: int) -> np.ndarray:
 
 
 def layer_directions(bins: int) -> np.ndarray:
-    """(bins, 2) float32 unit vectors of the layer directions (k + 0.5)·Δ."""
-    a = (np.arange(bins) + 0.5) * (2.0 * np.pi / bins)
+    """(bins, 2) float32 unit vectors of the layer directions (k + 1)·Δ."""
+    a = (np.arange(bins) + 1.0) * (2.0 * np.pi / bins)
     return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
 
 
 def bin_centres(bins: int) -> np.ndarray:
-    """(bins, 2) float32 unit vectors of the bin centres j·Δ."""
-    a = np.arange(bins) * (2.0 * np.pi / bins)
+    """(bins, 2) float32 unit vectors of the bin centres (j + 0.5)·Δ."""
+    a = (np.arange(bins) + 0.5) * (2.0 * np.pi / bins)
     return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
 
 
@@ -221,7 +223,7 @@ def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
     tx = (-gy).astype(np.int64)
     ty = gx.astype(np.int64)
     phi = np.degrees(np.arctan2(ty.astype(np.float32), tx.astype(np.float32))) % 360.0
-    j = np.floor(phi / (360.0 / bins) + 0.5).astype(np.int64) % bins
+    j = np.floor(phi / (360.0 / bins)).astype(np.int64) % bins
 
     def cross(idx: np.ndarray) -> np.ndarray:
         b = boundaries[idx % bins].astype(np.int64)
@@ -421,9 +423,7 @@ def fitted_direction(cov: np.ndarray, toward: np.ndarray) -> np.ndarray:
     return np.stack([np.where(flip, -vx, vx), np.where(flip, -vy, vy)], axis=-1).astype(f32)
 
 
-def starts(
-    at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length: int
-) -> np.ndarray:
+def starts(at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length: int) -> np.ndarray:
     """HxWx2 bool: segment starts — no predecessor, long enough, fitted angle in the layer's
     central half (between the centres of its two bins), so a segment found in both layers that
     hold its atoms is reported once."""

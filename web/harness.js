@@ -1,18 +1,21 @@
 // The page the Python harness drives. It exposes `window.harnessPage`:
 //   state: 'loading' | 'ready' | 'error', error: message when state is 'error';
-//   info() → renderer strings; luminance(b64, w, h) → base64 of the luma bytes;
-//   detect(b64, w, h, options) → {segments: base64 Float32Array, stride, count, ms, timings}.
-// Images travel as base64 of raw RGBA bytes both ways: arrays of numbers are slow through CDP.
+//   info() → renderer strings; luminance(key, w, h) → base64 of the luma bytes;
+//   detect(key, w, h, options) → {segments: base64 Float32Array, stride, count, ms, timings};
+//   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
+//   benchmark(key, w, h, options, frames, profile) → [timings of each run].
+// Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
+// out as base64 of typed arrays: arrays of numbers are slow through CDP.
 import { createLineDetector } from './lib/linemaps.js';
 
 const page = { state: 'loading', error: null };
 window.harnessPage = page;
 
-function fromBase64(b64) {
-  const binary = atob(b64);
-  const bytes = new Uint8Array(binary.length);
-  for (let i = 0; i < binary.length; i++) bytes[i] = binary.charCodeAt(i);
-  return bytes;
+// Image bytes are served by the harness's own server under /_harness/blob/KEY (one use each).
+async function fetchBytes(key) {
+  const response = await fetch(`/_harness/blob/${encodeURIComponent(key)}`);
+  if (!response.ok) throw new Error(`image bytes ${key}: HTTP ${response.status}`);
+  return new Uint8Array(await response.arrayBuffer());
 }
 
 function toBase64(view) {
@@ -40,12 +43,12 @@ async function start() {
   }
 
   page.info = () => ({ ...detector.info(), userAgent: navigator.userAgent });
-  page.luminance = (b64, width, height) => {
-    const data = fromBase64(b64);
+  page.luminance = async (key, width, height) => {
+    const data = await fetchBytes(key);
     return toBase64(detector.luminance({ data, width, height }));
   };
-  page.detect = (b64, width, height, options) => {
-    const data = fromBase64(b64);
+  page.detect = async (key, width, height, options) => {
+    const data = await fetchBytes(key);
     const result = withOptions(options).detect({ data, width, height });
     return {
       segments: toBase64(result.segments),
@@ -59,19 +62,22 @@ async function start() {
     };
   };
   // Intermediate textures of the pipeline, for stage-by-stage comparison with the reference.
-  page.stages = (b64, width, height, options, names) => {
-    const data = fromBase64(b64);
+  page.stages = async (key, width, height, options, names) => {
+    const data = await fetchBytes(key);
     const det = withOptions(options);
     const result = det.detect({ data, width, height });
     const out = { segments: toBase64(result.segments), count: result.count, stride: result.stride };
     for (const name of names) out[name] = toBase64(det.readStage(name));
     return out;
   };
-  page.profile = (b64, width, height, options, repeats) => {
-    const data = fromBase64(b64);
+  // Speed: the same frame `frames` times; returns the timings of each run (profile: per pass).
+  page.benchmark = async (key, width, height, options, frames, profile) => {
+    const data = await fetchBytes(key);
     const det = withOptions(options);
     const runs = [];
-    for (let i = 0; i < repeats; i++) runs.push(det.detect({ data, width, height }, { profile: true }).timings);
+    for (let i = 0; i < frames; i++) {
+      runs.push(det.detect({ data, width, height }, { profile: !!profile }).timings);
+    }
     return runs;
   };
   page.recreate = async (options) => {
@@ -79,6 +85,9 @@ async function start() {
     detector = await createLineDetector(canvas, options || {});
     currentOptions = JSON.stringify(options || {});
   };
+  // Warm up: SwiftShader compiles each pipeline on its first draw, which is not frame time.
+  detector.detect({ data: new Uint8Array(64 * 64 * 4).map((_, i) => (i * 37) % 251), width: 64,
+    height: 64 });
   page.state = 'ready';
 }
 

@@ -3,12 +3,12 @@
 
 export const FIXED_ONE = 16384;
 
-/** Fixed-point unit vectors at angles (j - 0.5)·Δ: angle bin j is the sector [B_j, B_j+1). */
+/** Fixed-point unit vectors at angles j·Δ: angle bin j is the sector [B_j, B_j+1). */
 export function sectorBoundaries(bins) {
   const out = [];
   const delta = (2 * Math.PI) / bins;
   for (let j = 0; j < bins; j++) {
-    const a = (j - 0.5) * delta;
+    const a = j * delta;
     out.push([pyRound(Math.cos(a) * FIXED_ONE), pyRound(Math.sin(a) * FIXED_ONE)]);
   }
   return out;
@@ -25,7 +25,7 @@ function roundTo9(x) {
 }
 
 /**
- * Per layer k (bins k and k+1, direction (k + 0.5)·Δ): the forward offsets in order of
+ * Per layer k (bins k and k+1, direction (k + 1)·Δ): the forward offsets in order of
  * preference. Ring r contributes its 2r+1 offsets nearest in angle; in ring 1 the axis steps
  * come before the diagonal one. Rings 2 .. gap+1 are the fill-in.
  */
@@ -33,7 +33,7 @@ export function layerOffsets(bins, gap) {
   const delta = 360 / bins;
   const layers = [];
   for (let k = 0; k < bins; k++) {
-    const direction = (k + 0.5) * delta;
+    const direction = (k + 1) * delta;
     const chosen = [];
     for (let r = 1; r <= gap + 1; r++) {
       let ring = [];
@@ -69,13 +69,13 @@ function mod(a, n) {
   return a - n * Math.floor(a / n);
 }
 
-/** Float32 unit vectors of the bin centres j·Δ and layer directions (k + 0.5)·Δ. */
+/** Float32 unit vectors of the bin centres (j + 0.5)·Δ and layer directions (k + 1)·Δ. */
 export function binVectors(bins) {
   const centres = [];
   const layers = [];
   for (let j = 0; j < bins; j++) {
-    const a = j * ((2 * Math.PI) / bins);
-    const b = (j + 0.5) * ((2 * Math.PI) / bins);
+    const a = (j + 0.5) * ((2 * Math.PI) / bins);
+    const b = (j + 1.0) * ((2 * Math.PI) / bins);
     centres.push([Math.fround(Math.cos(a)), Math.fround(Math.sin(a))]);
     layers.push([Math.fround(Math.cos(b)), Math.fround(Math.sin(b))]);
   }

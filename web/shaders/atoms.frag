@@ -49,7 +49,7 @@ void main() {
   // Edge direction t = (-gy, gx): the bright side is on its left.
   ivec2 t = ivec2(-g.y, g.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
-  int j = int(floor(phi / (360.0 / float(ANGLE_BINS)) + 0.5)) % ANGLE_BINS;
+  int j = int(floor(phi / (360.0 / float(ANGLE_BINS)))) % ANGLE_BINS;
   if (crossB(j, t) < 0) {
     j -= 1;
   } else if (crossB(j + 1, t) >= 0) {
