@@ -14,7 +14,7 @@ import sys
 import time
 from collections.abc import Iterator, Sequence
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, ClassVar, TextIO
 
 from . import reference
 from .browser import ChromiumNotFoundError, Harness, HarnessError
@@ -40,7 +40,11 @@ def flag_name(option: str) -> str:
 class ReferenceBackend:
     """The NumPy twin, without a browser: same options, same records."""
 
-    header = {"renderer": "numpy-reference", "chromium": None, "webgl": None}
+    header: ClassVar[dict[str, Any]] = {
+        "renderer": "numpy-reference",
+        "chromium": None,
+        "webgl": None,
+    }
 
     def detect(self, image: Any, options: dict[str, Any]) -> Detection:
         start = time.perf_counter()
@@ -132,6 +136,14 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="N",
             help=f"{OPTION_HELP[name]} ({default})",
         )
+    bench_parser = sub.add_parser(
+        "bench",
+        help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
+        description="Benchmark the detector against OpenCV (LSD, FLD, EDLines, OpenCV.js).",
+    )
+    from .bench import add_arguments as add_bench_arguments
+
+    add_bench_arguments(bench_parser)
     return parser
 
 
@@ -241,6 +253,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "detect":
             return run_detect(args)
+        if args.command == "bench":
+            from . import bench
+
+            return bench.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

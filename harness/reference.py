@@ -47,11 +47,11 @@ FIELDS = (
 )
 
 DEFAULT_OPTIONS: dict[str, Any] = {
-    "angleBins": 32,
+    "angleBins": 24,
     "threshold": 40.0,
-    "minLength": 10,
-    "gap": 1,
-    "blur": 1,
+    "minLength": 15,
+    "gap": 2,
+    "blur": 2,
     "maxSegments": 4096,
 }
 
@@ -107,13 +107,18 @@ def sector_boundaries(bins: int) -> np.ndarray:
     return out
 
 
+FAR = 1 << 15  # padding offset: always outside the image, so it never links
+
+
 def layer_offsets(bins: int, gap: int) -> np.ndarray:
     """(bins, K, 2) int32: per layer k, the forward neighbour offsets in order of preference.
 
-    Layer k holds the atoms of bins k and k+1; its direction is the angle (k + 1)·Δ. Ring r
-    (Chebyshev distance r) contributes its 2r+1 offsets nearest in angle to that direction;
-    rings 2 .. gap+1 bridge gaps of up to ``gap`` missing atoms (the fill-in). In ring 1 the
-    axis-aligned steps come first (stable sort), then the diagonal.
+    Layer k holds the atoms of bins k and k+1; its direction is the angle (k + 1)·Δ. Ring 1
+    contributes every neighbour less than 90° off that direction (so a run only ever moves
+    forward: no cycles), the axis steps first — a 4-connected staircase is then walked pixel by
+    pixel as one run, instead of as two interleaved runs that cut each other at every merge.
+    Ring r = 2 .. gap+1 contributes its 2r+1 offsets nearest in angle: the fill-in, bridging up
+    to ``gap`` missing atoms. Layers with fewer offsets are padded with (FAR, FAR).
     """
     delta = 360.0 / bins
     per_layer = []
@@ -128,21 +133,24 @@ def layer_offsets(bins: int, gap: int) -> np.ndarray:
                 if max(abs(dx), abs(dy)) == r
             ]
 
-            def distance(o: tuple[int, int], direction: float = direction) -> tuple[float, int]:
+            def distance(
+                o: tuple[int, int], direction: float = direction, r: int = r
+            ) -> tuple[float, int]:
                 a = math.degrees(math.atan2(o[1], o[0]))
                 d = abs((a - direction + 180.0) % 360.0 - 180.0)
                 return (round(d, 9), (o[1] + r) * (2 * r + 1) + (o[0] + r))
 
             ring.sort(key=distance)
-            ring = ring[: 2 * r + 1]
             if r == 1:
-                # Axis steps before the diagonal one: a 4-connected staircase is then walked
-                # pixel by pixel as one run, instead of as two interleaved runs that cut each
-                # other at every merge.
-                ring.sort(key=lambda o: o[0] != 0 and o[1] != 0)
+                ring = [o for o in ring if distance(o)[0] < 90.0 - 1e-6]
+                ring.sort(key=lambda o: o[0] != 0 and o[1] != 0)  # stable: axis steps first
+            else:
+                ring = ring[: 2 * r + 1]
             chosen.extend(ring)
         per_layer.append(chosen)
-    return np.asarray(per_layer, np.int32)
+    width = max(len(c) for c in per_layer)
+    padded = [c + [(FAR, FAR)] * (width - len(c)) for c in per_layer]
+    return np.asarray(padded, np.int32)
 
 
 def layer_directions(bins: int) -> np.ndarray:
@@ -152,9 +160,18 @@ def layer_directions(bins: int) -> np.ndarray:
 
 
 def bin_centres(bins: int) -> np.ndarray:
-    """(bins, 2) float32 unit vectors of the bin centres (j + 0.5)·Δ."""
-    a = (np.arange(bins) + 0.5) * (2.0 * np.pi / bins)
-    return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
+    """(bins, 2) int32: fixed-point unit vectors of the bin centres (j + 0.5)·Δ.
+
+    Layer k's central half lies between the centres of its bins k and k+1; a segment's side of
+    them is decided with integer cross products on its start-to-end pixel vector, so a run that
+    two layers share is reported by exactly one, on every GPU and here.
+    """
+    delta = 2.0 * math.pi / bins
+    out = np.empty((bins, 2), np.int32)
+    for j in range(bins):
+        a = (j + 0.5) * delta
+        out[j] = (round(math.cos(a) * FIXED_ONE), round(math.sin(a) * FIXED_ONE))
+    return out
 
 
 # --- stages -------------------------------------------------------------------------------------
@@ -424,24 +441,21 @@ def fitted_direction(cov: np.ndarray, toward: np.ndarray) -> np.ndarray:
 
 
 def starts(at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length: int) -> np.ndarray:
-    """HxWx2 bool: segment starts — no predecessor, long enough, fitted angle in the layer's
-    central half (between the centres of its two bins), so a segment found in both layers that
-    hold its atoms is reported once."""
+    """HxWx2 bool: segment starts — no predecessor, long enough, and the start-to-end direction in
+    the layer's central half (between the centres of its two bins, exact integer test), so a
+    segment found in both layers that hold its atoms is reported once."""
     h, w = at.bin.shape
     yy, xx = np.mgrid[0:h, 0:w]
     out = np.zeros((h, w, 2), bool)
-    centres = bin_centres(bins)
-    directions = layer_directions(bins)
+    centres = bin_centres(bins).astype(np.int64)
     for slot in (0, 1):
         layer = slot_layer(at.bin, slot, bins)
         last = np.maximum(state.last[..., slot], 0) // 2
-        ex, ey = last % w, last // w
-        d2 = (ex - xx) ** 2 + (ey - yy) ** 2
-        long_enough = d2 >= (min_length - 1) ** 2
-        v = fitted_direction(state.cov[..., slot, :], directions[layer])
+        dx, dy = (last % w - xx).astype(np.int64), (last // w - yy).astype(np.int64)
+        long_enough = dx * dx + dy * dy >= (min_length - 1) ** 2
         c0, c1 = centres[layer], centres[(layer + 1) % bins]
-        cross0 = c0[..., 0] * v[..., 1] - c0[..., 1] * v[..., 0]
-        cross1 = c1[..., 0] * v[..., 1] - c1[..., 1] * v[..., 0]
+        cross0 = c0[..., 0] * dy - c0[..., 1] * dx
+        cross1 = c1[..., 0] * dy - c1[..., 1] * dx
         central = (cross0 >= 0) & (cross1 < 0)
         out[..., slot] = (at.bin >= 0) & (pred[..., slot] == 0) & long_enough & central
     return out
@@ -488,7 +502,7 @@ def line_list(
     max_segments: int,
 ) -> np.ndarray:
     """(N, len(FIELDS)) float32: one record per start, in HistoPyramid order."""
-    h, w = at.bin.shape
+    w = at.bin.shape[1]
     ys, xs, slots = np.nonzero(start)
     order = np.lexsort((slots, morton_order(xs, ys)))
     ys, xs, slots = ys[order], xs[order], slots[order]

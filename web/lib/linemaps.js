@@ -36,11 +36,11 @@ export const SEGMENT_FIELDS = Object.freeze([
 
 /** Default detector options, in one place (harness/reference.py has the same table). */
 export const DEFAULT_OPTIONS = Object.freeze({
-  angleBins: 32, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
+  angleBins: 24, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
   threshold: 40, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
-  minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
-  gap: 1, // missing atoms bridged by the fill-in
-  blur: 1, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
+  minLength: 15, // minimum run length in pixels (start to end atom, inclusive)
+  gap: 2, // missing atoms bridged by the fill-in
+  blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
   maxSegments: 4096, // capacity of the line list
 });
 
@@ -114,7 +114,7 @@ const PASSES = [
   { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a0', 'u_b0', 'u_a1', 'u_b1'] },
   {
     name: 'starts', file: 'starts.frag',
-    inputs: ['u_index', 'u_nodes', 'u_winners', 'u_a0', 'u_b0', 'u_a1', 'u_b1', 'u_bins'],
+    inputs: ['u_index', 'u_nodes', 'u_winners', 'u_a0', 'u_a1', 'u_bins'],
     ints: ['u_minLength2'],
   },
   {

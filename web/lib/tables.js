@@ -24,10 +24,13 @@ function roundTo9(x) {
   return Math.round(x * 1e9) / 1e9;
 }
 
+/** Padding offset: always outside the image, so it never links. */
+export const FAR = 1 << 15;
+
 /**
  * Per layer k (bins k and k+1, direction (k + 1)·Δ): the forward offsets in order of
- * preference. Ring r contributes its 2r+1 offsets nearest in angle; in ring 1 the axis steps
- * come before the diagonal one. Rings 2 .. gap+1 are the fill-in.
+ * preference. Ring 1: every neighbour less than 90° off the direction, axis steps first;
+ * rings 2 .. gap+1 (the fill-in): the 2r+1 offsets nearest in angle. Padded with (FAR, FAR).
  */
 export function layerOffsets(bins, gap) {
   const delta = 360 / bins;
@@ -52,16 +55,19 @@ export function layerOffsets(bins, gap) {
         const [b0, b1] = key(q);
         return a0 - b0 || a1 - b1;
       });
-      ring = ring.slice(0, 2 * r + 1);
       if (r === 1) {
+        ring = ring.filter((o) => key(o)[0] < 90 - 1e-6);
         const diagonal = ([dx, dy]) => (dx !== 0 && dy !== 0 ? 1 : 0);
         ring.sort((p, q) => diagonal(p) - diagonal(q)); // stable: keeps the angular order
+      } else {
+        ring = ring.slice(0, 2 * r + 1);
       }
       chosen.push(...ring);
     }
     layers.push(chosen);
   }
-  return layers;
+  const width = Math.max(...layers.map((l) => l.length));
+  return layers.map((l) => l.concat(Array.from({ length: width - l.length }, () => [FAR, FAR])));
 }
 
 /** Python's % on floats: the result has the divisor's sign. */
@@ -69,14 +75,18 @@ function mod(a, n) {
   return a - n * Math.floor(a / n);
 }
 
-/** Float32 unit vectors of the bin centres (j + 0.5)·Δ and layer directions (k + 1)·Δ. */
+/**
+ * Fixed-point unit vectors of the bin centres (j + 0.5)·Δ (the layers' central-half limits,
+ * tested exactly) and float32 unit vectors of the layer directions (k + 1)·Δ.
+ */
 export function binVectors(bins) {
   const centres = [];
   const layers = [];
+  const delta = (2 * Math.PI) / bins;
   for (let j = 0; j < bins; j++) {
-    const a = (j + 0.5) * ((2 * Math.PI) / bins);
+    const a = (j + 0.5) * delta;
     const b = (j + 1.0) * ((2 * Math.PI) / bins);
-    centres.push([Math.fround(Math.cos(a)), Math.fround(Math.sin(a))]);
+    centres.push([pyRound(Math.cos(a) * FIXED_ONE), pyRound(Math.sin(a) * FIXED_ONE)]);
     layers.push([Math.fround(Math.cos(b)), Math.fround(Math.sin(b))]);
   }
   return { centres, layers };

@@ -1,28 +1,24 @@
 // @include nodes.glsl
-// @include fit.glsl
 // Pass "starts": the base level of the line list's HistoPyramid, per pixel. A node starts a
-// segment when it has no predecessor, its run is at least minLength long, and its fitted
+// segment when it has no predecessor, its run is at least minLength long, and its start-to-end
 // direction lies in the central half of its layer (between the centres of the layer's two
-// bins) — so a segment whose atoms sit in two layers is reported by one of them only.
+// bins, an exact integer test) — so a run that two layers share is reported by one only.
 // Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
 uniform isampler2D u_index;
 uniform isampler2D u_nodes;
 uniform isampler2D u_winners;
 uniform isampler2D u_a0;
-uniform isampler2D u_b0;
 uniform isampler2D u_a1;
-uniform isampler2D u_b1;
-uniform sampler2D u_bins;   // row 0: (B_j, centre j), row 1: layer direction k
+uniform sampler2D u_bins;   // row 0: (B_j, fixed-point centre of bin j)
 uniform int u_minLength2;   // (minLength - 1)²
 out ivec4 o_mask;
 
-bool isStart(ivec2 p, int layer, ivec4 a, ivec4 b) {
+bool isStart(ivec2 p, int layer, ivec4 a) {
   ivec2 e = texelFetch(u_nodes, nodeTexel(a.y >> 1), 0).xy - p;
   if (e.x * e.x + e.y * e.y < u_minLength2) return false;
-  vec2 v = fittedDirection(intBitsToFloat(b.yzw), texelFetch(u_bins, ivec2(layer, 1), 0).xy);
-  vec2 c0 = texelFetch(u_bins, ivec2(layer, 0), 0).zw;
-  vec2 c1 = texelFetch(u_bins, ivec2((layer + 1) % ANGLE_BINS, 0), 0).zw;
-  return (c0.x * v.y - c0.y * v.x) >= 0.0 && (c1.x * v.y - c1.y * v.x) < 0.0;
+  ivec2 c0 = ivec2(texelFetch(u_bins, ivec2(layer, 0), 0).zw);
+  ivec2 c1 = ivec2(texelFetch(u_bins, ivec2((layer + 1) % ANGLE_BINS, 0), 0).zw);
+  return c0.x * e.y - c0.y * e.x >= 0 && c1.x * e.y - c1.y * e.x < 0;
 }
 
 void main() {
@@ -33,13 +29,7 @@ void main() {
   ivec2 t = nodeTexel(m.x);
   ivec4 w = texelFetch(u_winners, t, 0);
   int mask = 0;
-  if (w.x == 0 && isStart(p, slotLayer(w.z, 0), texelFetch(u_a0, t, 0),
-                          texelFetch(u_b0, t, 0))) {
-    mask |= 1;
-  }
-  if (w.y == 0 && isStart(p, slotLayer(w.z, 1), texelFetch(u_a1, t, 0),
-                          texelFetch(u_b1, t, 0))) {
-    mask |= 2;
-  }
+  if (w.x == 0 && isStart(p, slotLayer(w.z, 0), texelFetch(u_a0, t, 0))) mask |= 1;
+  if (w.y == 0 && isStart(p, slotLayer(w.z, 1), texelFetch(u_a1, t, 0))) mask |= 2;
   o_mask = ivec4(mask, 0, 0, 0);
 }
