@@ -1,0 +1,1085 @@
+"""``python -m harness bench``: accuracy and speed of the detector next to OpenCV's.
+
+Accuracy: our detector (WebGL2 in headless Chromium), OpenCV's LSD, FLD and EDLines
+(:mod:`harness.baselines`) on the synthetic sets of :mod:`harness.synthetic` (``low`` and
+``high`` degradation) and, when it is present, the YorkUrban dev set with Cho's annotations.
+Scores come from :mod:`harness.scoring`: structural AP and precision / recall / F at 5 and
+10 px endpoint distance, greedy one-to-one matching in each detector's rank order (ours: the
+``score`` column; the baselines: what :mod:`harness.baselines` returns).
+
+Speed: milliseconds per frame of a real photo resized to 640x480 and 1280x720, the median of
+many frames: our pipeline alone and with upload and read-back, the per-pass profile, OpenCV's
+native detectors on the same pixels, and OpenCV.js's Canny + HoughLinesP in the same headless
+Chromium when ``@techstark/opencv-js`` is in ``node_modules``.
+
+The figures are printed and written to ``docs/BENCHMARKS.md`` with plots in ``docs/img/``.
+Nothing here is a test; ``tests/test_bench.py`` checks the aggregation and the report writer.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import csv
+import datetime as dt
+import os
+import platform
+import shutil
+import sys
+import tempfile
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from PIL import Image
+
+from . import baselines, reference, scoring, synthetic
+from .browser import ChromiumNotFoundError, Harness, HarnessError, encode, to_rgba
+from .images import IMAGE_SUFFIXES, load_image, luminance
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "docs" / "BENCHMARKS.md"
+YORKURBAN = ROOT.parent / "shared" / "data" / "yorkurban-dev"
+SPEED_PHOTO = ROOT / "tests" / "data" / "photos" / "building.jpg"
+OPENCVJS = ROOT / "node_modules" / "@techstark" / "opencv-js" / "dist" / "opencv.js"
+OPENCVJS_PACKAGE = OPENCVJS.parent.parent / "package.json"
+
+SIZES: tuple[tuple[int, int], ...] = ((640, 480), (1280, 720))
+THRESHOLDS: tuple[float, ...] = (5.0, 10.0)
+CURVE_THRESHOLD = 10.0
+
+OURS = "ours (WebGL)"
+BASELINE_NAMES = {"opencv_lsd": "LSD", "opencv_fld": "FLD", "opencv_edlines": "EDLines"}
+HOUGH = "OpenCV.js Canny+HoughLinesP"
+
+# Canny + probabilistic Hough as commonly used for line segments (OpenCV's tutorial values;
+# minLength is replaced by our detector's default minimum length, see hough_params()).
+HOUGH_PARAMS: dict[str, float] = {
+    "low": 50.0,
+    "high": 150.0,
+    "aperture": 3,
+    "rho": 1.0,
+    "theta": float(np.pi / 180.0),
+    "votes": 50,
+    "minLength": 10.0,
+    "maxGap": 3.0,
+}
+
+Segments = np.ndarray
+DetectFn = Callable[[np.ndarray], tuple[Segments, np.ndarray | None]]
+Item = tuple[str, np.ndarray, np.ndarray]  # (name, image, gt (M, 4))
+
+
+def log(message: str) -> None:
+    """Progress and notes go to stderr; the figures go to stdout."""
+    print(message, file=sys.stderr, flush=True)
+
+
+# --------------------------------------------------------------------------- accuracy
+
+
+@dataclass
+class Dataset:
+    name: str
+    items: list[Item]
+    description: str = ""
+
+
+@dataclass
+class AccuracyResult:
+    """One detector on one set: the set's totals and its PR curve at 10 px."""
+
+    dataset: str
+    detector: str
+    images: int
+    n_gt: int
+    n_det: int
+    sap: dict[float, float]
+    prf: dict[float, scoring.PRF]
+    precision: np.ndarray = field(repr=False)
+    recall: np.ndarray = field(repr=False)
+    duplicates: int = 0  # false positives at 10 px that lie within 10 px of a matched gt
+
+
+def score_set(
+    dataset: str,
+    detector: str,
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+) -> AccuracyResult:
+    """Scores ``(det, gt, scores)`` per image: sAP and micro-averaged P/R/F per threshold."""
+    sap: dict[float, float] = {}
+    prf: dict[float, scoring.PRF] = {}
+    for t in THRESHOLDS:
+        try:
+            sap[t] = scoring.structural_ap(detections, t)
+        except ValueError:  # no ground truth at all
+            sap[t] = float("nan")
+        prf[t] = scoring.aggregate(
+            scoring.precision_recall_f(det, gt, t, scores) for det, gt, scores in detections
+        )
+    precision, recall = scoring.pr_curve(detections, CURVE_THRESHOLD)
+    return AccuracyResult(
+        duplicates=count_duplicates(detections, CURVE_THRESHOLD),
+        dataset=dataset,
+        detector=detector,
+        images=len(detections),
+        n_gt=sum(int(np.asarray(gt).reshape(-1, 4).shape[0]) for _, gt, _ in detections),
+        n_det=sum(int(np.asarray(det).reshape(-1, 4).shape[0]) for det, _, _ in detections),
+        sap=sap,
+        prf=prf,
+        precision=precision,
+        recall=recall,
+    )
+
+
+def count_duplicates(
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]], threshold: float
+) -> int:
+    """False positives that are within ``threshold`` of some ground truth segment: they lost
+    only because a better-ranked detection had already taken it (double reports)."""
+    total = 0
+    for det, gt, scores in detections:
+        d = np.asarray(det, np.float64).reshape(-1, 4)
+        g = np.asarray(gt, np.float64).reshape(-1, 4)
+        if d.shape[0] == 0 or g.shape[0] == 0:
+            continue
+        tp, _ = scoring.match(d, g, threshold, scores)
+        near = scoring.endpoint_distance(d, g).min(axis=1) < threshold
+        total += int(np.count_nonzero(near & ~tp))
+    return total
+
+
+def evaluate(dataset: Dataset, detector: str, detect: DetectFn) -> AccuracyResult:
+    """Runs ``detect`` on every image of ``dataset`` and scores the lot."""
+    detections = []
+    for _name, image, gt in dataset.items:
+        segments, scores = detect(image)
+        detections.append((np.asarray(segments, np.float64).reshape(-1, 4), gt, scores))
+    return score_set(dataset.name, detector, detections)
+
+
+def our_options() -> dict[str, Any]:
+    """The options our detector runs with: the defaults, sent explicitly (and reported)."""
+    return dict(reference.DEFAULT_OPTIONS)
+
+
+def hough_params() -> dict[str, float]:
+    return {**HOUGH_PARAMS, "minLength": float(our_options()["minLength"])}
+
+
+def gray_of(image: np.ndarray) -> np.ndarray:
+    """The gray image the baselines see: the same BT.601 luma as our GPU pass."""
+    return image if image.ndim == 2 else luminance(image)
+
+
+def ours_detector(harness: Harness, options: dict[str, Any]) -> DetectFn:
+    def detect(image: np.ndarray) -> tuple[Segments, np.ndarray]:
+        result = harness.detect(image, options)
+        return result.lines.astype(np.float64), result.column("score").astype(np.float64)
+
+    return detect
+
+
+def baseline_detector(name: str) -> DetectFn:
+    fn = baselines.DETECTORS[name]
+
+    def detect(image: np.ndarray) -> tuple[Segments, np.ndarray]:
+        return fn(gray_of(image))
+
+    return detect
+
+
+def synthetic_sets(count: int) -> list[Dataset]:
+    out = []
+    for level in ("low", "high"):
+        spec = synthetic.DEGRADATIONS[level]
+        assert spec is not None
+        out.append(
+            Dataset(
+                name=f"synthetic-{level}",
+                items=synthetic.benchmark_set(level, count),
+                description=(
+                    f"{count} scenes 640×480, blur σ {spec.blur_sigma:g}, noise σ "
+                    f"{spec.noise_sigma:g}, JPEG q{spec.jpeg_quality}"
+                ),
+            )
+        )
+    return out
+
+
+def load_yorkurban(root: Path, limit: int | None = None) -> Dataset | None:
+    """YorkUrban images with Cho's annotations (0-based, pixel centres), or None if absent."""
+    images_dir, table = root / "images", root / "cho_gt.csv"
+    if not images_dir.is_dir() or not table.is_file():
+        return None
+    gt: dict[str, list[list[float]]] = defaultdict(list)
+    with open(table, newline="") as handle:
+        for row in csv.DictReader(handle):
+            gt[row["image"]].append([float(row[k]) for k in ("x1", "y1", "x2", "y2")])
+    names = sorted(
+        p.name for p in images_dir.iterdir() if p.is_file() and p.suffix.lower() in IMAGE_SUFFIXES
+    )
+    if limit is not None:
+        names = names[:limit]
+    items = [
+        (
+            name,
+            load_image(images_dir / name),
+            np.asarray(gt.get(name, []), np.float64).reshape(-1, 4),
+        )
+        for name in names
+    ]
+    return Dataset(
+        name="yorkurban",
+        items=items,
+        description=f"{len(items)} images of the dev set, Cho et al. annotations",
+    )
+
+
+# --------------------------------------------------------------------------- speed
+
+
+@dataclass
+class SpeedResult:
+    """Median milliseconds per frame of one method at one size.
+
+    ``pipeline_ms``: the detection alone (ours: the passes up to the 1-pixel count read-back;
+    native OpenCV: ``detect`` on the gray image; OpenCV.js: cvtColor→Canny→HoughLinesP).
+    ``total_ms``: with getting the RGBA frame in and the segments out (ours: texture upload and
+    segment read-back; native: with cvtColor RGBA→gray; OpenCV.js: copy into the wasm heap
+    and copy of the lines out).
+    """
+
+    method: str
+    width: int
+    height: int
+    pipeline_ms: float
+    total_ms: float
+    frames: int
+    segments: int | None = None
+    total_iqr: tuple[float, float] | None = None  # 25th and 75th percentile of total ms
+
+
+@dataclass
+class ProfileResult:
+    """Our per-pass medians with ``profile: true`` (each pass waits for the GPU)."""
+
+    width: int
+    height: int
+    passes: dict[str, float]
+    pipeline_ms: float
+    frames: int
+
+
+OUR_TIMING_KEYS = ("upload", "pipeline", "readback", "total")
+
+
+def speed_frame(width: int, height: int, photo: Path = SPEED_PHOTO) -> np.ndarray:
+    """The speed test frame: ``photo`` resized (Lanczos) to ``width`` × ``height``, RGBA."""
+    with Image.open(photo) as image:
+        rgb = image.convert("RGB").resize((width, height), Image.Resampling.LANCZOS)
+    return to_rgba(np.asarray(rgb, dtype=np.uint8))
+
+
+def _median(values: Sequence[float]) -> float:
+    return float(np.median(np.asarray(values, dtype=np.float64))) if values else float("nan")
+
+
+def _iqr(values: Sequence[float]) -> tuple[float, float] | None:
+    if not values:
+        return None
+    q1, q3 = np.percentile(np.asarray(values, dtype=np.float64), [25, 75])
+    return float(q1), float(q3)
+
+
+def time_ours(
+    harness: Harness,
+    rgba: np.ndarray,
+    options: dict[str, Any],
+    frames: int,
+    warmup: int,
+    profile: bool,
+) -> list[dict[str, float]]:
+    """Timings of ``frames`` runs of our detector on ``rgba`` (after ``warmup`` runs)."""
+    if warmup:
+        harness.benchmark(rgba, options, warmup, profile)
+    runs = harness.benchmark(rgba, options, frames, profile)
+    return [{k: float(v) for k, v in run.items()} for run in runs]
+
+
+def time_native(
+    name: str, rgba: np.ndarray, frames: int, warmup: int
+) -> tuple[list[float], list[float], int]:
+    """(pipeline ms, total ms per frame, segments) of a native OpenCV detector."""
+    import cv2
+
+    fn = baselines.DETECTORS[name]
+    pipeline, total = [], []
+    count = 0
+    for i in range(warmup + frames):
+        t0 = time.perf_counter()
+        gray = cv2.cvtColor(rgba, cv2.COLOR_RGBA2GRAY)
+        t1 = time.perf_counter()
+        segments, _ = fn(gray)
+        t2 = time.perf_counter()
+        count = int(segments.shape[0])
+        if i >= warmup:
+            pipeline.append((t2 - t1) * 1000.0)
+            total.append((t2 - t0) * 1000.0)
+    return pipeline, total, count
+
+
+OPENCVJS_HTML = """<!doctype html>
+<html lang="en">
+<head><meta charset="utf-8"><title>OpenCV.js Canny + HoughLinesP benchmark</title></head>
+<body>
+  <!-- Written by harness/bench.py into a temporary copy of web/; not part of the app. -->
+  <script>window.harnessPage = { state: 'loading', error: null };</script>
+  <script src="opencv.js"></script>
+  <script src="opencvjs-bench.js"></script>
+</body>
+</html>
+"""
+
+OPENCVJS_SCRIPT = r"""
+(function () {
+  const page = window.harnessPage;
+  function fromBase64(b64) {
+    const binary = atob(b64);
+    const bytes = new Uint8Array(binary.length);
+    for (let i = 0; i < binary.length; i++) bytes[i] = binary.charCodeAt(i);
+    return bytes;
+  }
+  // opencv.js 4.5 returns an Emscripten Module with a `then` that passes the Module itself,
+  // a thenable, so awaiting it never settles: poll for the embind classes instead.
+  function whenReady() {
+    return new Promise((resolve, reject) => {
+      const started = performance.now();
+      const poll = () => {
+        if (window.cv && window.cv.Mat) { resolve(); return; }
+        if (performance.now() - started > 120000) {
+          reject(new Error('opencv.js did not initialise within 120 s'));
+          return;
+        }
+        setTimeout(poll, 20);
+      };
+      poll();
+    });
+  }
+  whenReady().then(() => {
+    const cv = window.cv;
+    page.info = () => {
+      const build = cv.getBuildInformation ? cv.getBuildInformation() : '';
+      const line = build.split('\n').find((l) => l.includes('Version control')) || '';
+      return { version: line.split(':').slice(1).join(':').trim() };
+    };
+    // The same RGBA frame `frames` times: copy in, cvtColor → Canny → HoughLinesP, copy out.
+    page.benchmark = (b64, width, height, p, frames) => {
+      const bytes = fromBase64(b64);
+      const src = new cv.Mat(height, width, cv.CV_8UC4);
+      const gray = new cv.Mat();
+      const edges = new cv.Mat();
+      const lines = new cv.Mat();
+      const runs = [];
+      try {
+        for (let i = 0; i < frames; i++) {
+          const t0 = performance.now();
+          src.data.set(bytes);
+          const t1 = performance.now();
+          cv.cvtColor(src, gray, cv.COLOR_RGBA2GRAY);
+          cv.Canny(gray, edges, p.low, p.high, p.aperture, false);
+          cv.HoughLinesP(edges, lines, p.rho, p.theta, p.votes, p.minLength, p.maxGap);
+          const t2 = performance.now();
+          const out = new Int32Array(lines.data32S);
+          const t3 = performance.now();
+          runs.push({ upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2, total: t3 - t0,
+            count: out.length / 4 });
+        }
+      } finally {
+        src.delete(); gray.delete(); edges.delete(); lines.delete();
+      }
+      return runs;
+    };
+    page.state = 'ready';
+  }, (error) => {
+    page.state = 'error';
+    page.error = String(error && error.message ? error.message : error);
+  });
+})();
+"""
+
+
+@contextlib.contextmanager
+def web_root_with_opencvjs(opencvjs: Path = OPENCVJS) -> Iterator[Path]:
+    """A temporary copy of ``web/`` plus ``opencv.js`` and the ``opencvjs.html`` page."""
+    tmp = Path(tempfile.mkdtemp(prefix="linemaps-bench-"))
+    try:
+        root = tmp / "web"
+        shutil.copytree(ROOT / "web", root)
+        shutil.copyfile(opencvjs, root / "opencv.js")
+        (root / "opencvjs.html").write_text(OPENCVJS_HTML)
+        (root / "opencvjs-bench.js").write_text(OPENCVJS_SCRIPT)
+        yield root
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def opencvjs_version() -> str | None:
+    if not OPENCVJS_PACKAGE.is_file():
+        return None
+    import json
+
+    return str(json.loads(OPENCVJS_PACKAGE.read_text()).get("version"))
+
+
+# --------------------------------------------------------------------------- tables
+
+
+def markdown_table(headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> str:
+    """A GitHub markdown table; the first column left-aligned, the others right-aligned."""
+    align = [":---"] + ["---:"] * (len(headers) - 1)
+    lines = ["| " + " | ".join(headers) + " |", "| " + " | ".join(align) + " |"]
+    lines += ["| " + " | ".join(str(cell) for cell in row) + " |" for row in rows]
+    return "\n".join(lines)
+
+
+def _f3(value: float) -> str:
+    return "–" if value != value else f"{value:.3f}"
+
+
+def _pct(value: float) -> str:
+    return "–" if value != value else f"{value * 100:.1f}"
+
+
+def _ms(value: float) -> str:
+    if value != value:
+        return "–"
+    return f"{value:.1f}" if value >= 10 else f"{value:.2f}"
+
+
+ACCURACY_HEADERS = (
+    "Set",
+    "Detector",
+    "Images",
+    "GT",
+    "Det/img",
+    "sAP5",
+    "sAP10",
+    "P@5",
+    "R@5",
+    "F@5",
+    "P@10",
+    "R@10",
+    "F@10",
+    "Dup@10",
+)
+
+
+def accuracy_table(results: Sequence[AccuracyResult]) -> str:
+    rows = []
+    for r in results:
+        p5, p10 = r.prf[5.0], r.prf[10.0]
+        rows.append(
+            [
+                r.dataset,
+                r.detector,
+                r.images,
+                r.n_gt,
+                f"{r.n_det / max(r.images, 1):.1f}",
+                _pct(r.sap[5.0]),
+                _pct(r.sap[10.0]),
+                _f3(p5["precision"]),
+                _f3(p5["recall"]),
+                _f3(p5["f"]),
+                _f3(p10["precision"]),
+                _f3(p10["recall"]),
+                _f3(p10["f"]),
+                _f3(r.duplicates / r.n_det if r.n_det else float("nan")),
+            ]
+        )
+    return markdown_table(ACCURACY_HEADERS, rows)
+
+
+SPEED_HEADERS = (
+    "Method",
+    "Size",
+    "Pipeline ms",
+    "Total ms",
+    "Total IQR ms",
+    "Frames",
+    "Segments",
+)
+
+
+def speed_table(results: Sequence[SpeedResult]) -> str:
+    rows = [
+        [
+            r.method,
+            f"{r.width}×{r.height}",
+            _ms(r.pipeline_ms),
+            _ms(r.total_ms),
+            "–" if r.total_iqr is None else f"{_ms(r.total_iqr[0])}–{_ms(r.total_iqr[1])}",
+            r.frames,
+            "–" if r.segments is None else r.segments,
+        ]
+        for r in results
+    ]
+    return markdown_table(SPEED_HEADERS, rows)
+
+
+RATIO_HEADERS = (
+    "Comparator",
+    "Size",
+    "Their total ms",
+    "Our total ms",
+    "Speed-up (total)",
+    "Speed-up (pipeline)",
+)
+
+
+def ratio_table(results: Sequence[SpeedResult]) -> str:
+    """Their ms / our ms per size: above 1 means ours is faster."""
+    ours = {(r.width, r.height): r for r in results if r.method == OURS}
+    rows = []
+    for r in results:
+        mine = ours.get((r.width, r.height))
+        if r.method == OURS or mine is None:
+            continue
+        rows.append(
+            [
+                r.method,
+                f"{r.width}×{r.height}",
+                _ms(r.total_ms),
+                _ms(mine.total_ms),
+                f"{r.total_ms / mine.total_ms:.2f}×",
+                f"{r.pipeline_ms / mine.pipeline_ms:.2f}×",
+            ]
+        )
+    return markdown_table(RATIO_HEADERS, rows)
+
+
+def profile_table(profiles: Sequence[ProfileResult]) -> str:
+    names: list[str] = []
+    for p in profiles:
+        names += [n for n in p.passes if n not in names]
+    headers = ["Pass", *(f"{p.width}×{p.height} ms" for p in profiles)]
+    rows = [[n, *(_ms(p.passes.get(n, float("nan"))) for p in profiles)] for n in names]
+    rows.append(["**sum of passes**", *(_ms(sum(p.passes.values())) for p in profiles)])
+    rows.append(["pipeline (profiled run)", *(_ms(p.pipeline_ms) for p in profiles)])
+    return markdown_table(headers, rows)
+
+
+# --------------------------------------------------------------------------- plots
+
+
+def plot_pr(results: Sequence[AccuracyResult], dataset: str, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5.5, 4.5), dpi=110)
+    for r in results:
+        if r.dataset != dataset:
+            continue
+        label = f"{r.detector} (sAP10 {r.sap[10.0] * 100:.1f}, F {r.prf[10.0]['f']:.2f})"
+        ax.plot(r.recall, r.precision, label=label, linewidth=1.4)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1.02)
+    ax.set_xlabel("recall")
+    ax.set_ylabel("precision")
+    ax.set_title(f"{dataset}: precision / recall at {CURVE_THRESHOLD:g} px")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plot_speed(results: Sequence[SpeedResult], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(6, 4.5), dpi=110)
+    methods = list(dict.fromkeys(r.method for r in results))
+    for method in methods:
+        rows = sorted((r for r in results if r.method == method), key=lambda r: r.width * r.height)
+        mpx = [r.width * r.height / 1e6 for r in rows]
+        (line,) = ax.plot(mpx, [r.total_ms for r in rows], marker="o", label=f"{method} total")
+        if method == OURS:
+            ax.plot(
+                mpx,
+                [r.pipeline_ms for r in rows],
+                marker="s",
+                linestyle="--",
+                color=line.get_color(),
+                label=f"{method} pipeline",
+            )
+    ax.set_yscale("log")
+    ax.set_xlabel("megapixels (640×480, 1280×720)")
+    ax.set_ylabel("ms per frame (median)")
+    ax.set_title("Time per frame vs image size")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+# --------------------------------------------------------------------------- report
+
+
+@dataclass
+class Report:
+    meta: dict[str, str] = field(default_factory=dict)
+    accuracy: list[AccuracyResult] = field(default_factory=list)
+    datasets: list[Dataset] = field(default_factory=list)
+    speed: list[SpeedResult] = field(default_factory=list)
+    profiles: list[ProfileResult] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+    plots: dict[str, str] = field(default_factory=dict)  # caption -> path relative to report
+    command: str = ""
+
+
+def profile_comparison(report: Report) -> str:
+    """One sentence: the sum of the profiled passes against the unprofiled pipeline."""
+    ours = {(r.width, r.height): r.pipeline_ms for r in report.speed if r.method == OURS}
+    parts, ratios = [], []
+    for p in report.profiles:
+        base = ours.get((p.width, p.height))
+        if base:
+            total = sum(p.passes.values())
+            ratios.append(total / base)
+            parts.append(
+                f"{p.width}×{p.height}: {total:.0f} ms summed vs {base:.0f} ms unprofiled "
+                f"({total / base:.2f}×)"
+            )
+    if not parts:
+        return ""
+    text = "Measured here: " + "; ".join(parts)
+    if all(0.9 <= r <= 1.1 for r in ratios):
+        text += " — equal within noise, so on this renderer the syncs cost next to nothing"
+    return text + "."
+
+
+def render_report(report: Report) -> str:
+    out = ["# Benchmarks", ""]
+    out += [
+        "Generated by `python -m harness bench` (harness/bench.py); do not edit by hand, "
+        "re-run it. Figures are measured, not timed tests.",
+        "",
+        "## Machine",
+        "",
+    ]
+    out += [f"- **{key}:** {value}" for key, value in report.meta.items()]
+    out.append("")
+    if report.notes:
+        out += ["## Notes", ""]
+        out += [f"- {note}" for note in report.notes]
+        out.append("")
+    if report.accuracy:
+        out += [
+            "## Accuracy",
+            "",
+            "Greedy one-to-one matching by each detector's ranking (ours: the `score` column; "
+            "LSD: NFA when OpenCV reports it, else length; FLD, EDLines: length), endpoint "
+            "distance in pixels (`harness.scoring`). sAP*t* is the structural AP ×100 at *t* "
+            "px, computed over the whole set; P/R/F are micro-averaged over the set at 5 and "
+            "10 px with every segment each detector returns. These sAP figures use the image's "
+            "own pixels and the square root of the summed squared endpoint distances, so they "
+            "compare detectors here but not with published sAP10 numbers. Dup@10 is the "
+            "share of detections that are false positives at 10 px although they lie within "
+            "10 px of a ground truth segment (taken by a better-ranked detection): mostly "
+            "double reports of one edge.",
+            "",
+        ]
+        for d in report.datasets:
+            out.append(f"- **{d.name}:** {d.description}")
+        out += ["", accuracy_table(report.accuracy), ""]
+    if report.speed:
+        out += [
+            "## Speed",
+            "",
+            "Median milliseconds per frame on `tests/data/photos/building.jpg` (868×600) "
+            "resized with Lanczos to each size. *Pipeline*: ours = the passes from the "
+            "uploaded frame to the synchronous 1-pixel count read-back (`timings.pipeline`); "
+            "native OpenCV = `detect` on the gray image; OpenCV.js = cvtColor → Canny → "
+            "HoughLinesP. *Total*: ours = texture upload + pipeline + segment read-back "
+            "(`timings.total`); native = with `cvtColor` RGBA→gray; OpenCV.js = with the "
+            "copy of the RGBA bytes into the wasm heap and of the lines out. Speed-up = their "
+            "ms / our ms: above 1 ours is faster.",
+            "",
+            speed_table(report.speed),
+            "",
+        ]
+        if any(r.method != OURS for r in report.speed):
+            out += [ratio_table(report.speed), ""]
+    if report.profiles:
+        out += [
+            "### Per pass (ours, `profile: true`)",
+            "",
+            "Each pass is followed by a GPU sync (a 1-pixel read) so that it can be timed on "
+            "its own. That serialises the passes and adds a round trip per pass, so on a GPU "
+            "the per-pass figures sum to more than the unprofiled pipeline; they show where "
+            "the time goes, not what a frame costs. `pyramid` covers both HistoPyramid "
+            "reductions, `scan.step` all pointer-jumping steps. " + profile_comparison(report),
+            "",
+            profile_table(report.profiles),
+            "",
+        ]
+    if report.plots:
+        out += ["## Plots", ""]
+        for caption, rel in report.plots.items():
+            out += [f"![{caption}]({rel})", ""]
+    out += [
+        "## Reproduce",
+        "",
+        "```sh",
+        "apt-get install chromium                 # Debian/Ubuntu; or set LINEMAPS_CHROMIUM",
+        "python3 -m venv .venv && .venv/bin/pip install -e '.[test,bench]'",
+        "npm ci                                   # includes @techstark/opencv-js (dev only)",
+        report.command or ".venv/bin/python -m harness bench",
+        "```",
+        "",
+        "`--quick` is a smoke test (3 images per set, 3 frames; writes only with `--out`); "
+        "`--no-speed` / `--no-accuracy` skip a part; `--images N` sets the synthetic set "
+        "size, `--frames N` the timed frames per measurement. YorkUrban is read from "
+        "`../shared/data/yorkurban-dev` (or `--yorkurban PATH`) and is never copied here.",
+        "",
+    ]
+    return "\n".join(out)
+
+
+def write_report(report: Report, path: Path) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(render_report(report))
+
+
+# --------------------------------------------------------------------------- driver
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--quick", action="store_true", help="smoke test: 3 images per set, 3 frames"
+    )
+    parser.add_argument("--no-speed", action="store_true", help="skip the speed part")
+    parser.add_argument("--no-accuracy", action="store_true", help="skip the accuracy part")
+    parser.add_argument(
+        "--out",
+        type=Path,
+        default=None,
+        help=f"report path, plots go to its img/ folder (default {DEFAULT_OUT.relative_to(ROOT)}"
+        "; with --quick nothing is written unless --out is given)",
+    )
+    parser.add_argument(
+        "--images", type=int, default=None, help="images per synthetic set (20; --quick 3)"
+    )
+    parser.add_argument(
+        "--frames", type=int, default=None, help="timed frames per measurement (30; --quick 3)"
+    )
+    parser.add_argument(
+        "--yorkurban",
+        type=Path,
+        default=YORKURBAN,
+        help="YorkUrban folder with images/ and cho_gt.csv (default ../shared/data/yorkurban-dev)",
+    )
+    parser.add_argument(
+        "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
+    )
+
+
+def _cpu_model() -> str:
+    with contextlib.suppress(OSError):
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor() or platform.machine()
+
+
+def _git_state() -> str:
+    """The commit the figures were measured on (read-only git queries)."""
+    import subprocess
+
+    def git(*cmd: str) -> str:
+        return subprocess.run(
+            ["git", *cmd], cwd=ROOT, capture_output=True, text=True, check=True, timeout=10
+        ).stdout.strip()
+
+    try:
+        commit = git("rev-parse", "--short", "HEAD")
+        dirty = git("status", "--porcelain", "--untracked-files=no")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown (not a git checkout)"
+    return f"commit {commit}" + (" with uncommitted changes" if dirty else "")
+
+
+def _machine_meta(harness: Harness | None, cv2_version: str | None) -> dict[str, str]:
+    meta = {
+        "Date": dt.datetime.now(dt.UTC).strftime("%Y-%m-%d %H:%M UTC"),
+        "CPU": f"{_cpu_model()}, {os.cpu_count()} logical CPUs",
+        "Load average at start": ", ".join(f"{x:.2f}" for x in os.getloadavg()),
+        "OS": platform.platform(),
+        "Python": platform.python_version() + f", NumPy {np.__version__}",
+        "OpenCV (native)": cv2_version or "not installed",
+        "OpenCV.js": opencvjs_version() or "not installed",
+    }
+    if harness is not None:
+        info = harness.info
+        meta["Chromium"] = f"{info.chromium} (headless, {info.version})"
+        meta["Renderer"] = f"`{info.renderer_string}`"
+    options = ", ".join(f"{k} {v}" for k, v in our_options().items())
+    meta["Our options"] = f"defaults, passed explicitly ({options})"
+    meta["Source"] = _git_state()
+    return meta
+
+
+def run_accuracy(
+    harness: Harness, report: Report, count: int, york: Path, york_limit: int | None
+) -> None:
+    datasets = synthetic_sets(count)
+    yorkset = load_yorkurban(york, york_limit)
+    if yorkset is None:
+        note = f"YorkUrban not found at {york} (needs images/ and cho_gt.csv): skipped."
+        log(f"note: {note}")
+        report.notes.append(note)
+    else:
+        datasets.append(yorkset)
+    detectors: dict[str, DetectFn] = {OURS: ours_detector(harness, our_options())}
+    available = baselines.available()
+    for name, label in BASELINE_NAMES.items():
+        if available[name]:
+            detectors[label] = baseline_detector(name)
+    missing = [label for name, label in BASELINE_NAMES.items() if not available[name]]
+    if missing:
+        note = (
+            f"OpenCV baselines unavailable ({', '.join(missing)}): install the bench extra, "
+            "`.venv/bin/pip install -e '.[bench]'`; only our detector is reported for those."
+        )
+        log(f"note: {note}")
+        report.notes.append(note)
+    report.datasets = datasets
+    for dataset in datasets:
+        for label, detect in detectors.items():
+            start = time.perf_counter()
+            result = evaluate(dataset, label, detect)
+            report.accuracy.append(result)
+            log(
+                f"  {dataset.name:<16} {label:<14} sAP10 {result.sap[10.0] * 100:5.1f}  "
+                f"F@10 {result.prf[10.0]['f']:.3f}  ({time.perf_counter() - start:.1f} s)"
+            )
+    print("\n## Accuracy\n")
+    print(accuracy_table(report.accuracy))
+
+
+def run_speed(harness: Harness, report: Report, frames: int, warmup: int, opencvjs: bool) -> None:
+    available = baselines.available()
+    options = our_options()
+    frames_rgba = {size: speed_frame(*size) for size in SIZES}
+    for (width, height), rgba in frames_rgba.items():
+        log(f"  ours {width}×{height}: {frames} frames, then {frames} profiled")
+        count = len(harness.detect(rgba, options))
+        runs = time_ours(harness, rgba, options, frames, warmup, profile=False)
+        report.speed.append(
+            SpeedResult(
+                OURS,
+                width,
+                height,
+                _median([r["pipeline"] for r in runs]),
+                _median([r["total"] for r in runs]),
+                frames,
+                count,
+                _iqr([r["total"] for r in runs]),
+            )
+        )
+        prof = time_ours(harness, rgba, options, frames, warmup, profile=True)
+        names = [k for k in prof[0] if k not in OUR_TIMING_KEYS]
+        report.profiles.append(
+            ProfileResult(
+                width,
+                height,
+                {n: _median([r.get(n, 0.0) for r in prof]) for n in names},
+                _median([r["pipeline"] for r in prof]),
+                frames,
+            )
+        )
+        for name, label in BASELINE_NAMES.items():
+            if not available[name]:
+                continue
+            log(f"  {label} (native) {width}×{height}: {frames} frames")
+            pipeline, total, n = time_native(name, rgba, frames, warmup)
+            report.speed.append(
+                SpeedResult(
+                    f"{label} (native)",
+                    width,
+                    height,
+                    _median(pipeline),
+                    _median(total),
+                    frames,
+                    n,
+                    _iqr(total),
+                )
+            )
+    if not any(available.values()):
+        report.notes.append("OpenCV is not installed: no native timings.")
+    if opencvjs:
+        try:
+            harness.open("opencvjs.html")
+        except HarnessError as error:
+            note = f"OpenCV.js page failed: {error}"
+            log(f"note: {note}")
+            report.notes.append(note)
+        else:
+            hough = hough_params()
+            for (width, height), rgba in frames_rgba.items():
+                log(f"  {HOUGH} {width}×{height}: {frames} frames")
+                b64 = encode(rgba)
+                harness.call("benchmark", b64, width, height, hough, max(warmup, 1))
+                runs = harness.call("benchmark", b64, width, height, hough, frames)
+                report.speed.append(
+                    SpeedResult(
+                        HOUGH,
+                        width,
+                        height,
+                        _median([r["pipeline"] for r in runs]),
+                        _median([r["total"] for r in runs]),
+                        frames,
+                        int(runs[-1]["count"]),
+                        _iqr([r["total"] for r in runs]),
+                    )
+                )
+            params = ", ".join(f"{k} {v:g}" for k, v in hough.items())
+            report.notes.append(
+                f"OpenCV.js {opencvjs_version()} (wasm, single thread) runs in the same "
+                f"headless Chromium as ours; Canny + HoughLinesP parameters: {params}."
+            )
+    # Sort: per size, ours first.
+    order = {OURS: 0}
+    report.speed.sort(key=lambda r: (r.width * r.height, order.get(r.method, 1)))
+    print("\n## Speed\n")
+    print(speed_table(report.speed))
+    if any(r.method != OURS for r in report.speed):
+        print()
+        print(ratio_table(report.speed))
+    print("\n### Per pass (profile: true; each pass synchronised, so they sum to more)\n")
+    print(profile_table(report.profiles))
+
+
+def context_notes(renderer: str) -> list[str]:
+    """What a reader must know to read the timings: a CPU renderer, a busy machine."""
+    notes = []
+    cpus = os.cpu_count() or 1
+    soft = next((n for n in ("SwiftShader", "llvmpipe") if n.lower() in renderer.lower()), None)
+    if soft:
+        notes.append(
+            f"The WebGL renderer is {soft}, a CPU implementation of the GPU API, on {cpus} "
+            "CPU cores: our timings measure CPU emulation of the pipeline and say nothing "
+            "about its speed on a GPU. The OpenCV comparators run natively (or as wasm) on "
+            "the same cores."
+        )
+    load = os.getloadavg()[0]
+    if load > 0.5 * cpus:
+        notes.append(
+            f"The machine was shared: load average {load:.2f} on {cpus} CPUs at the start, "
+            "so the timings are noisy (medians of many frames limit, but do not remove, that)."
+        )
+    return notes
+
+
+def _write_plots(report: Report, out: Path) -> None:
+    try:
+        import matplotlib  # noqa: F401
+    except ImportError:
+        note = "matplotlib is not installed (`.venv/bin/pip install -e '.[bench]'`): no plots."
+        log(f"note: {note}")
+        report.notes.append(note)
+        return
+    img = out.parent / "img"
+    img.mkdir(parents=True, exist_ok=True)
+    for dataset in dict.fromkeys(r.dataset for r in report.accuracy):
+        path = img / f"pr-{dataset}.png"
+        plot_pr(report.accuracy, dataset, path)
+        report.plots[f"PR curves at 10 px, {dataset}"] = f"img/{path.name}"
+    if report.speed:
+        path = img / "speed.png"
+        plot_speed(report.speed, path)
+        report.plots["ms per frame vs image size"] = f"img/{path.name}"
+
+
+def main(args: argparse.Namespace) -> int:
+    quick = bool(args.quick)
+    count = args.images if args.images is not None else (3 if quick else 20)
+    frames = args.frames if args.frames is not None else (3 if quick else 30)
+    warmup = 1 if quick else 3
+    york_limit = count if quick else None
+    out: Path | None = args.out if args.out is not None else (None if quick else DEFAULT_OUT)
+    if count < 1 or frames < 1:
+        log("error: --images and --frames must be at least 1")
+        return 2
+
+    try:
+        import cv2
+
+        cv2_version: str | None = cv2.__version__
+    except ImportError:
+        cv2_version = None
+        log("note: OpenCV (cv2) is not installed: only our detector is reported.")
+
+    use_opencvjs = not args.no_speed and OPENCVJS.is_file()
+    report = Report()
+    argv = ["python -m harness bench", *sys.argv[2:]] if sys.argv[1:2] == ["bench"] else []
+    report.command = ".venv/bin/" + " ".join(argv) if argv else ""
+    if not args.no_speed and not OPENCVJS.is_file():
+        note = (
+            f"OpenCV.js not found ({OPENCVJS.relative_to(ROOT)}): run `npm ci`; "
+            "Canny + HoughLinesP skipped."
+        )
+        log(f"note: {note}")
+        report.notes.append(note)
+    if cv2_version is None:
+        report.notes.append("OpenCV (cv2) is not installed: only our detector is reported.")
+
+    started = time.perf_counter()
+    with contextlib.ExitStack() as stack:
+        root = stack.enter_context(web_root_with_opencvjs()) if use_opencvjs else None
+        try:
+            harness = stack.enter_context(
+                Harness(chromium=args.chromium, root=root, ready_timeout=120.0)
+            )
+        except ChromiumNotFoundError as error:
+            log(f"error: {error}")
+            return 2
+        except HarnessError as error:
+            log(f"error: {error}")
+            return 3
+        report.meta = _machine_meta(harness, cv2_version)
+        report.notes.extend(context_notes(harness.info.renderer_string))
+        log(f"renderer: {harness.info.renderer_string}")
+        try:
+            if not args.no_accuracy:
+                log("accuracy:")
+                run_accuracy(harness, report, count, args.yorkurban, york_limit)
+            if not args.no_speed:
+                log("speed:")
+                run_speed(harness, report, frames, warmup, use_opencvjs)
+        except HarnessError as error:
+            log(f"error: {error}")
+            return 3
+    elapsed = time.perf_counter() - started
+    report.meta["Load average at end"] = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    report.meta["Run time"] = f"{elapsed:.0f} s"
+    if out is None:
+        log(f"done in {elapsed:.0f} s (--quick: no report written; give --out to write one)")
+        return 0
+    _write_plots(report, out)
+    write_report(report, out)
+    log(
+        f"done in {elapsed:.0f} s; wrote {out}"
+        + (f" and {len(report.plots)} plots" if report.plots else "")
+    )
+    return 0
