@@ -490,6 +490,8 @@ def sample_bilinear(luma: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarra
 # support blurs the corner out of the layer's angle window), plus half a sample spacing.
 END_EXTENSION = 1.5
 CONTRAST_SAMPLES = 16
+END_SEARCH_STEP = 0.25  # px along the line
+END_SEARCH_STEPS = 21  # from 1 px inside the end atom to 4 px beyond it
 CONTRAST_REACH = 1.5  # px either side of the line, where the two regions are
 
 
@@ -520,11 +522,9 @@ def line_list(
     ex_i, ey_i = last % w, last // w
     ex = ex_i.astype(f32) + at.offset[ey_i, ex_i, 0]
     ey = ey_i.astype(f32) + at.offset[ey_i, ex_i, 1]
-    t1 = (sx - cx) * v[:, 0] + (sy - cy) * v[:, 1] - f32(END_EXTENSION)
-    t2 = (ex - cx) * v[:, 0] + (ey - cy) * v[:, 1] + f32(END_EXTENSION)
-    x1, y1 = cx + v[:, 0] * t1, cy + v[:, 1] * t1
-    x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
-    length = t2 - t1
+    a1 = (sx - cx) * v[:, 0] + (sy - cy) * v[:, 1]
+    a2 = (ex - cx) * v[:, 0] + (ey - cy) * v[:, 1]
+    t1, t2 = a1 - f32(END_EXTENSION), a2 + f32(END_EXTENSION)
     angle = (np.degrees(np.arctan2(v[:, 1], v[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
     n = state.n[ys, xs, slots].astype(f32)
     c = cov
@@ -533,19 +533,46 @@ def line_list(
     rms = np.sqrt(np.maximum(lam_min, 0) / np.maximum(n, 1)).astype(f32)
 
     # Mean contrast across the line: the bright side is on the left of the direction.
-    k = (np.arange(CONTRAST_SAMPLES, dtype=f32) + f32(0.5)) / f32(CONTRAST_SAMPLES)
-    sxk = x1[:, None] + (x2 - x1)[:, None] * k[None, :]
-    syk = y1[:, None] + (y2 - y1)[:, None] * k[None, :]
     nx, ny = v[:, 1:2] * f32(CONTRAST_REACH), -v[:, 0:1] * f32(CONTRAST_REACH)
-    bright = sample_bilinear(luma, sxk + nx, syk + ny)
-    dark = sample_bilinear(luma, sxk - nx, syk - ny)
-    contrast = np.mean(bright - dark, axis=1, dtype=f32).astype(f32)
+
+    def contrast_at(t: np.ndarray) -> np.ndarray:
+        qx, qy = cx[:, None] + v[:, 0:1] * t, cy[:, None] + v[:, 1:2] * t
+        return sample_bilinear(luma, qx + nx, qy + ny) - sample_bilinear(luma, qx - nx, qy - ny)
+
+    k = (np.arange(CONTRAST_SAMPLES, dtype=f32) + f32(0.5)) / f32(CONTRAST_SAMPLES)
+    contrast = np.mean(contrast_at(t1[:, None] + (t2 - t1)[:, None] * k[None, :]), axis=1)
+    contrast = contrast.astype(f32)
+    t1 = refine_end(contrast_at, contrast, a1, f32(-1.0), t1)
+    t2 = refine_end(contrast_at, contrast, a2, f32(1.0), t2)
+    x1, y1 = cx + v[:, 0] * t1, cy + v[:, 1] * t1
+    x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
+    length = t2 - t1
     score = (length * np.maximum(contrast, 0) / f32(255.0)).astype(f32)
     polarity = np.where(angle < 180.0, 1.0, -1.0).astype(f32)
     return np.stack(
         [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms],
         axis=1,
     ).astype(f32)
+
+
+def refine_end(
+    contrast_at: Any,
+    contrast: np.ndarray,
+    atom_t: np.ndarray,
+    sign: np.float32,
+    fallback: np.ndarray,
+) -> np.ndarray:
+    """Sub-pixel end of a segment along its line: from one pixel inside the end atom outwards in
+    quarter pixels, the first place where the contrast across falls below half the segment's
+    mean contrast (at a corner, or where an edge fades, that is the end by symmetry)."""
+    f32 = np.float32
+    steps = (np.arange(END_SEARCH_STEPS, dtype=f32) * f32(END_SEARCH_STEP)) - f32(1.0)
+    ts = atom_t[:, None] + sign * steps[None, :]
+    below = contrast_at(ts) < (contrast * f32(0.5))[:, None]
+    first = np.argmax(below, axis=1)
+    found = below.any(axis=1) & (contrast > 0)
+    end = ts[np.arange(len(ts)), first] - sign * f32(END_SEARCH_STEP * 0.5)
+    return np.where(found, end, fallback).astype(f32)
 
 
 @dataclass
@@ -567,11 +594,18 @@ class Stages:
 def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
     opts = validate_options(options)
-    bins, gap = opts["angleBins"], opts["gap"]
     luma = luminance(image)
-    h, w = luma.shape
     gx, gy = gradient(luma, opts["blur"])
-    at = atoms(gx, gy, opts["threshold"], bins)
+    at = atoms(gx, gy, opts["threshold"], opts["angleBins"])
+    return from_atoms(luma, gx, gy, at, opts)
+
+
+def from_atoms(
+    luma: np.ndarray, gx: np.ndarray, gy: np.ndarray, at: Atoms, opts: dict[str, Any]
+) -> Stages:
+    """Stages 4–7 (fill-in, scan, starts, line list) from given line atoms."""
+    bins, gap = opts["angleBins"], opts["gap"]
+    h, w = at.bin.shape
     succ = link(at, bins, gap)
     pred = winner(at, succ, bins, gap)
     state = scan_init(at, succ, pred, bins, gap)

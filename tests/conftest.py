@@ -29,3 +29,18 @@ def photo(name: str) -> np.ndarray:
 
 def photo_names() -> list[str]:
     return sorted(p.name for p in PHOTOS.iterdir() if p.suffix in {".png", ".jpg"})
+
+
+def pytest_addoption(parser: pytest.Parser) -> None:
+    parser.addoption(
+        "--update-goldens",
+        action="store_true",
+        default=False,
+        help="rewrite tests/golden/*.json from the current pipeline instead of comparing",
+    )
+
+
+@pytest.fixture(scope="session")
+def update_goldens(request: pytest.FixtureRequest) -> bool:
+    """True under `pytest --update-goldens`: golden tests rewrite their files and skip."""
+    return bool(request.config.getoption("--update-goldens"))

@@ -3,7 +3,8 @@
 // @include histopyramid.glsl
 // Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
 // traversal, then fits the segment from the run's moments: the endpoints are the first and
-// last atoms projected on the least-squares line. Only this compact list is read back.
+// last atoms projected on the least-squares line, then refined to where the contrast across
+// the line ends. Only this compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms)
 uniform int u_maxSegments;
 uniform int u_outWidth;
@@ -24,6 +25,8 @@ layout(location = 2) out vec4 o_extra;
 const float END_EXTENSION = 1.5;
 const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
+const float END_SEARCH_STEP = 0.25;
+const int END_SEARCH_STEPS = 21;
 
 float luma(ivec2 p, ivec2 hi) {
   return float(texelFetch(u_gradient, clamp(p, ivec2(0), hi), 0).w);
@@ -39,6 +42,24 @@ float bilinear(vec2 s, ivec2 hi) {
   float top = a + (b - a) * f.x;
   float bottom = c + (d - c) * f.x;
   return top + (bottom - top) * f.y;
+}
+
+float contrastAt(vec2 c, vec2 v, vec2 across, float t, ivec2 hi) {
+  vec2 q = vec2(c.x + v.x * t, c.y + v.y * t);
+  return bilinear(q + across, hi) - bilinear(q - across, hi);
+}
+
+// Sub-pixel end along the line: from one pixel inside the end atom outwards in quarter pixels,
+// the first place where the contrast across falls below half the segment's mean contrast (at a
+// corner, or where an edge fades, that is the end by symmetry).
+float refineEnd(vec2 c, vec2 v, vec2 across, float contrast, float atomT, float sign_,
+                float fallback, ivec2 hi) {
+  if (contrast <= 0.0) return fallback;
+  for (int i = 0; i < END_SEARCH_STEPS; i++) {
+    float t = atomT + sign_ * (float(i) * END_SEARCH_STEP - 1.0);
+    if (contrastAt(c, v, across, t, hi) < contrast * 0.5) return t - sign_ * (END_SEARCH_STEP * 0.5);
+  }
+  return fallback;
 }
 
 void main() {
@@ -63,11 +84,10 @@ void main() {
   vec2 s = vec2(p) + texelFetch(u_geometry, t, 0).xy;
   ivec2 lt = nodeTexel(a.y >> 1);
   vec2 e = vec2(texelFetch(u_nodes, lt, 0).xy) + texelFetch(u_geometry, lt, 0).xy;
-  float t1 = (s.x - c.x) * v.x + (s.y - c.y) * v.y - END_EXTENSION;
-  float t2 = (e.x - c.x) * v.x + (e.y - c.y) * v.y + END_EXTENSION;
-  vec2 p1 = vec2(c.x + v.x * t1, c.y + v.y * t1);
-  vec2 p2 = vec2(c.x + v.x * t2, c.y + v.y * t2);
-  float length_ = t2 - t1;
+  float a1 = (s.x - c.x) * v.x + (s.y - c.y) * v.y;
+  float a2 = (e.x - c.x) * v.x + (e.y - c.y) * v.y;
+  float t1 = a1 - END_EXTENSION;
+  float t2 = a2 + END_EXTENSION;
   float angle = mod(degrees(atan(v.y, v.x)) + 360.0, 360.0);
   float n = float(a.z);
   float rms = sqrt(max(residual(cov), 0.0) / max(n, 1.0));
@@ -77,10 +97,14 @@ void main() {
   float sum = 0.0;
   for (int i = 0; i < CONTRAST_SAMPLES; i++) {
     float k = (float(i) + 0.5) / float(CONTRAST_SAMPLES);
-    vec2 q = vec2(p1.x + (p2.x - p1.x) * k, p1.y + (p2.y - p1.y) * k);
-    sum += bilinear(q + across, hi) - bilinear(q - across, hi);
+    sum += contrastAt(c, v, across, t1 + (t2 - t1) * k, hi);
   }
   float contrast = sum / float(CONTRAST_SAMPLES);
+  t1 = refineEnd(c, v, across, contrast, a1, -1.0, t1, hi);
+  t2 = refineEnd(c, v, across, contrast, a2, 1.0, t2, hi);
+  vec2 p1 = vec2(c.x + v.x * t1, c.y + v.y * t1);
+  vec2 p2 = vec2(c.x + v.x * t2, c.y + v.y * t2);
+  float length_ = t2 - t1;
   float score = length_ * max(contrast, 0.0) / 255.0;
 
   o_ends = vec4(p1, p2);

@@ -1,0 +1,193 @@
+"""The WebGL2 detector through the harness: stage-by-stage and end-to-end parity with the NumPy
+reference, geometry at every angle, determinism across launches, bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness import Harness, HarnessError, synthetic
+from harness import reference as ref
+
+from .conftest import photo, photo_names
+
+pytestmark = pytest.mark.browser
+
+INTS = ("bin", "polarity", "atoms")
+# Float fields: both sides compute in float32 with the same operation order; the GPU may fuse
+# multiply-adds and its atan/sqrt differ in the last bits, which moves a fitted endpoint by far
+# less than a thousandth of a pixel (measured: ≤ 1e-4 px, angle ≤ 1e-4°).
+FLOAT_TOLERANCE = {
+    "x1": 1e-3,
+    "y1": 1e-3,
+    "x2": 1e-3,
+    "y2": 1e-3,
+    "length": 2e-3,
+    "angle": 1e-2,
+    "score": 1e-2,
+    "contrast": 1e-2,
+    "rms": 1e-3,
+}
+
+
+def parity_images() -> list[tuple[str, np.ndarray]]:
+    cases = [(name, photo(name)) for name in photo_names()]
+    for level, count in (("clean", 4), ("low", 6), ("high", 4)):
+        for name, image, _ in synthetic.benchmark_set(level, count=count, seed=3):
+            cases.append((f"{level}-{name}", image))
+    cases.append(("edge-33", synthetic.edge_at_angle(33).image))
+    cases.append(("circle", synthetic.circle(radius=70)))
+    return cases
+
+
+def assert_same_segments(gpu: np.ndarray, cpu: np.ndarray, label: str) -> None:
+    assert gpu.shape == cpu.shape, f"{label}: {len(gpu)} segments on the GPU, {len(cpu)} in NumPy"
+    for i, name in enumerate(ref.FIELDS):
+        if name in INTS:
+            np.testing.assert_array_equal(gpu[:, i], cpu[:, i], err_msg=f"{label}: {name}")
+        else:
+            diff = np.abs(gpu[:, i] - cpu[:, i])
+            if name == "angle":
+                diff = np.minimum(diff, 360.0 - diff)
+            worst = float(diff.max(initial=0.0))
+            assert worst <= FLOAT_TOLERANCE[name], f"{label}: {name} differs by {worst}"
+
+
+def test_gpu_matches_reference_on_twenty_images(harness: Harness) -> None:
+    cases = parity_images()
+    assert len(cases) >= 20
+    total = 0
+    for label, image in cases:
+        gpu = harness.detect(image)
+        cpu = ref.detect(image)
+        assert_same_segments(gpu.segments, cpu, label)
+        total += len(cpu)
+    assert total > 2000, "the parity set should hold many segments"
+
+
+STAGES = ["gradient", "atoms", "links", "winners", "scan.a0", "scan.b0", "scan.a1", "scan.b1"]
+
+
+@pytest.mark.parametrize("name", ["building.jpg", "left01.jpg", "scene"])
+def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
+    if name == "scene":
+        image = synthetic.benchmark_set("low", count=1, seed=5)[0][1]
+    else:
+        image = photo(name)
+    gpu = harness.stages(image, STAGES)
+    st = ref.run(image)
+    g = gpu["gradient"]
+    np.testing.assert_array_equal(g[..., 0], st.gx)
+    np.testing.assert_array_equal(g[..., 1], st.gy)
+    np.testing.assert_array_equal(g[..., 3], st.luma)
+    a = gpu["atoms"]
+    np.testing.assert_array_equal(a[..., 2].astype(np.int32), st.atoms.bin)
+    np.testing.assert_allclose(a[..., :2], st.atoms.offset, atol=1e-6)
+    np.testing.assert_array_equal(gpu["links"][..., :2], st.succ)
+    np.testing.assert_array_equal(gpu["winners"][..., :2], st.pred)
+    atom = st.atoms.bin >= 0
+    assert atom.sum() > 1000
+    for slot in (0, 1):
+        sa, sb = gpu[f"scan.a{slot}"], gpu[f"scan.b{slot}"]
+        np.testing.assert_array_equal(sa[..., 0][atom], st.scan.nxt[..., slot][atom])
+        np.testing.assert_array_equal(sa[..., 1][atom], st.scan.last[..., slot][atom])
+        np.testing.assert_array_equal(sa[..., 2][atom], st.scan.n[..., slot][atom])
+        mean_x = sa[..., 3].view(np.float32)[atom]
+        np.testing.assert_allclose(mean_x, st.scan.mean[..., slot, 0][atom], atol=1e-3)
+        cov = sb[..., 1:].view(np.float32)[atom]
+        np.testing.assert_allclose(cov, st.scan.cov[..., slot, :][atom], rtol=1e-4, atol=1e-2)
+
+
+def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
+    for bins, gap in [(24, 2), (32, 1), (8, 0), (64, 3)]:
+        js = harness._run(
+            harness._async._page.evaluate(
+                """async ([bins, gap]) => {
+                    const t = await import('./lib/tables.js');
+                    return {offsets: t.layerOffsets(bins, gap),
+                            boundaries: t.sectorBoundaries(bins),
+                            centres: t.binVectors(bins).centres};
+                }""",
+                [bins, gap],
+            )
+        )
+        np.testing.assert_array_equal(np.array(js["offsets"]), ref.layer_offsets(bins, gap))
+        np.testing.assert_array_equal(np.array(js["boundaries"]), ref.sector_boundaries(bins))
+        np.testing.assert_array_equal(np.array(js["centres"]), ref.bin_centres(bins))
+
+
+def test_an_edge_at_every_degree_is_one_accurate_segment(harness: Harness) -> None:
+    failures = []
+    for angle in range(360):
+        scene = synthetic.edge_at_angle(angle, length=300, size=400)
+        d = harness.detect(scene.image)
+        # The bright rectangle lies right of the edge's direction; the detector keeps the
+        # bright side on the left, so it reports the edge from its second end to its first.
+        (ex2, ey2), (ex1, ey1) = np.asarray(scene.edge, float).reshape(2, 2)
+        lines = d.lines.astype(float)
+        # Same orientation only: the direction carries the polarity.
+        err = np.maximum(
+            np.hypot(lines[:, 0] - ex1, lines[:, 1] - ey1),
+            np.hypot(lines[:, 2] - ex2, lines[:, 3] - ey2),
+        )
+        near = np.nonzero(err < 20)[0]
+        truth = np.degrees(np.arctan2(ey2 - ey1, ex2 - ex1)) % 360
+        if len(near) != 1:
+            failures.append(f"{angle}°: {len(near)} segments on the edge")
+            continue
+        i = near[0]
+        angle_error = abs((d.column("angle")[i] - truth + 180) % 360 - 180)
+        if err[i] >= 1.0 or angle_error >= 0.5:
+            failures.append(f"{angle}°: endpoint error {err[i]:.2f} px, angle {angle_error:.3f}°")
+    assert not failures, f"{len(failures)} of 360 angles fail: " + "; ".join(failures[:20])
+
+
+def test_same_bytes_across_launches() -> None:
+    image = photo("building.jpg")
+    results = []
+    for _ in range(2):
+        with Harness() as h:
+            results.append(h.detect(image).segments.tobytes())
+            results.append(h.detect(image).segments.tobytes())
+    assert len(results[0]) > 1000
+    assert len(set(results)) == 1
+
+
+def test_bad_options_are_named(harness: Harness) -> None:
+    image = photo("box.png")
+    with pytest.raises(HarnessError, match='unknown option "bogus"'):
+        harness.detect(image, {"bogus": 1})
+    with pytest.raises(HarnessError, match=r'option "gap" must be in \[0, 3\], got 7'):
+        harness.detect(image, {"gap": 7})
+    with pytest.raises(HarnessError, match='option "angleBins" must be an integer'):
+        harness.detect(image, {"angleBins": 12.5})
+    # A refused option leaves the detector as it was.
+    assert len(harness.detect(image)) > 0
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 5), (7, 1), (3, 3), (64, 48)])
+def test_empty_and_uniform_images(harness: Harness, shape: tuple[int, int]) -> None:
+    for value in (0, 128, 255):
+        d = harness.detect(np.full(shape, value, np.uint8))
+        assert len(d) == 0
+        assert (d.width, d.height) == (shape[1], shape[0])
+
+
+def test_max_segments_caps_the_line_list(harness: Harness) -> None:
+    image = photo("sudoku.png")
+    full = harness.detect(image)
+    capped = harness.detect(image, {"maxSegments": 10})
+    assert len(full) > 10
+    np.testing.assert_array_equal(capped.segments, full.segments[:10])
+
+
+@pytest.mark.slow
+def test_a_4096_square_image(harness: Harness) -> None:
+    image = np.full((4096, 4096), 60, np.uint8)
+    image[1000:3000, 1200:2600] = 200
+    d = harness.detect(image)
+    assert len(d) == 4
+    corners = {(1199.5, 999.5), (2599.5, 999.5), (1199.5, 2999.5), (2599.5, 2999.5)}
+    for x1, y1, x2, y2 in d.lines:
+        for x, y in ((x1, y1), (x2, y2)):
+            assert min(np.hypot(x - cx, y - cy) for cx, cy in corners) < 1.5

@@ -1,0 +1,132 @@
+"""The NumPy reference twin on its own: the rules of each stage, without a browser."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harness import reference as ref
+from harness import synthetic
+
+
+def test_options_are_validated_by_name() -> None:
+    with pytest.raises(ValueError, match='unknown option "bogus"'):
+        ref.validate_options({"bogus": 1})
+    with pytest.raises(ValueError, match=r'option "gap" must be in \[0, 3\], got 9'):
+        ref.validate_options({"gap": 9})
+    with pytest.raises(ValueError, match='option "minLength" must be an integer'):
+        ref.validate_options({"minLength": 2.5})
+    with pytest.raises(ValueError, match='option "threshold" must be a number'):
+        ref.validate_options({"threshold": "high"})
+    assert ref.validate_options({"gap": 0})["gap"] == 0
+
+
+def test_angle_bins_are_exact_sectors() -> None:
+    bins = 24
+    angles = np.radians(np.arange(0.3, 360, 1.0))
+    # Integer gradients whose edge direction t = (-gy, gx) points at each angle.
+    tx, ty = np.round(np.cos(angles) * 500), np.round(np.sin(angles) * 500)
+    gx, gy = ty.astype(np.int32), (-tx).astype(np.int32)
+    b = ref.angle_bins(gx, gy, bins)
+    expected = np.floor(np.degrees(np.arctan2(ty, tx)) % 360 / (360 / bins)).astype(int)
+    np.testing.assert_array_equal(b, expected)
+
+
+def test_layer_offsets_only_move_forward() -> None:
+    for bins, gap in [(24, 2), (32, 1), (8, 0)]:
+        offsets = ref.layer_offsets(bins, gap)
+        for k in range(bins):
+            a = np.radians((k + 1) * 360.0 / bins)
+            d = np.array([np.cos(a), np.sin(a)])
+            real = offsets[k][offsets[k, :, 0] != ref.FAR]
+            assert (real @ d > 0).all(), "a backward step could close a cycle"
+            ring1 = real[np.abs(real).max(axis=1) == 1]
+            assert not (ring1[0] != 0).all(), "ring 1 starts with an axis step"
+
+
+def segments_near(seg: np.ndarray, p1: tuple, p2: tuple, tol: float = 3.0) -> np.ndarray:
+    a, b = np.asarray(p1, float), np.asarray(p2, float)
+    d1 = np.hypot(*(seg[:, 0:2] - a).T) + np.hypot(*(seg[:, 2:4] - b).T)
+    d2 = np.hypot(*(seg[:, 0:2] - b).T) + np.hypot(*(seg[:, 2:4] - a).T)
+    return seg[np.minimum(d1, d2) < 2 * tol]
+
+
+def row_of_atoms(pattern: str, bins: int = 24) -> ref.Atoms:
+    """Atoms along row 5 of a 12×16 map, edge direction 0° (bin 0), '1' = atom."""
+    b = np.full((12, 16), -1, np.int32)
+    for x, c in enumerate(pattern):
+        if c == "1":
+            b[5, x] = 0
+    return ref.Atoms(
+        bin=b, offset=np.zeros((12, 16, 2), np.float32), magnitude=(b >= 0).astype(np.float32)
+    )
+
+
+def runs(pattern: str, gap: int) -> list[tuple[float, float, int]]:
+    """(x of the first atom, x of the last atom, atom count) of each reported segment."""
+    at = row_of_atoms(pattern)
+    luma = np.zeros(at.bin.shape, np.uint8)
+    opts = ref.validate_options({"gap": gap, "minLength": 2})
+    st = ref.from_atoms(luma, luma.astype(np.int32), luma.astype(np.int32), at, opts)
+    seg = st.segments
+    ext = ref.END_EXTENSION
+    n = ref.FIELDS.index("atoms")
+    return sorted((float(s[0] + ext), float(s[2] - ext), int(s[n])) for s in seg)
+
+
+def test_fill_in_bridges_gaps_of_up_to_gap_atoms() -> None:
+    # The talk's example: 0 0 1 1 1 0 1 1 0 0 -> 0 0 1 1 1 1 1 1 0 0 (one segment of 6).
+    assert runs("0011101100", gap=1) == [(2.0, 7.0, 5)]
+    assert runs("0011101100", gap=0) == [(2.0, 4.0, 3), (6.0, 7.0, 2)]
+    assert runs("0011100110", gap=1) == [(2.0, 4.0, 3), (7.0, 8.0, 2)]
+    assert runs("0011100110", gap=2) == [(2.0, 8.0, 5)]
+
+
+def test_segmented_scan_holds_the_run_length_at_every_position() -> None:
+    at = row_of_atoms("0111110")
+    opts = ref.validate_options({"gap": 0, "minLength": 2})
+    luma = np.zeros(at.bin.shape, np.uint8)
+    st = ref.from_atoms(luma, luma.astype(np.int32), luma.astype(np.int32), at, opts)
+    # Slot 1 of bin 0 is layer 23, whose direction is 0°: … 0 5 4 3 2 1 0 …
+    counts = st.scan.n[5, :7, 1]
+    assert counts.tolist() == [0, 5, 4, 3, 2, 1, 0]
+    assert st.start[5, :7, 1].tolist() == [False, True, False, False, False, False, False]
+
+
+def test_polarity_two_sides_of_a_thin_bar_are_two_segments() -> None:
+    image = np.full((80, 200), 40, np.uint8)
+    image[38:43, 20:180] = 220  # a 5-px bright bar
+    seg = ref.detect(image)
+    long = seg[seg[:, 4] > 100]
+    assert len(long) == 2
+    angles = sorted(long[:, 5])
+    assert abs((angles[1] - angles[0]) - 180.0) < 1.0
+    assert sorted(long[:, ref.FIELDS.index("polarity")]) == [-1.0, 1.0]
+    # The bright side is on the left of the direction: both contrasts are positive.
+    assert (long[:, ref.FIELDS.index("contrast")] > 100).all()
+
+
+def test_non_maximum_suppression_gives_one_segment_per_blurred_edge() -> None:
+    image = np.full((100, 300), 30, np.uint8)
+    image[50:, 30:270] = 220
+    blurred = synthetic.gaussian_blur(image, 4.0)
+    seg = ref.detect(blurred)
+    assert len(seg[seg[:, 4] > 100]) == 1
+
+
+@pytest.mark.parametrize("shape", [(1, 1), (1, 9), (9, 1), (2, 2), (40, 40)])
+def test_empty_and_uniform_images_have_no_segments(shape: tuple[int, int]) -> None:
+    assert len(ref.detect(np.full(shape, 128, np.uint8))) == 0
+    assert len(ref.detect(np.zeros(shape, np.uint8))) == 0
+
+
+def test_a_circle_is_many_short_chords_on_the_circle() -> None:
+    radius = 80.0
+    image = synthetic.circle(radius=radius, size=256)
+    seg = ref.detect(image)
+    assert len(seg) >= 12
+    centre = np.array([127.5, 127.5])
+    for x1, y1, x2, y2 in seg[:, :4]:
+        for p in ((x1, y1), (x2, y2), ((x1 + x2) / 2, (y1 + y2) / 2)):
+            assert abs(np.hypot(*(np.asarray(p) - centre)) - radius) < 2.5
+    assert seg[:, 4].max() < 0.6 * radius, "a circle is not a few long chords"
