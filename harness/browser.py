@@ -316,11 +316,20 @@ class AsyncHarness:
         b64 = await self.call("luminance", self._blob(rgba), width, height)
         return decode(b64, np.uint8).reshape(height, width)
 
-    async def detect_raw(self, image: np.ndarray, options: dict[str, Any] | None = None) -> dict:
-        """Runs the detector on one image; segments as an (N, stride) float32 array."""
+    async def detect_raw(
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        *,
+        method: str = "detect",
+    ) -> dict:
+        """Runs the detector on one image; segments as an (N, stride) float32 array.
+
+        ``method="detectAsync"`` uses the page's non-blocking read-back (fence + PBO) instead.
+        """
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
-        result = await self.call("detect", self._blob(rgba), width, height, options or {})
+        result = await self.call(method, self._blob(rgba), width, height, options or {})
         stride = int(result["stride"])
         flat = decode(result["segments"], np.float32)
         result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
@@ -461,8 +470,10 @@ class Harness:
     def luminance(self, image: np.ndarray) -> np.ndarray:
         return self._run(self._async.luminance(image))
 
-    def detect_raw(self, image: np.ndarray, options: dict[str, Any] | None = None) -> dict:
-        return self._run(self._async.detect_raw(image, options))
+    def detect_raw(
+        self, image: np.ndarray, options: dict[str, Any] | None = None, *, method: str = "detect"
+    ) -> dict:
+        return self._run(self._async.detect_raw(image, options, method=method))
 
     def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
         return self._run(self._async.detect(image, options))

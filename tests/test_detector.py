@@ -191,3 +191,68 @@ def test_a_4096_square_image(harness: Harness) -> None:
     for x1, y1, x2, y2 in d.lines:
         for x, y in ((x1, y1), (x2, y2)):
             assert min(np.hypot(x - cx, y - cy) for cx, cy in corners) < 1.5
+
+
+def test_async_read_back_gives_the_same_line_list(harness: Harness) -> None:
+    harness.call("recreate", {})  # a fresh detector: its node list starts small
+    image = photo("sudoku.png")
+    expected = harness.detect_raw(image)
+    first = harness.detect_raw(image, method="detectAsync")
+    second = harness.detect_raw(image, method="detectAsync")
+    assert second["truncated"] is False
+    np.testing.assert_array_equal(second["segments"], expected["segments"])
+    if not first["truncated"]:
+        np.testing.assert_array_equal(first["segments"], expected["segments"])
+
+
+def test_image_larger_than_the_gpu_allows_is_a_clear_error(harness: Harness) -> None:
+    limit = harness.info.max_texture_size
+    with pytest.raises(HarnessError, match=rf"larger than this GPU's MAX_TEXTURE_SIZE \({limit}\)"):
+        harness.detect(np.zeros((1, limit + 1), np.uint8))
+    assert len(harness.detect(photo("box.png"))) > 0  # and the detector still works
+
+
+SOURCES_JS = """async () => {
+    const { createLineDetector } = await import('./lib/linemaps.js');
+    const canvas = document.createElement('canvas');
+    canvas.width = 160; canvas.height = 120;
+    const ctx = canvas.getContext('2d');
+    ctx.fillStyle = '#333'; ctx.fillRect(0, 0, 160, 120);
+    ctx.fillStyle = '#ddd'; ctx.fillRect(30, 25, 90, 60);
+    const imageData = ctx.getImageData(0, 0, 160, 120);
+    const image = new Image();
+    image.src = canvas.toDataURL('image/png');
+    await image.decode();
+    const bitmap = await createImageBitmap(canvas);
+    const detector = await createLineDetector(document.createElement('canvas'));
+    const sources = {
+        typedArray: { data: new Uint8Array(imageData.data.buffer), width: 160, height: 120 },
+        imageData, canvas, image, bitmap,
+    };
+    const out = {};
+    for (const [name, source] of Object.entries(sources)) {
+        out[name] = Array.from(detector.detect(source).segments);
+    }
+    const errors = {};
+    const video = document.createElement('video');
+    for (const [name, bad] of [['video', video], ['null', null], ['number', 7],
+                               ['short', { data: new Uint8Array(10), width: 4, height: 4 }]]) {
+        try { detector.detect(bad); errors[name] = null; } catch (e) { errors[name] = e.message; }
+    }
+    detector.dispose();
+    return { out, errors };
+}"""
+
+
+def test_every_kind_of_source_gives_the_same_segments(harness: Harness) -> None:
+    page = harness._async._page
+    result = harness._run(page.evaluate(SOURCES_JS))
+    out, errors = result["out"], result["errors"]
+    reference_list = out["typedArray"]
+    assert len(reference_list) >= 4 * 12, "the rectangle's four sides"
+    for name, segments in out.items():
+        assert segments == reference_list, f"{name} differs from the typed array"
+    assert "no frame yet" in errors["video"]
+    assert "got null" in errors["null"]
+    assert "got number" in errors["number"]
+    assert "expected 4×4×4 = 64" in errors["short"]

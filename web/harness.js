@@ -2,6 +2,7 @@
 //   state: 'loading' | 'ready' | 'error', error: message when state is 'error';
 //   info() → renderer strings; luminance(key, w, h) → base64 of the luma bytes;
 //   detect(key, w, h, options) → {segments: base64 Float32Array, stride, count, ms, timings};
+//   detectAsync(key, w, h, options) → the same as detect, read back behind a fence;
 //   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
 //   benchmark(key, w, h, options, frames, profile) → [timings of each run].
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
@@ -58,6 +59,16 @@ async function start() {
       width: result.width,
       height: result.height,
       ms: result.timings.total,
+      timings: result.timings,
+    };
+  };
+  page.detectAsync = async (key, width, height, options) => {
+    const data = await fetchBytes(key);
+    const result = await withOptions(options).detectAsync({ data, width, height });
+    return {
+      segments: toBase64(result.segments), stride: result.stride, fields: result.fields,
+      count: result.count, width: result.width, height: result.height,
+      truncated: result.truncated, atoms: result.atoms, ms: result.timings.total,
       timings: result.timings,
     };
   };

@@ -97,7 +97,7 @@ const PASSES = [
   },
   {
     name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
-    ints: ['u_levels'],
+    ints: ['u_levels', 'u_capacity'],
   },
   {
     name: 'link', file: 'link.frag', inputs: ['u_nodes', 'u_index', 'u_offsets'],
@@ -402,8 +402,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { ...target, height: Math.max(1, Math.ceil(count / NODE_WIDTH)) };
   }
 
-  /** Runs every pass; with `profile`, waits after each and returns per-pass milliseconds. */
-  function runPipeline(profile) {
+  /**
+   * Runs every pass; with `profile`, waits after each and returns per-pass milliseconds.
+   * Synchronous mode reads the atom count back (one pixel) to size the node list exactly;
+   * `async` mode never waits: it runs over the node list as allocated, leaves out atoms beyond
+   * it, and queues the atom count for an asynchronous read so the next frame can grow it.
+   */
+  function runPipeline(profile, async = null) {
     const timings = {};
     let mark = performance.now();
     const done = (name, target) => {
@@ -430,15 +435,23 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
     reducePyramid(done);
-    const atomCount = readTotal();
-    ensureNodes(atomCount);
+    let atomCount;
+    if (async) {
+      ensureNodes(async.expectedAtoms);
+      readTotalInto(async.buffer, 0);
+      atomCount = nodes.rows * NODE_WIDTH;
+    } else {
+      atomCount = readTotal();
+      ensureNodes(atomCount);
+    }
+    const capacity = nodes.rows * NODE_WIDTH;
     const nt = nodes.targets;
     const pyramidInputs = { u_base: tex.base, u_pyramid: pyramid.tex };
     passes.gather.run(nodeRows(nt.gather, atomCount), { ...pyramidInputs, u_atoms: tex.atoms },
       { u_levels: pyramid.levels });
     done('gather', nt.gather);
     passes.rank.run(targets.index, { ...pyramidInputs, u_atoms: tex.atoms },
-      { u_levels: pyramid.levels });
+      { u_levels: pyramid.levels, u_capacity: capacity });
     done('rank', targets.index);
 
     // 3. Fill-in and successors, one predecessor per node.
@@ -489,6 +502,70 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { total, count: Math.min(total, opts.maxSegments) };
   }
 
+  // --- asynchronous read-back: fenceSync + PIXEL_PACK_BUFFER, nothing waits for the GPU ---
+  // Layout of one read-back buffer: [atom total, segment total] as RGBA int32 pixels (32 bytes),
+  // then the three output planes of the whole line list capacity.
+  const HEADER_BYTES = 32;
+  const freeBuffers = [];
+  let bufferBytes = 0;
+
+  function takeBuffer() {
+    const planeBytes = OUT_WIDTH * output.rows * 16;
+    const bytes = HEADER_BYTES + 3 * planeBytes;
+    if (bytes !== bufferBytes) {
+      freeBuffers.forEach((b) => gl.deleteBuffer(b));
+      freeBuffers.length = 0;
+      bufferBytes = bytes;
+    }
+    const buffer = freeBuffers.pop() || gl.createBuffer();
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, buffer);
+    gl.bufferData(gl.PIXEL_PACK_BUFFER, bytes, gl.STREAM_READ);
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    return { buffer, bytes, planeBytes };
+  }
+
+  function readTotalInto(read, slot) {
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, slot * 16);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+  }
+
+  function readPlanesInto(read) {
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+    output.textures.forEach((tex, p) => {
+      const fb = gl.createFramebuffer();
+      gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex.texture, 0);
+      gl.readPixels(0, 0, OUT_WIDTH, output.rows, gl.RGBA, gl.FLOAT,
+        HEADER_BYTES + p * read.planeBytes);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+      gl.deleteFramebuffer(fb);
+    });
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+  }
+
+  /** Resolves once the fence has passed, polling without blocking the page. */
+  function whenDone(sync, timeoutMs) {
+    const start = performance.now();
+    return new Promise((resolve, reject) => {
+      const poll = () => {
+        const status = gl.clientWaitSync(sync, 0, 0);
+        if (status === gl.ALREADY_SIGNALED || status === gl.CONDITION_SATISFIED) {
+          resolve();
+        } else if (status === gl.WAIT_FAILED || gl.isContextLost()) {
+          reject(new Error('detectAsync: the GPU read-back failed (WebGL context lost?)'));
+        } else if (performance.now() - start > timeoutMs) {
+          reject(new Error(`detectAsync: the GPU did not finish within ${timeoutMs} ms`));
+        } else {
+          setTimeout(poll, 1);
+        }
+      };
+      poll();
+    });
+  }
+
   /** Interleaves the three output planes into records of SEGMENT_FIELDS. */
   function interleave(planes, count) {
     const stride = SEGMENT_FIELDS.length;
@@ -509,6 +586,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   let last = null; // { scan target, atomCount } of the last frame
+  let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
 
   /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
   function imageSpace(name) {
@@ -596,6 +674,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t1 = performance.now();
       const { timings, scan, atomCount } = runPipeline(profile);
       last = { scan, atomCount };
+      expectAtoms = Math.max(expectAtoms, atomCount);
       const { total, count } = readCount();
       const t2 = performance.now();
       const segments = readSegments(count);
@@ -605,6 +684,56 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         width, height, atoms: atomCount,
         timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
           total: t3 - t0 },
+      };
+    },
+
+    /**
+     * The line list of one frame without stalling: the passes are queued, the compact list is
+     * copied into a PIXEL_PACK_BUFFER behind a fence, and the promise resolves when it has
+     * arrived (the caller's frame loop goes on meanwhile). Same result as detect(), plus
+     * `truncated` when the node list was too small for this frame's atoms (it grows for the
+     * next frame; detect() never truncates).
+     */
+    async detectAsync(source, { timeout = 5000 } = {}) {
+      prepare();
+      const t0 = performance.now();
+      const { width, height } = upload(source);
+      const read = takeBuffer();
+      const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
+      const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
+      readTotalInto(read, 1);
+      readPlanesInto(read);
+      const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+      gl.flush();
+      const frameSize = size;
+      const queued = performance.now();
+      try {
+        await whenDone(sync, timeout);
+      } finally {
+        gl.deleteSync(sync);
+      }
+      const header = new Int32Array(8);
+      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+      gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
+      const [atomTotal, , , , total] = header;
+      const count = Math.min(total, opts.maxSegments);
+      const planes = [0, 1, 2].map((p) => {
+        const plane = new Float32Array(count * 4);
+        if (count) {
+          gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, HEADER_BYTES + p * read.planeBytes, plane);
+        }
+        return plane;
+      });
+      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+      freeBuffers.push(read.buffer);
+      const capacity = nodes.rows * NODE_WIDTH;
+      expectAtoms = Math.max(expectAtoms, atomTotal);
+      if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, capacity) };
+      const t1 = performance.now();
+      return {
+        segments: interleave(planes, count), stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
+        count, total, width, height, atoms: atomTotal, truncated: atomTotal > capacity,
+        timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
       };
     },
 
@@ -625,6 +754,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     dispose() {
       releaseSized();
       releaseNodes();
+      freeBuffers.forEach((b) => gl.deleteBuffer(b));
+      freeBuffers.length = 0;
       if (tables) {
         deleteTexture(gl, tables.offsets);
         deleteTexture(gl, tables.bins);

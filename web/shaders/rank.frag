@@ -4,6 +4,7 @@
 // up the pyramid (at most 3 fetches a level). The inverse of "gather", without a scatter.
 // Out: (node, bin, 0, 0), or (-1, -1) where there is no atom.
 uniform sampler2D u_atoms;
+uniform int u_capacity;  // nodes the node list can hold; atoms beyond it are left out
 out ivec4 o_index;
 
 void main() {
@@ -18,5 +19,5 @@ void main() {
     for (int c = 0; c < self; c++) rank += pyramidCell(first + ivec2(c & 1, c >> 1), level);
     cell >>= 1;
   }
-  o_index = ivec4(rank, int(texelFetch(u_atoms, p, 0).z), 0, 0);
+  if (rank < u_capacity) o_index = ivec4(rank, int(texelFetch(u_atoms, p, 0).z), 0, 0);
 }
