@@ -7,7 +7,7 @@
 //
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
 //   gradient.x, gradient.y (computed once) → atoms (line atoms + mask) → pyramid (compaction)
-//   → gather (dense node list) → rank (pixel → node map) → link (fill-in) → winner →
+//   → gather (dense node list) → blocks, rank (pixel → node map) → link (fill-in) → winner →
 //   scan.init → scan.step × ⌈log2(W+H)⌉ (segmented scan) → starts → pyramid (HistoPyramid) →
 //   linelist (one traversal per output segment). Only the compact line list is read back;
 //   after the gather, every pass of the scan runs over atoms only.
@@ -96,8 +96,12 @@ const PASSES = [
     ints: ['u_levels'],
   },
   {
-    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
-    ints: ['u_levels', 'u_capacity'],
+    name: 'blocks', file: 'blocks.frag', inputs: ['u_base', 'u_pyramid'],
+    ints: ['u_levels', 'u_blockLevel'],
+  },
+  {
+    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms', 'u_blockPrefix'],
+    ints: ['u_levels', 'u_capacity', 'u_blockLevel'],
   },
   {
     name: 'link', file: 'link.frag', inputs: ['u_nodes', 'u_index', 'u_offsets'],
@@ -131,6 +135,9 @@ const GRADIENT_KERNELS = [
   [[0, 1, 4, 6, 4, 1, 0], [0, -1, -2, 0, 2, 1, 0], 0, 2],
   [[1, 6, 15, 20, 15, 6, 1], [-1, -4, -5, 0, 5, 4, 1], 4, 3],
 ];
+
+/** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
+const BLOCK_LEVEL = 4;
 
 /** Width of the dense node list texture (node i at (i % NODE_WIDTH, i / NODE_WIDTH)). */
 export const NODE_WIDTH = 1024;
@@ -255,10 +262,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       });
     }
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    // Per 16×16 block, the atoms before it (see blocks.frag); one texel per block-level cell.
+    const blockLevel = Math.min(BLOCK_LEVEL, levels);
+    const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, pw >> blockLevel),
+      Math.max(1, ph >> blockLevel), 'r32i');
     return {
       tex: { name: 'pyramid', texture, width: pw / 2, height: ph / 2, format: 'r32i',
         spec: ['R32I', 'RED_INTEGER', 'INT'] },
-      framebuffers, levels,
+      framebuffers, levels, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
     };
   }
 
@@ -346,6 +357,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     if (pyramid) {
       pyramid.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
       gl.deleteTexture(pyramid.tex.texture);
+      deleteTexture(gl, pyramid.blocks.textures[0]);
+      deleteTarget(gl, pyramid.blocks);
     }
     targets = {};
     textures = {};
@@ -450,8 +463,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes.gather.run(nodeRows(nt.gather, atomCount), { ...pyramidInputs, u_atoms: tex.atoms },
       { u_levels: pyramid.levels });
     done('gather', nt.gather);
-    passes.rank.run(targets.index, { ...pyramidInputs, u_atoms: tex.atoms },
-      { u_levels: pyramid.levels, u_capacity: capacity });
+    const blockLevel = Math.min(BLOCK_LEVEL, pyramid.levels);
+    passes.blocks.run(pyramid.blocks, pyramidInputs,
+      { u_levels: pyramid.levels, u_blockLevel: blockLevel });
+    done('blocks', pyramid.blocks);
+    passes.rank.run(targets.index, { ...pyramidInputs, u_atoms: tex.atoms,
+      u_blockPrefix: pyramid.blocks.textures[0] },
+    { u_levels: pyramid.levels, u_capacity: capacity, u_blockLevel: blockLevel });
     done('rank', targets.index);
 
     // 3. Fill-in and successors, one predecessor per node.
