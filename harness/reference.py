@@ -250,8 +250,26 @@ def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
     return (j % bins).astype(np.int32)
 
 
+ORIENTATION_RADIUS = 2  # the angle bin comes from the gradient summed over 5×5 pixels
+ORIENTATION_SHIFT = 5  # … scaled back by 1/32 so the exact integer bin tests fit in int32
+
+
+def orientation_gradient(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The gradient summed over a (2r+1)² window, rounded down by a shift: its direction is the
+    edge's, with the noise of one pixel's gradient averaged out, so the atoms of a noisy edge
+    keep to their layer. Where the sum rounds to zero, the pixel's own gradient is used."""
+    r = ORIENTATION_RADIUS
+    half = 1 << (ORIENTATION_SHIFT - 1)
+    window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)]
+    sx = (sum(_shift(gx, dx, dy) for dx, dy in window) + half) >> ORIENTATION_SHIFT
+    sy = (sum(_shift(gy, dx, dy) for dx, dy in window) + half) >> ORIENTATION_SHIFT
+    zero = (sx == 0) & (sy == 0)
+    return np.where(zero, gx, sx).astype(np.int32), np.where(zero, gy, sy).astype(np.int32)
+
+
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
-    """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin."""
+    """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
+    (from the window-summed gradient, see ``orientation_gradient``)."""
     mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2  # < 2^31: |g| ≤ 24480
     dx, dy = nms_direction(gx, gy)
     h, w = gx.shape
@@ -271,7 +289,8 @@ def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     delta = np.clip(delta, -0.5, 0.5).astype(np.float32)
     offset = np.stack([delta * dx, delta * dy], axis=2).astype(np.float32)
 
-    b = np.where(is_atom, angle_bins(gx, gy, bins), -1).astype(np.int32)
+    ox, oy = orientation_gradient(gx, gy)
+    b = np.where(is_atom, angle_bins(ox, oy, bins), -1).astype(np.int32)
     offset[~is_atom] = 0.0
     return Atoms(bin=b, offset=offset, magnitude=np.where(is_atom, m0, 0).astype(np.float32))
 
@@ -491,7 +510,7 @@ def sample_bilinear(luma: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarra
 END_EXTENSION = 1.5
 CONTRAST_SAMPLES = 16
 END_SEARCH_STEP = 0.25  # px along the line
-END_SEARCH_STEPS = 21  # from 1 px inside the end atom to 4 px beyond it
+END_SEARCH_STEPS = 29  # from 1 px inside the end atom to 6 px beyond it
 CONTRAST_REACH = 1.5  # px either side of the line, where the two regions are
 
 
@@ -526,6 +545,7 @@ def line_list(
     a2 = (ex - cx) * v[:, 0] + (ey - cy) * v[:, 1]
     t1, t2 = a1 - f32(END_EXTENSION), a2 + f32(END_EXTENSION)
     angle = (np.degrees(np.arctan2(v[:, 1], v[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
+    angle = np.where((v[:, 1] == 0) & (v[:, 0] < 0), f32(180.0), angle)  # atan2(±0, -1)
     n = state.n[ys, xs, slots].astype(f32)
     c = cov
     half = (c[:, 0] - c[:, 2]) * f32(0.5)

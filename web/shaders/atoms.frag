@@ -12,6 +12,8 @@ layout(location = 1) out ivec4 o_mask;
 
 const int TAN_22_5 = 13573;   // round(tan(22.5°)·2^15)
 const int TAN_67_5 = 79109;   // round(tan(67.5°)·2^15)
+const int ORIENTATION_RADIUS = 2;
+const int ORIENTATION_SHIFT = 5;
 
 ivec2 boundary(int j) {
   return ivec2(texelFetch(u_bins, ivec2((j + ANGLE_BINS) % ANGLE_BINS, 0), 0).xy);
@@ -46,8 +48,18 @@ void main() {
   float delta = denom < 0.0 ? 0.5 * (mm - mp) / denom : 0.0;
   delta = clamp(delta, -0.5, 0.5);
 
+  // The bin's direction: the gradient summed over 5×5 pixels (rounded by 1/32 to keep the exact
+  // tests inside int32), which averages a noisy edge's angle so its atoms keep to their layer.
+  ivec2 sum = ivec2(0);
+  for (int dy = -ORIENTATION_RADIUS; dy <= ORIENTATION_RADIUS; dy++) {
+    for (int dx = -ORIENTATION_RADIUS; dx <= ORIENTATION_RADIUS; dx++) {
+      sum += texelFetch(u_gradient, clamp(p + ivec2(dx, dy), ivec2(0), hi), 0).xy;
+    }
+  }
+  sum = (sum + (1 << (ORIENTATION_SHIFT - 1))) >> ORIENTATION_SHIFT;
+  if (sum == ivec2(0)) sum = g.xy;
   // Edge direction t = (-gy, gx): the bright side is on its left.
-  ivec2 t = ivec2(-g.y, g.x);
+  ivec2 t = ivec2(-sum.y, sum.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
   int j = int(floor(phi / (360.0 / float(ANGLE_BINS)))) % ANGLE_BINS;
   if (crossB(j, t) < 0) {

@@ -26,7 +26,7 @@ const float END_EXTENSION = 1.5;
 const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
 const float END_SEARCH_STEP = 0.25;
-const int END_SEARCH_STEPS = 21;
+const int END_SEARCH_STEPS = 29;
 
 float luma(ivec2 p, ivec2 hi) {
   return float(texelFetch(u_gradient, clamp(p, ivec2(0), hi), 0).w);
@@ -89,6 +89,7 @@ void main() {
   float t1 = a1 - END_EXTENSION;
   float t2 = a2 + END_EXTENSION;
   float angle = mod(degrees(atan(v.y, v.x)) + 360.0, 360.0);
+  if (v.y == 0.0 && v.x < 0.0) angle = 180.0;  // atan(±0, -1): GPUs differ on the zero's sign
   float n = float(a.z);
   float rms = sqrt(max(residual(cov), 0.0) / max(n, 1.0));
 
