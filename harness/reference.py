@@ -47,9 +47,9 @@ FIELDS = (
 )
 
 DEFAULT_OPTIONS: dict[str, Any] = {
-    "angleBins": 24,
+    "angleBins": 16,
     "threshold": 40.0,
-    "minLength": 15,
+    "minLength": 10,
     "gap": 2,
     "blur": 2,
     "maxSegments": 4096,

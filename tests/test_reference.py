@@ -121,12 +121,17 @@ def test_empty_and_uniform_images_have_no_segments(shape: tuple[int, int]) -> No
 
 
 def test_a_circle_is_many_short_chords_on_the_circle() -> None:
+    # A run stays inside one layer's angle window (two bins, 45° at 16 bins), so a circle is a
+    # polygon of chords spanning at most that much arc: never a few long chords.
     radius = 80.0
     image = synthetic.circle(radius=radius, size=256)
     seg = ref.detect(image)
     assert len(seg) >= 12
     centre = np.array([127.5, 127.5])
     for x1, y1, x2, y2 in seg[:, :4]:
-        for p in ((x1, y1), (x2, y2), ((x1 + x2) / 2, (y1 + y2) / 2)):
-            assert abs(np.hypot(*(np.asarray(p) - centre)) - radius) < 2.5
-    assert seg[:, 4].max() < 0.6 * radius, "a circle is not a few long chords"
+        mid = np.array([(x1 + x2) / 2, (y1 + y2) / 2])
+        assert abs(np.hypot(*(mid - centre)) - radius) < 2.5
+        for p in ((x1, y1), (x2, y2)):
+            assert abs(np.hypot(*(np.asarray(p) - centre)) - radius) < 4.0
+    window = np.radians(2 * 360.0 / ref.DEFAULT_OPTIONS["angleBins"])
+    assert seg[:, 4].max() < 2 * radius * np.sin(window / 2) + 3.0

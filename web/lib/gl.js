@@ -121,13 +121,9 @@ function compileShader(gl, type, source, passName, file, body) {
 }
 
 /** Compiles and links one pass's program. Fails at start-up, with the pass name and file line. */
-export function createProgram(gl, passName, file, body, defines = {}, prelude = '',
-  vertexShader = null) {
-  const vertex = vertexShader
-    ? compileShader(gl, gl.VERTEX_SHADER,
-      shaderHeader(defines, vertexShader.prelude) + vertexShader.body, passName,
-      vertexShader.file, vertexShader.body)
-    : compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)', VERTEX_SOURCE);
+export function createProgram(gl, passName, file, body, defines = {}, prelude = '') {
+  const vertex = compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)',
+    VERTEX_SOURCE);
   const fragment = compileShader(gl, gl.FRAGMENT_SHADER, shaderHeader(defines, prelude) + body,
     passName, file, body);
   const program = gl.createProgram();
@@ -203,15 +199,14 @@ export function deleteTarget(gl, target) {
 
 /**
  * A pass: one fragment program with named sampler inputs. `run(target, inputs, uniforms)` draws
- * a full-screen triangle into `target` (or, with `{points: n}`, n points placed by the pass's
- * own vertex shader). Uniform setters are chosen by JS type: number → float unless the name is
- * listed in `ints`; arrays of 2–4 numbers → vecN / ivecN; names in `arrays` → int arrays.
+ * a full-screen triangle into `target`. Uniform setters are chosen by JS type: number → float
+ * unless the name is listed in `ints`; arrays of 2–4 numbers → vecN / ivecN; names in `arrays`
+ * → int arrays.
  */
 export function createPass(gl, {
   name, file, body, prelude = '', defines = {}, inputs = [], ints = [], arrays = [],
-  vertex = null,
 }) {
-  const program = createProgram(gl, name, file, body, defines, prelude, vertex);
+  const program = createProgram(gl, name, file, body, defines, prelude);
   const arrayNames = new Set(arrays);
   const samplerLocations = inputs.map((input) => gl.getUniformLocation(program, input));
   const intNames = new Set(ints);
@@ -226,7 +221,7 @@ export function createPass(gl, {
     name,
     file,
     program,
-    run(target, textures = {}, uniforms = {}, { points = null } = {}) {
+    run(target, textures = {}, uniforms = {}) {
       gl.useProgram(program);
       gl.bindFramebuffer(gl.FRAMEBUFFER, target ? target.framebuffer : null);
       const width = target ? target.width : gl.drawingBufferWidth;
@@ -252,8 +247,7 @@ export function createPass(gl, {
           gl[setter](loc, value);
         }
       }
-      if (points === null) gl.drawArrays(gl.TRIANGLES, 0, 3);
-      else if (points > 0) gl.drawArrays(gl.POINTS, 0, points);
+      gl.drawArrays(gl.TRIANGLES, 0, 3);
     },
     dispose() {
       gl.deleteProgram(program);

@@ -36,9 +36,9 @@ export const SEGMENT_FIELDS = Object.freeze([
 
 /** Default detector options, in one place (harness/reference.py has the same table). */
 export const DEFAULT_OPTIONS = Object.freeze({
-  angleBins: 24, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
+  angleBins: 16, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
   threshold: 40, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
-  minLength: 15, // minimum run length in pixels (start to end atom, inclusive)
+  minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
   gap: 2, // missing atoms bridged by the fill-in
   blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
   maxSegments: 4096, // capacity of the line list
@@ -156,11 +156,7 @@ export function scanSteps(width, height) {
 export async function createLineDetector(canvasOrGl, options = {}) {
   const gl = getContext(canvasOrGl);
   let opts = validateOptions(options);
-  const sources = await Promise.all(PASSES.map(async (pass) => ({
-    ...await fetchShader(pass.file),
-    vertex: pass.vertexFile ? { ...await fetchShader(pass.vertexFile), file: pass.vertexFile }
-      : null,
-  })));
+  const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
   let passes = {};
   let compiledBins = null;
 
