@@ -52,6 +52,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "minLength": 10,
     "gap": 2,
     "blur": 2,
+    "mergeGap": 10,
     "maxSegments": 4096,
 }
 
@@ -61,6 +62,7 @@ OPTION_LIMITS: dict[str, tuple[float, float, type]] = {
     "minLength": (2, 100000, int),
     "gap": (0, 3, int),
     "blur": (0, 2, int),
+    "mergeGap": (-1, 64, float),
     "maxSegments": (1, 65536, int),
 }
 
@@ -595,6 +597,85 @@ def refine_end(
     return np.where(found, end, fallback).astype(f32)
 
 
+MERGE_COS = 0.99863  # cos 3°: pieces of one line point the same way (same polarity too)
+MERGE_ACROSS = 1.5  # px: each piece's end lies on the other's line
+MERGE_OVERLAP = 2.0  # px: the next piece may start this far before the end of the previous
+
+
+def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
+    """Joins collinear pieces of one line into one segment: one thread per segment on the GPU.
+
+    Segment j follows segment i when it points the same way (within 3°), starts at most
+    ``bridge`` px after i's end (or overlaps it by up to 2 px), and each one's junction end lies
+    within 1.5 px of the other's line; i takes the nearest such j, and j keeps the nearest i
+    (ties: lower index), so chains never branch. Pointer jumping over the list then gives every
+    chain head its tail; heads are reported from their start to the tail's end with summed score
+    and atoms, length-weighted contrast and the largest rms. ``bridge < 0`` turns merging off.
+    """
+    f32 = np.float32
+    n = len(seg)
+    if bridge < 0 or n == 0:
+        return seg
+    p1, p2 = seg[:, 0:2], seg[:, 2:4]
+    d = p2 - p1
+    norm = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
+    v = (d / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
+    # pair (i, j): j after i
+    g = p1[None, :, :] - p2[:, None, :]  # p1_j - p2_i
+    along = g[..., 0] * v[:, None, 0] + g[..., 1] * v[:, None, 1]
+    across_i = np.abs(v[:, None, 0] * g[..., 1] - v[:, None, 1] * g[..., 0])
+    across_j = np.abs(v[None, :, 0] * g[..., 1] - v[None, :, 1] * g[..., 0])
+    cos = v[:, None, 0] * v[None, :, 0] + v[:, None, 1] * v[None, :, 1]
+    ok = (
+        (cos >= f32(MERGE_COS))
+        & (along >= f32(-MERGE_OVERLAP))
+        & (along <= f32(bridge))
+        & (across_i <= f32(MERGE_ACROSS))
+        & (across_j <= f32(MERGE_ACROSS))
+    )
+    np.fill_diagonal(ok, False)
+    big = f32(1e30)
+    cost = np.where(ok, along, big)
+    succ = np.where(ok.any(axis=1), np.argmin(cost, axis=1), -1)  # argmin: lowest index on ties
+    chosen = np.zeros((n, n), bool)
+    chosen[np.arange(n)[succ >= 0], succ[succ >= 0]] = True
+    back = np.where(chosen, along, big)  # (i, j)
+    pred = np.where(chosen.any(axis=0), np.argmin(back, axis=0), -1)
+    nxt = np.where((succ >= 0) & (pred[np.maximum(succ, 0)] == np.arange(n)), succ, -1)
+
+    fields = {name: i for i, name in enumerate(FIELDS)}
+    last = np.arange(n)
+    atoms = seg[:, fields["atoms"]].astype(np.int64)
+    score = seg[:, fields["score"]].astype(f32)
+    weighted = (seg[:, fields["contrast"]] * seg[:, fields["length"]]).astype(f32)
+    length = seg[:, fields["length"]].astype(f32)
+    rms = seg[:, fields["rms"]].astype(f32)
+    for _ in range(max(1, math.ceil(math.log2(n + 1)))):
+        has = nxt >= 0
+        q = np.maximum(nxt, 0)
+        atoms = np.where(has, atoms + atoms[q], atoms)
+        score = np.where(has, score + score[q], score)
+        weighted = np.where(has, weighted + weighted[q], weighted)
+        length = np.where(has, length + length[q], length)
+        rms = np.where(has, np.maximum(rms, rms[q]), rms)
+        last = np.where(has, last[q], last)
+        nxt = np.where(has, nxt[q], nxt)
+    head = pred < 0
+    out = seg.copy()
+    out[:, 2:4] = seg[last, 2:4]
+    e = out[:, 2:4] - out[:, 0:2]
+    out[:, fields["length"]] = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
+    angle = (np.degrees(np.arctan2(e[:, 1], e[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
+    angle = np.where((e[:, 1] == 0) & (e[:, 0] < 0), f32(180.0), angle)
+    out[:, fields["angle"]] = angle
+    out[:, fields["score"]] = score
+    out[:, fields["contrast"]] = weighted / np.maximum(length, f32(1e-6))
+    out[:, fields["atoms"]] = atoms
+    out[:, fields["rms"]] = rms
+    out[:, fields["polarity"]] = np.where(angle < 180.0, 1.0, -1.0)
+    return out[head].astype(f32)
+
+
 @dataclass
 class Stages:
     """Every intermediate of one frame, for stage-by-stage comparison with the GPU."""
@@ -632,7 +713,8 @@ def from_atoms(
     for _ in range(scan_passes(w, h)):
         state = scan_step(state, w)
     start = starts(at, pred, state, bins, opts["minLength"])
-    segments = line_list(luma, at, state, start, bins, opts["maxSegments"])
+    listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
+    segments = merge_segments(listed, opts["mergeGap"])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

@@ -175,8 +175,8 @@ def test_empty_and_uniform_images(harness: Harness, shape: tuple[int, int]) -> N
 
 def test_max_segments_caps_the_line_list(harness: Harness) -> None:
     image = photo("sudoku.png")
-    full = harness.detect(image)
-    capped = harness.detect(image, {"maxSegments": 10})
+    full = harness.detect(image, {"mergeGap": -1})
+    capped = harness.detect(image, {"maxSegments": 10, "mergeGap": -1})
     assert len(full) > 10
     np.testing.assert_array_equal(capped.segments, full.segments[:10])
 

@@ -66,7 +66,7 @@ def runs(pattern: str, gap: int) -> list[tuple[float, float, int]]:
     """(x of the first atom, x of the last atom, atom count) of each reported segment."""
     at = row_of_atoms(pattern)
     luma = np.zeros(at.bin.shape, np.uint8)
-    opts = ref.validate_options({"gap": gap, "minLength": 2})
+    opts = ref.validate_options({"gap": gap, "minLength": 2, "mergeGap": -1})
     st = ref.from_atoms(luma, luma.astype(np.int32), luma.astype(np.int32), at, opts)
     seg = st.segments
     ext = ref.END_EXTENSION
@@ -135,3 +135,30 @@ def test_a_circle_is_many_short_chords_on_the_circle() -> None:
             assert abs(np.hypot(*(np.asarray(p) - centre)) - radius) < 4.0
     window = np.radians(2 * 360.0 / ref.DEFAULT_OPTIONS["angleBins"])
     assert seg[:, 4].max() < 2 * radius * np.sin(window / 2) + 3.0
+
+
+def test_merge_joins_collinear_pieces_and_only_those() -> None:
+    def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
+        length = float(np.hypot(x2 - x1, y2 - y1))
+        angle = float(np.degrees(np.arctan2(y2 - y1, x2 - x1)) % 360)
+        return [x1, y1, x2, y2, length, angle, 0, length, 50.0, 1.0, length, 0.2]
+
+    seg = np.array(
+        [
+            record(10, 10, 50, 10),  # a line broken in three pieces …
+            record(55, 10.5, 90, 10.5),
+            record(94, 10, 130, 10),
+            record(10, 40, 50, 40),  # … a piece too far from the next (20 px) …
+            record(70, 40, 100, 40),
+            record(10, 70, 50, 70),  # … and one turned by 10°
+            record(52, 70, 52 + 40 * np.cos(0.17), 70 + 40 * np.sin(0.17)),
+            record(50, 100, 10, 100),  # the opposite direction: another polarity
+        ],
+        np.float32,
+    )
+    merged = ref.merge_segments(seg, bridge=10)
+    assert len(merged) == 6
+    first = merged[0]
+    np.testing.assert_allclose(first[:4], [10, 10, 130, 10], atol=1e-4)
+    assert first[ref.FIELDS.index("atoms")] == int(40 + 35 + 36)
+    np.testing.assert_array_equal(ref.merge_segments(seg, bridge=-1), seg)

@@ -41,6 +41,7 @@ export const DEFAULT_OPTIONS = Object.freeze({
   minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
   gap: 2, // missing atoms bridged by the fill-in
   blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
+  mergeGap: 10, // px: collinear pieces this close are joined into one segment; -1: no merge
   maxSegments: 4096, // capacity of the line list
 });
 
@@ -50,6 +51,7 @@ const OPTION_LIMITS = {
   minLength: [2, 100000, true],
   gap: [0, 3, true],
   blur: [0, 2, true],
+  mergeGap: [-1, 64, false],
   maxSegments: [1, 65536, true],
 };
 
@@ -77,6 +79,14 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
   }
   return merged;
 }
+
+const MERGE_INPUTS = {
+  link: ['u_base', 'u_pyramid', 'u_ends'],
+  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_links'],
+  init: ['u_base', 'u_pyramid', 'u_ends', 'u_links', 'u_winners', 'u_shape', 'u_extra'],
+  step: ['u_base', 'u_pyramid', 'u_ends', 'u_a', 'u_b'],
+  out: ['u_base', 'u_pyramid', 'u_ends', 'u_a', 'u_b', 'u_shape', 'u_extra'],
+};
 
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
@@ -127,6 +137,12 @@ const PASSES = [
       'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
+  ...['link', 'winner', 'init', 'step', 'out'].map((step) => ({
+    name: `merge.${step}`, file: `merge_${step}.frag`,
+    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_links', 'u_winners', 'u_shape', 'u_extra',
+      'u_a', 'u_b'].filter((input) => MERGE_INPUTS[step].includes(input)),
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
+  })),
 ];
 
 /** Gradient kernels (7 taps), as harness/reference.py GRADIENT_KERNELS: [S, D, shift, radius]. */
@@ -220,16 +236,38 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     gl.bindTexture(gl.TEXTURE_2D, null);
   }
 
+  function releaseOutput() {
+    if (!output) return;
+    output.all.forEach((t) => deleteTexture(gl, t));
+    [output.target, output.mergedTarget, output.merge.linksTarget, output.merge.winnersTarget,
+      output.merge.ping, output.merge.pong].forEach((t) => deleteTarget(gl, t));
+    output = null;
+  }
+
   function buildOutput() {
-    if (output) {
-      output.textures.forEach((t) => deleteTexture(gl, t));
-      deleteTarget(gl, output.target);
-    }
+    releaseOutput();
     const rows = Math.ceil(opts.maxSegments / OUT_WIDTH);
-    const texs = ['ends', 'shape', 'extra'].map((name) =>
-      createTexture(gl, `linelist.${name}`, OUT_WIDTH, rows, 'rgba32f'));
-    output = { textures: texs, target: createTarget(gl, 'linelist', texs), rows,
-      capacity: opts.maxSegments };
+    const t = (name, format) => createTexture(gl, name, OUT_WIDTH, rows, format);
+    const texs = ['ends', 'shape', 'extra'].map((name) => t(`linelist.${name}`, 'rgba32f'));
+    const merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
+    const m = {
+      links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
+      a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
+      b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
+    };
+    const all = [...texs, ...merged, m.links, m.winners, ...m.a, ...m.b];
+    output = {
+      textures: texs, merged, rows, capacity: opts.maxSegments, all,
+      target: createTarget(gl, 'linelist', texs),
+      mergedTarget: createTarget(gl, 'merged', merged),
+      merge: {
+        ...m,
+        links: m.links, linksTarget: createTarget(gl, 'merge.links', [m.links]),
+        winnersTarget: createTarget(gl, 'merge.winners', [m.winners]),
+        ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
+        pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
+      },
+    };
   }
 
   // The HistoPyramid: the base level is a W×H r32i bit mask (`base`); levels 1..L are the mip
@@ -508,7 +546,38 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_gradient: tex.gradient,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
     done('linelist', output.target);
+    if (opts.mergeGap >= 0) runMerge(pyramidInputs, done);
     return { timings, scan: read, atomCount };
+  }
+
+  /** Joins collinear pieces of the line list: one thread per segment, then pointer jumping. */
+  function runMerge(pyramidInputs, done) {
+    const m = output.merge;
+    const [ends, shape, extra] = output.textures;
+    const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
+      u_bridge: opts.mergeGap };
+    const list = { ...pyramidInputs, u_ends: ends };
+    passes['merge.link'].run(m.linksTarget, list, u);
+    done('merge', m.linksTarget);
+    passes['merge.winner'].run(m.winnersTarget, { ...list, u_links: m.links }, u);
+    done('merge', m.winnersTarget);
+    passes['merge.init'].run(m.ping, { ...list, u_links: m.links, u_winners: m.winners,
+      u_shape: shape, u_extra: extra }, u);
+    let read = m.ping;
+    let write = m.pong;
+    for (let i = 0; i < Math.ceil(Math.log2(opts.maxSegments + 1)); i++) {
+      passes['merge.step'].run(write, { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
+      [read, write] = [write, read];
+    }
+    done('merge', read);
+    passes['merge.out'].run(output.mergedTarget, { ...list, u_a: read.textures[0],
+      u_b: read.textures[1], u_shape: shape, u_extra: extra }, u);
+    done('merge', output.mergedTarget);
+  }
+
+  /** The planes the line list is read from: merged when merging is on. */
+  function finalPlanes() {
+    return opts.mergeGap >= 0 ? output.merged : output.textures;
   }
 
   function readCount() {
@@ -548,7 +617,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   function readPlanesInto(read) {
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    output.textures.forEach((tex, p) => {
+    finalPlanes().forEach((tex, p) => {
       const fb = gl.createFramebuffer();
       gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
       gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex.texture, 0);
@@ -580,22 +649,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     });
   }
 
-  /** Interleaves the three output planes into records of SEGMENT_FIELDS. */
+  /**
+   * Interleaves the three output planes into records of SEGMENT_FIELDS, dropping the merged-away
+   * pieces (written as zero length by merge.out).
+   */
   function interleave(planes, count) {
     const stride = SEGMENT_FIELDS.length;
     const segments = new Float32Array(count * stride);
+    let kept = 0;
     for (let i = 0; i < count; i++) {
+      if (planes[1][i * 4] <= 0) continue; // length
       for (let p = 0; p < 3; p++) {
-        for (let c = 0; c < 4; c++) segments[i * stride + p * 4 + c] = planes[p][i * 4 + c];
+        for (let c = 0; c < 4; c++) segments[kept * stride + p * 4 + c] = planes[p][i * 4 + c];
       }
+      kept += 1;
     }
-    return segments;
+    return kept === count ? segments : segments.slice(0, kept * stride);
   }
 
   function readSegments(count) {
     const rows = Math.ceil(count / OUT_WIDTH);
     if (rows === 0) return new Float32Array(0);
-    const planes = output.textures.map((tex) => readTexture(gl, tex, 0, 0, OUT_WIDTH, rows));
+    const planes = finalPlanes().map((tex) => readTexture(gl, tex, 0, 0, OUT_WIDTH, rows));
     return interleave(planes, count);
   }
 
@@ -694,7 +769,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const segments = readSegments(count);
       const t3 = performance.now();
       return {
-        segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS, count, total,
+        segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
+        count: segments.length / SEGMENT_FIELDS.length, total,
         width, height, atoms: atomCount,
         timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
           total: t3 - t0 },
@@ -743,10 +819,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const capacity = nodes.rows * NODE_WIDTH;
       expectAtoms = Math.max(expectAtoms, atomTotal);
       if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, capacity) };
+      const segments = interleave(planes, count);
       const t1 = performance.now();
       return {
-        segments: interleave(planes, count), stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
-        count, total, width, height, atoms: atomTotal, truncated: atomTotal > capacity,
+        segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
+        count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
+        truncated: atomTotal > capacity,
         timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
       };
     },
@@ -774,10 +852,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         deleteTexture(gl, tables.offsets);
         deleteTexture(gl, tables.bins);
       }
-      if (output) {
-        output.textures.forEach((t) => deleteTexture(gl, t));
-        deleteTarget(gl, output.target);
-      }
+      releaseOutput();
       Object.values(passes).forEach((pass) => pass.dispose());
       passes = {};
       tables = output = null;

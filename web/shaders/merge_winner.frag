@@ -1,0 +1,25 @@
+// @include histopyramid.glsl
+// @include merge.glsl
+// Pass "merge.winner": each segment keeps one predecessor among those that chose it — the
+// nearest (ties: lower index) — so merged chains never branch. Out: (predecessor or -1, …).
+uniform isampler2D u_links;
+out ivec4 o_winner;
+
+void main() {
+  int j = int(gl_FragCoord.y) * u_outWidth + int(gl_FragCoord.x);
+  o_winner = ivec4(-1, 0, 0, 0);
+  int count = listCount();
+  if (j >= count) return;
+  vec4 b = texelFetch(u_ends, listTexel(j), 0);
+  vec2 vb = unitOf(b);
+  float best = 1e30;
+  for (int i = 0; i < count; i++) {
+    if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
+    vec4 a = texelFetch(u_ends, listTexel(i), 0);
+    float along = follows(a, unitOf(a), b, vb);
+    if (along < best) {
+      best = along;
+      o_winner.x = i;
+    }
+  }
+}
