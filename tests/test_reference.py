@@ -160,5 +160,5 @@ def test_merge_joins_collinear_pieces_and_only_those() -> None:
     assert len(merged) == 6
     first = merged[0]
     np.testing.assert_allclose(first[:4], [10, 10, 130, 10], atol=1e-4)
-    assert first[ref.FIELDS.index("atoms")] == int(40 + 35 + 36)
+    assert first[ref.FIELDS.index("atoms")] == (40 + 35 + 36)
     np.testing.assert_array_equal(ref.merge_segments(seg, bridge=-1), seg)
