@@ -83,3 +83,31 @@ def test_missing_chromium_exits_2_with_install_hint(tmp_path: Path) -> None:
     assert proc.returncode == 2
     assert "apt-get install chromium" in proc.stderr
     assert proc.stdout == ""
+
+
+def test_detector_flags_and_the_reference_backend_agree() -> None:
+    image = str(PHOTOS / "box.png")
+    gpu = run_cli("detect", image, "--min-length", "20", "--gap", "1")
+    cpu = run_cli("detect", image, "--min-length", "20", "--gap", "1", "--backend", "reference")
+    assert gpu.returncode == 0, gpu.stderr
+    assert cpu.returncode == 0, cpu.stderr
+    g, c = json.loads(gpu.stdout), json.loads(cpu.stdout)
+    assert c["renderer"] == "numpy-reference"
+    assert g["options"]["minLength"] == 20
+    assert g["options"]["gap"] == 1
+    assert g["options"] == c["options"]
+    gs, cs = g["results"][0]["segments"], c["results"][0]["segments"]
+    assert len(gs) == len(cs) > 10
+    for a, b in zip(gs, cs, strict=True):
+        assert a["bin"] == b["bin"]
+        assert a["atoms"] == b["atoms"]
+        assert abs(a["x1"] - b["x1"]) < 0.01
+        assert abs(a["y2"] - b["y2"]) < 0.01
+    assert all(s["length"] >= 19 for s in gs)
+
+
+def test_bad_option_value_is_named_and_nothing_runs() -> None:
+    proc = run_cli("detect", str(PHOTOS / "box.png"), "--gap", "9")
+    assert proc.returncode == 2
+    assert 'option "gap" must be in [0, 3], got 9' in proc.stderr
+    assert proc.stdout == ""
