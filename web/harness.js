@@ -58,7 +58,7 @@ async function start() {
       count: result.count,
       width: result.width,
       height: result.height,
-      ms: result.timings.total,
+      ms: result.timings.upload + result.timings.pipeline, // upload to the 1-pixel sync
       timings: result.timings,
     };
   };
