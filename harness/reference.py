@@ -620,18 +620,39 @@ def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
     d = p2 - p1
     norm = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
     v = (d / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
-    # pair (i, j): j after i
+    length0 = seg[:, FIELDS.index("length")]
+    # pair (i, j): how j lies along i's line
     g = p1[None, :, :] - p2[:, None, :]  # p1_j - p2_i
+    h = p2[None, :, :] - p2[:, None, :]  # p2_j - p2_i
     along = g[..., 0] * v[:, None, 0] + g[..., 1] * v[:, None, 1]
+    beyond = h[..., 0] * v[:, None, 0] + h[..., 1] * v[:, None, 1]
     across_i = np.abs(v[:, None, 0] * g[..., 1] - v[:, None, 1] * g[..., 0])
     across_j = np.abs(v[None, :, 0] * g[..., 1] - v[None, :, 1] * g[..., 0])
+    across_e = np.abs(v[:, None, 0] * h[..., 1] - v[:, None, 1] * h[..., 0])
     cos = v[:, None, 0] * v[None, :, 0] + v[:, None, 1] * v[None, :, 1]
+    same = (cos >= f32(MERGE_COS)) & (across_i <= f32(MERGE_ACROSS))
+    # j lies inside i (a double report of part of the same edge): i absorbs it, the longer
+    # (or, at equal length, the earlier) of the two winning.
+    inside = (
+        same
+        & (across_e <= f32(MERGE_ACROSS))
+        & (along >= -length0[:, None] - f32(MERGE_ACROSS))
+        & (beyond <= f32(MERGE_ACROSS))
+    )
+    idx = np.arange(n)
+    longer = (length0[:, None] > length0[None, :]) | (
+        (length0[:, None] == length0[None, :]) & (idx[:, None] < idx[None, :])
+    )
+    absorbed = (inside & longer).any(axis=0)
+    alive = ~absorbed
     ok = (
-        (cos >= f32(MERGE_COS))
-        & (along >= f32(-MERGE_OVERLAP))
-        & (along <= f32(bridge))
-        & (across_i <= f32(MERGE_ACROSS))
+        same
         & (across_j <= f32(MERGE_ACROSS))
+        & (along >= -length0[:, None])
+        & (along <= f32(bridge))
+        & (beyond > f32(MERGE_ACROSS))
+        & alive[:, None]
+        & alive[None, :]
     )
     np.fill_diagonal(ok, False)
     big = f32(1e30)
@@ -660,7 +681,7 @@ def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
         rms = np.where(has, np.maximum(rms, rms[q]), rms)
         last = np.where(has, last[q], last)
         nxt = np.where(has, nxt[q], nxt)
-    head = pred < 0
+    head = (pred < 0) & alive
     out = seg.copy()
     out[:, 2:4] = seg[last, 2:4]
     e = out[:, 2:4] - out[:, 0:2]

@@ -162,3 +162,22 @@ def test_merge_joins_collinear_pieces_and_only_those() -> None:
     np.testing.assert_allclose(first[:4], [10, 10, 130, 10], atol=1e-4)
     assert first[ref.FIELDS.index("atoms")] == (40 + 35 + 36)
     np.testing.assert_array_equal(ref.merge_segments(seg, bridge=-1), seg)
+
+
+def test_merge_absorbs_a_double_report_inside_a_longer_segment() -> None:
+    def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
+        length = float(np.hypot(x2 - x1, y2 - y1))
+        angle = float(np.degrees(np.arctan2(y2 - y1, x2 - x1)) % 360)
+        return [x1, y1, x2, y2, length, angle, 0, length, 50.0, 1.0, length, 0.2]
+
+    seg = np.array(
+        [
+            record(20, 10.6, 60, 10.6),  # a piece of the long one, 0.6 px off its line
+            record(10, 10, 130, 10),
+            record(40, 30, 90, 30),  # parallel but 20 px away: stays
+            record(60, 10, 25, 10),  # inside, but the other way round: another polarity
+        ],
+        np.float32,
+    )
+    merged = ref.merge_segments(seg, bridge=10)
+    np.testing.assert_allclose(merged[:, :4], seg[1:, :4])

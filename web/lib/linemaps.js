@@ -81,11 +81,13 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 }
 
 const MERGE_INPUTS = {
-  link: ['u_base', 'u_pyramid', 'u_ends'],
-  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_links'],
-  init: ['u_base', 'u_pyramid', 'u_ends', 'u_links', 'u_winners', 'u_shape', 'u_extra'],
-  step: ['u_base', 'u_pyramid', 'u_ends', 'u_a', 'u_b'],
-  out: ['u_base', 'u_pyramid', 'u_ends', 'u_a', 'u_b', 'u_shape', 'u_extra'],
+  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape'],
+  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed'],
+  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links'],
+  init: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
+    'u_extra'],
+  step: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
+  out: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b', 'u_extra'],
 };
 
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
@@ -137,10 +139,10 @@ const PASSES = [
       'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
-  ...['link', 'winner', 'init', 'step', 'out'].map((step) => ({
+  ...['absorb', 'link', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
-    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_links', 'u_winners', 'u_shape', 'u_extra',
-      'u_a', 'u_b'].filter((input) => MERGE_INPUTS[step].includes(input)),
+    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
+      'u_extra', 'u_a', 'u_b'].filter((input) => MERGE_INPUTS[step].includes(input)),
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   })),
 ];
@@ -239,8 +241,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   function releaseOutput() {
     if (!output) return;
     output.all.forEach((t) => deleteTexture(gl, t));
-    [output.target, output.mergedTarget, output.merge.linksTarget, output.merge.winnersTarget,
-      output.merge.ping, output.merge.pong].forEach((t) => deleteTarget(gl, t));
+    [output.target, output.mergedTarget, output.merge.absorbedTarget, output.merge.linksTarget,
+      output.merge.winnersTarget, output.merge.ping, output.merge.pong]
+      .forEach((t) => deleteTarget(gl, t));
     output = null;
   }
 
@@ -251,18 +254,20 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const texs = ['ends', 'shape', 'extra'].map((name) => t(`linelist.${name}`, 'rgba32f'));
     const merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
     const m = {
+      absorbed: t('merge.absorbed', 'rgba32i'),
       links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
-    const all = [...texs, ...merged, m.links, m.winners, ...m.a, ...m.b];
+    const all = [...texs, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
     output = {
       textures: texs, merged, rows, capacity: opts.maxSegments, all,
       target: createTarget(gl, 'linelist', texs),
       mergedTarget: createTarget(gl, 'merged', merged),
       merge: {
         ...m,
-        links: m.links, linksTarget: createTarget(gl, 'merge.links', [m.links]),
+        absorbedTarget: createTarget(gl, 'merge.absorbed', [m.absorbed]),
+        linksTarget: createTarget(gl, 'merge.links', [m.links]),
         winnersTarget: createTarget(gl, 'merge.winners', [m.winners]),
         ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
         pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
@@ -550,19 +555,24 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { timings, scan: read, atomCount };
   }
 
-  /** Joins collinear pieces of the line list: one thread per segment, then pointer jumping. */
+  /**
+   * Joins collinear pieces of the line list and absorbs double reports: one thread per segment,
+   * then pointer jumping over the chains.
+   */
   function runMerge(pyramidInputs, done) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_bridge: opts.mergeGap };
-    const list = { ...pyramidInputs, u_ends: ends };
-    passes['merge.link'].run(m.linksTarget, list, u);
+    const list = { ...pyramidInputs, u_ends: ends, u_shape: shape };
+    passes['merge.absorb'].run(m.absorbedTarget, list, u);
+    done('merge', m.absorbedTarget);
+    passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
     passes['merge.winner'].run(m.winnersTarget, { ...list, u_links: m.links }, u);
     done('merge', m.winnersTarget);
     passes['merge.init'].run(m.ping, { ...list, u_links: m.links, u_winners: m.winners,
-      u_shape: shape, u_extra: extra }, u);
+      u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
     for (let i = 0; i < Math.ceil(Math.log2(opts.maxSegments + 1)); i++) {
@@ -571,7 +581,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     done('merge', read);
     passes['merge.out'].run(output.mergedTarget, { ...list, u_a: read.textures[0],
-      u_b: read.textures[1], u_shape: shape, u_extra: extra }, u);
+      u_b: read.textures[1], u_extra: extra }, u);
     done('merge', output.mergedTarget);
   }
 

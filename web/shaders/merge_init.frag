@@ -1,12 +1,12 @@
 // @include histopyramid.glsl
 // @include merge.glsl
 // Pass "merge.init": the merge scan's starting state per segment. A successor is kept where it
-// kept this segment as its predecessor.
+// kept this segment as its predecessor; a head has no predecessor and is not absorbed.
 //   A = (next or -1, last, atoms, head: 1 when no predecessor)
 //   B = (score, contrast × length, length, rms)
 uniform isampler2D u_links;
 uniform isampler2D u_winners;
-uniform sampler2D u_shape;  // (length, angle, bin, score)
+uniform isampler2D u_absorbed;
 uniform sampler2D u_extra;  // (contrast, polarity, atoms, rms)
 layout(location = 0) out ivec4 o_a;
 layout(location = 1) out vec4 o_b;
@@ -22,6 +22,7 @@ void main() {
   int next = succ >= 0 && texelFetch(u_winners, listTexel(succ), 0).x == i ? succ : -1;
   vec4 shape = texelFetch(u_shape, t, 0);
   vec4 extra = texelFetch(u_extra, t, 0);
-  o_a = ivec4(next, i, int(extra.z), texelFetch(u_winners, t, 0).x < 0 ? 1 : 0);
+  bool head = texelFetch(u_winners, t, 0).x < 0 && texelFetch(u_absorbed, t, 0).x == 0;
+  o_a = ivec4(next, i, int(extra.z), head ? 1 : 0);
   o_b = vec4(shape.w, extra.x * shape.x, shape.x, extra.w);
 }

@@ -5,7 +5,6 @@
 // other pieces of a chain write zeros (length 0) and are dropped when the list is read back.
 uniform isampler2D u_a;
 uniform sampler2D u_b;
-uniform sampler2D u_shape;
 uniform sampler2D u_extra;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;

@@ -16,7 +16,7 @@ void main() {
   for (int i = 0; i < count; i++) {
     if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
     vec4 a = texelFetch(u_ends, listTexel(i), 0);
-    float along = follows(a, unitOf(a), b, vb);
+    float along = relate(a, unitOf(a), lengthOf(i), b, vb).along;
     if (along < best) {
       best = along;
       o_winner.x = i;
