@@ -52,7 +52,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "minLength": 10,
     "gap": 2,
     "blur": 2,
-    "mergeGap": 10,
+    "mergeGap": 4,
     "maxSegments": 4096,
 }
 
