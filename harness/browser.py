@@ -309,6 +309,12 @@ class AsyncHarness:
                 ) from error
             raise
 
+    async def evaluate(self, script: str, arg: Any = None) -> Any:
+        """Evaluates a JavaScript function in the page (its modules import as './lib/…')."""
+        if self._page is None:
+            raise HarnessError("the harness is not started")
+        return await self._page.evaluate(script, arg)
+
     async def luminance(self, image: np.ndarray) -> np.ndarray:
         """The GPU luminance pass of an image, read back: HxW uint8."""
         rgba = to_rgba(image)
@@ -494,6 +500,9 @@ class Harness:
 
     def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:
         return self._run(self._async.call(method, *args, timeout=timeout))
+
+    def evaluate(self, script: str, arg: Any = None) -> Any:
+        return self._run(self._async.evaluate(script, arg))
 
     def open(self, page: str) -> None:
         self._run(self._async.open(page))

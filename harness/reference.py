@@ -24,6 +24,7 @@ Stages, in the order of the talk:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -306,24 +307,36 @@ def in_layer(bin_: np.ndarray, layer: np.ndarray, bins: int) -> np.ndarray:
     return (bin_ >= 0) & (((bin_ - layer) % bins) <= 1)
 
 
-def link(at: Atoms, bins: int, gap: int) -> np.ndarray:
-    """Fill-in + successor: HxWx2 int32 code (0 none, i+1 = offset i of the layer's list)."""
+def first_offset(
+    at: Atoms, bins: int, gap: int, sign: int, accept: Callable[..., np.ndarray]
+) -> np.ndarray:
+    """HxWx2 int32 code per atom and slot: the first offset o of the slot's layer, in the
+    layer's order, whose neighbour p + sign·o lies inside the image and passes
+    ``accept(x, y, layer, i)`` (0 none, i+1 = offset i). Both the successor (link) and the
+    predecessor (winner) are such a search, as in link.frag and winner.frag."""
     offsets = layer_offsets(bins, gap)
     h, w = at.bin.shape
     yy, xx = np.mgrid[0:h, 0:w]
-    succ = np.zeros((h, w, 2), np.int32)
+    out = np.zeros((h, w, 2), np.int32)
     for slot in (0, 1):
         layer = slot_layer(at.bin, slot, bins)
         pending = at.bin >= 0
         for i in range(offsets.shape[1]):
             o = offsets[layer, i]
-            qx, qy = xx + o[..., 0], yy + o[..., 1]
+            qx, qy = xx + sign * o[..., 0], yy + sign * o[..., 1]
             inside = (qx >= 0) & (qx < w) & (qy >= 0) & (qy < h)
-            qb = at.bin[np.clip(qy, 0, h - 1), np.clip(qx, 0, w - 1)]
-            ok = pending & inside & in_layer(qb, layer, bins)
-            succ[..., slot][ok] = i + 1
+            qx, qy = np.clip(qx, 0, w - 1), np.clip(qy, 0, h - 1)
+            ok = pending & inside & accept(qx, qy, layer, i)
+            out[..., slot][ok] = i + 1
             pending &= ~ok
-    return succ
+    return out
+
+
+def link(at: Atoms, bins: int, gap: int) -> np.ndarray:
+    """Fill-in + successor: the first atom of the same layer among the forward offsets."""
+    return first_offset(
+        at, bins, gap, 1, lambda x, y, layer, _i: in_layer(at.bin[y, x], layer, bins)
+    )
 
 
 def slot_in(bin_: np.ndarray, layer: np.ndarray) -> np.ndarray:
@@ -333,25 +346,12 @@ def slot_in(bin_: np.ndarray, layer: np.ndarray) -> np.ndarray:
 
 def winner(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
     """One predecessor per atom: the first, in the layer's order, whose successor it is."""
-    offsets = layer_offsets(bins, gap)
-    h, w = at.bin.shape
-    yy, xx = np.mgrid[0:h, 0:w]
-    pred = np.zeros((h, w, 2), np.int32)
-    for slot in (0, 1):
-        layer = slot_layer(at.bin, slot, bins)
-        pending = at.bin >= 0
-        for i in range(offsets.shape[1]):
-            o = offsets[layer, i]
-            rx, ry = xx - o[..., 0], yy - o[..., 1]
-            inside = (rx >= 0) & (rx < w) & (ry >= 0) & (ry < h)
-            rxc, ryc = np.clip(rx, 0, w - 1), np.clip(ry, 0, h - 1)
-            rb = at.bin[ryc, rxc]
-            rslot = slot_in(rb, layer)
-            rsucc = succ[ryc, rxc, rslot]
-            ok = pending & inside & in_layer(rb, layer, bins) & (rsucc == i + 1)
-            pred[..., slot][ok] = i + 1
-            pending &= ~ok
-    return pred
+
+    def chose_me(x: np.ndarray, y: np.ndarray, layer: np.ndarray, i: int) -> np.ndarray:
+        rb = at.bin[y, x]
+        return in_layer(rb, layer, bins) & (succ[y, x, slot_in(rb, layer)] == i + 1)
+
+    return first_offset(at, bins, gap, -1, chose_me)
 
 
 @dataclass

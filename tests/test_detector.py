@@ -100,16 +100,14 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
 
 def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
     for bins, gap in [(24, 2), (32, 1), (8, 0), (64, 3)]:
-        js = harness._run(
-            harness._async._page.evaluate(
-                """async ([bins, gap]) => {
+        js = harness.evaluate(
+            """async ([bins, gap]) => {
                     const t = await import('./lib/tables.js');
                     return {offsets: t.layerOffsets(bins, gap),
                             boundaries: t.sectorBoundaries(bins),
                             centres: t.binVectors(bins).centres};
                 }""",
-                [bins, gap],
-            )
+            [bins, gap],
         )
         np.testing.assert_array_equal(np.array(js["offsets"]), ref.layer_offsets(bins, gap))
         np.testing.assert_array_equal(np.array(js["boundaries"]), ref.sector_boundaries(bins))
@@ -245,8 +243,7 @@ SOURCES_JS = """async () => {
 
 
 def test_every_kind_of_source_gives_the_same_segments(harness: Harness) -> None:
-    page = harness._async._page
-    result = harness._run(page.evaluate(SOURCES_JS))
+    result = harness.evaluate(SOURCES_JS)
     out, errors = result["out"], result["errors"]
     reference_list = out["typedArray"]
     assert len(reference_list) >= 4 * 12, "the rectangle's four sides"

@@ -137,12 +137,14 @@ def test_a_circle_is_many_short_chords_on_the_circle() -> None:
     assert seg[:, 4].max() < 2 * radius * np.sin(window / 2) + 3.0
 
 
-def test_merge_joins_collinear_pieces_and_only_those() -> None:
-    def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
-        length = float(np.hypot(x2 - x1, y2 - y1))
-        angle = float(np.degrees(np.arctan2(y2 - y1, x2 - x1)) % 360)
-        return [x1, y1, x2, y2, length, angle, 0, length, 50.0, 1.0, length, 0.2]
+def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
+    """A line-list record (FIELDS order) for the merge tests: contrast 50, rms 0.2."""
+    length = float(np.hypot(x2 - x1, y2 - y1))
+    angle = float(np.degrees(np.arctan2(y2 - y1, x2 - x1)) % 360)
+    return [x1, y1, x2, y2, length, angle, 0, length, 50.0, 1.0, length, 0.2]
 
+
+def test_merge_joins_collinear_pieces_and_only_those() -> None:
     seg = np.array(
         [
             record(10, 10, 50, 10),  # a line broken in three pieces …
@@ -165,11 +167,6 @@ def test_merge_joins_collinear_pieces_and_only_those() -> None:
 
 
 def test_merge_absorbs_a_double_report_inside_a_longer_segment() -> None:
-    def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
-        length = float(np.hypot(x2 - x1, y2 - y1))
-        angle = float(np.degrees(np.arctan2(y2 - y1, x2 - x1)) % 360)
-        return [x1, y1, x2, y2, length, angle, 0, length, 50.0, 1.0, length, 0.2]
-
     seg = np.array(
         [
             record(20, 10.6, 60, 10.6),  # a piece of the long one, 0.6 px off its line

@@ -419,13 +419,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   const syncPixel = new Int32Array(4);
+  const syncFloat = new Float32Array(4);
   function sync(target) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
     const tex = target.textures ? target.textures[0] : pyramid.tex;
     if (tex.spec[1].endsWith('_INTEGER')) {
       gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
     } else {
-      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, new Float32Array(4));
+      gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.FLOAT, syncFloat);
     }
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
@@ -585,9 +586,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('merge', output.mergedTarget);
   }
 
-  /** The planes the line list is read from: merged when merging is on. */
-  function finalPlanes() {
-    return opts.mergeGap >= 0 ? output.merged : output.textures;
+  /**
+   * Reads `rows` rows of plane p (0 ends, 1 shape, 2 extra) of the final line list — merged when
+   * merging is on — through its own multi-target framebuffer, into `dest` (a Float32Array, or
+   * a byte offset into the bound PIXEL_PACK_BUFFER).
+   */
+  function readPlane(p, rows, dest) {
+    const target = opts.mergeGap >= 0 ? output.mergedTarget : output.target;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0 + p);
+    gl.readPixels(0, 0, OUT_WIDTH, rows, gl.RGBA, gl.FLOAT, dest);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
   function readCount() {
@@ -610,10 +620,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       freeBuffers.length = 0;
       bufferBytes = bytes;
     }
-    const buffer = freeBuffers.pop() || gl.createBuffer();
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, buffer);
-    gl.bufferData(gl.PIXEL_PACK_BUFFER, bytes, gl.STREAM_READ);
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    let buffer = freeBuffers.pop();
+    if (!buffer) { // allocated once per capacity, then reused frame after frame
+      buffer = gl.createBuffer();
+      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, buffer);
+      gl.bufferData(gl.PIXEL_PACK_BUFFER, bytes, gl.STREAM_READ);
+      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    }
     return { buffer, bytes, planeBytes };
   }
 
@@ -627,15 +640,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   function readPlanesInto(read) {
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    finalPlanes().forEach((tex, p) => {
-      const fb = gl.createFramebuffer();
-      gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, tex.texture, 0);
-      gl.readPixels(0, 0, OUT_WIDTH, output.rows, gl.RGBA, gl.FLOAT,
-        HEADER_BYTES + p * read.planeBytes);
-      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-      gl.deleteFramebuffer(fb);
-    });
+    for (let p = 0; p < 3; p++) readPlane(p, output.rows, HEADER_BYTES + p * read.planeBytes);
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
   }
 
@@ -680,7 +685,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   function readSegments(count) {
     const rows = Math.ceil(count / OUT_WIDTH);
     if (rows === 0) return new Float32Array(0);
-    const planes = finalPlanes().map((tex) => readTexture(gl, tex, 0, 0, OUT_WIDTH, rows));
+    const planes = [0, 1, 2].map((p) => {
+      const plane = new Float32Array(OUT_WIDTH * rows * 4);
+      readPlane(p, rows, plane);
+      return plane;
+    });
     return interleave(planes, count);
   }
 
