@@ -834,7 +834,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         return plane;
       });
       gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
-      freeBuffers.push(read.buffer);
+      if (read.bytes === bufferBytes) freeBuffers.push(read.buffer); else gl.deleteBuffer(read.buffer);
       const capacity = nodes.rows * NODE_WIDTH;
       expectAtoms = Math.max(expectAtoms, atomTotal);
       if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, capacity) };
