@@ -600,17 +600,31 @@ def refine_end(
 MERGE_COS = 0.99863  # cos 3°: pieces of one line point the same way (same polarity too)
 MERGE_ACROSS = 1.5  # px: each piece's end lies on the other's line
 MERGE_OVERLAP = 2.0  # px: the next piece may start this far before the end of the previous
+# px: the GPU finds merge partners through the blocks their start pixels lie in (merge.glsl), so
+# only segments whose start pixel lies this close to their fitted start can absorb, precede or
+# follow another (nearly all: a few with a curved first run are left as they are).
+MERGE_SLACK = 8.0
 
 
-def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
+def start_pixels(start: np.ndarray, max_segments: int) -> np.ndarray:
+    """(N, 2) int: the start pixel (x, y) of each record of ``line_list``, in its order."""
+    ys, xs, slots = np.nonzero(start)
+    order = np.lexsort((slots, morton_order(xs, ys)))
+    return np.stack([xs[order], ys[order]], axis=1)[:max_segments]
+
+
+def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = None) -> np.ndarray:
     """Joins collinear pieces of one line into one segment: one thread per segment on the GPU.
 
     Segment j follows segment i when it points the same way (within 3°), starts at most
     ``bridge`` px after i's end (or overlaps it by up to 2 px), and each one's junction end lies
     within 1.5 px of the other's line; i takes the nearest such j, and j keeps the nearest i
-    (ties: lower index), so chains never branch. Pointer jumping over the list then gives every
-    chain head its tail; heads are reported from their start to the tail's end with summed score
-    and atoms, length-weighted contrast and the largest rms. ``bridge < 0`` turns merging off.
+    (ties: lower index), so chains never branch. With ``starts`` (the start pixels, see
+    ``start_pixels``), a segment whose start pixel lies more than ``MERGE_SLACK`` px from its p1
+    neither absorbs, precedes nor follows another, as on the GPU. Pointer jumping over the list
+    then gives every chain head its tail; heads are reported from their start to the tail's end
+    with summed score and atoms, length-weighted contrast and the largest rms. ``bridge < 0``
+    turns merging off.
     """
     f32 = np.float32
     n = len(seg)
@@ -621,6 +635,11 @@ def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
     norm = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
     v = (d / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
     length0 = seg[:, FIELDS.index("length")]
+    if starts is None:
+        near = np.ones(n, bool)
+    else:
+        gap = p1 - starts.astype(f32)
+        near = gap[:, 0] * gap[:, 0] + gap[:, 1] * gap[:, 1] <= f32(MERGE_SLACK * MERGE_SLACK)
     # pair (i, j): how j lies along i's line
     g = p1[None, :, :] - p2[:, None, :]  # p1_j - p2_i
     h = p2[None, :, :] - p2[:, None, :]  # p2_j - p2_i
@@ -643,7 +662,7 @@ def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
     longer = (length0[:, None] > length0[None, :]) | (
         (length0[:, None] == length0[None, :]) & (idx[:, None] < idx[None, :])
     )
-    absorbed = (inside & longer).any(axis=0)
+    absorbed = (inside & longer & near[:, None]).any(axis=0)
     alive = ~absorbed
     ok = (
         same
@@ -653,6 +672,8 @@ def merge_segments(seg: np.ndarray, bridge: float) -> np.ndarray:
         & (beyond > f32(MERGE_ACROSS))
         & alive[:, None]
         & alive[None, :]
+        & near[:, None]
+        & near[None, :]
     )
     np.fill_diagonal(ok, False)
     big = f32(1e30)
@@ -735,7 +756,8 @@ def from_atoms(
         state = scan_step(state, w)
     start = starts(at, pred, state, bins, opts["minLength"])
     listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
-    segments = merge_segments(listed, opts["mergeGap"])
+    starts_xy = start_pixels(start, opts["maxSegments"])
+    segments = merge_segments(listed, opts["mergeGap"], starts_xy)
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

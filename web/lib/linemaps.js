@@ -80,10 +80,11 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
   return merged;
 }
 
+const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
-  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape'],
-  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed'],
-  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links'],
+  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', ...MERGE_LOOKUP],
+  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
+  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', ...MERGE_LOOKUP],
   init: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
   step: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
@@ -142,8 +143,8 @@ const PASSES = [
   ...['absorb', 'link', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
     inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
-      'u_extra', 'u_a', 'u_b'].filter((input) => MERGE_INPUTS[step].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
+      'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP].filter((input) => MERGE_INPUTS[step].includes(input)),
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel'],
   })),
 ];
 
@@ -252,6 +253,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const rows = Math.ceil(opts.maxSegments / OUT_WIDTH);
     const t = (name, format) => createTexture(gl, name, OUT_WIDTH, rows, format);
     const texs = ['ends', 'shape', 'extra'].map((name) => t(`linelist.${name}`, 'rgba32f'));
+    const starts = t('linelist.starts', 'rgba32f'); // start pixels, for the merge's lookup
     const merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
     const m = {
       absorbed: t('merge.absorbed', 'rgba32i'),
@@ -259,10 +261,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
-    const all = [...texs, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
+    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
     output = {
-      textures: texs, merged, rows, capacity: opts.maxSegments, all,
-      target: createTarget(gl, 'linelist', texs),
+      textures: texs, starts, merged, rows, capacity: opts.maxSegments, all,
+      target: createTarget(gl, 'linelist', [...texs, starts]),
       mergedTarget: createTarget(gl, 'merged', merged),
       merge: {
         ...m,
@@ -552,20 +554,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_gradient: tex.gradient,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) runMerge(pyramidInputs, done);
+    if (opts.mergeGap >= 0) {
+      // Block prefixes of the starts' pyramid: the merge's spatial lookup (see merge.glsl).
+      passes.blocks.run(pyramid.blocks, pyramidInputs,
+        { u_levels: pyramid.levels, u_blockLevel: blockLevel });
+      done('merge', pyramid.blocks);
+      runMerge(pyramidInputs, done);
+    }
     return { timings, scan: read, atomCount };
   }
 
   /**
-   * Joins collinear pieces of the line list and absorbs double reports: one thread per segment,
-   * then pointer jumping over the chains.
+   * Joins collinear pieces of the line list and absorbs double reports: one thread per segment
+   * searching only the blocks near its line (the line list is in Morton order of the starts, so
+   * each block's segments are one range of it), then pointer jumping over the chains.
    */
   function runMerge(pyramidInputs, done) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_bridge: opts.mergeGap };
-    const list = { ...pyramidInputs, u_ends: ends, u_shape: shape };
+      u_bridge: opts.mergeGap, u_blockLevel: Math.min(BLOCK_LEVEL, pyramid.levels) };
+    const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
+      u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
     passes['merge.absorb'].run(m.absorbedTarget, list, u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);

@@ -5,7 +5,8 @@
 // traversal, then fits the segment from the run's moments: the endpoints are the first and
 // last atoms projected on the least-squares line, then refined to where the contrast across
 // the line ends. Only this compact list is read back.
-// Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms)
+// Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms),
+// and its start pixel for the merge's spatial lookup (see merge.glsl).
 uniform int u_maxSegments;
 uniform int u_outWidth;
 uniform isampler2D u_index;
@@ -21,8 +22,10 @@ uniform isampler2D u_gradient;  // .w: luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
+layout(location = 3) out vec4 o_start;  // (start pixel x, y, 1 when it lies near p1, 0)
 
 const float END_EXTENSION = 1.5;
+const float MERGE_SLACK2 = 64.0;  // (8 px)²: see MERGE_SLACK in merge.glsl
 const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
 const float END_SEARCH_STEP = 0.25;
@@ -65,7 +68,7 @@ float refineEnd(vec2 c, vec2 v, vec2 across, float contrast, float atomT, float 
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   int index = o.y * u_outWidth + o.x;
-  o_ends = o_shape = o_extra = vec4(0.0);
+  o_ends = o_shape = o_extra = o_start = vec4(0.0);
   if (index >= min(pyramidTotal(), u_maxSegments)) return;
 
   int rest;
@@ -111,4 +114,6 @@ void main() {
   o_ends = vec4(p1, p2);
   o_shape = vec4(length_, angle, float(layer), score);
   o_extra = vec4(contrast, angle < 180.0 ? 1.0 : -1.0, n, rms);
+  vec2 gap = p1 - vec2(p);
+  o_start = vec4(vec2(p), gap.x * gap.x + gap.y * gap.y <= MERGE_SLACK2 ? 1.0 : 0.0, 0.0);
 }

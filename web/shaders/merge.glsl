@@ -57,3 +57,103 @@ Relation relate(vec4 a, vec2 va, float la, vec4 b, vec2 vb) {
 float lengthOf(int i) {
   return texelFetch(u_shape, listTexel(i), 0).x;
 }
+
+// A cheap first test on the (length, angle°, …) record: relate() can only hold for segments
+// whose angles differ by less than 3° (MERGE_COS), so the others are skipped with one fetch.
+bool roughlyParallel(float angleA, float angleB) {
+  float d = abs(angleA - angleB);
+  return min(d, 360.0 - d) <= 3.25;
+}
+
+// --- The spatial lookup: no all-pairs search. ---
+// The line list is in HistoPyramid order of the segments' start pixels (Morton order), so the
+// segments starting in one block of the starts' pyramid (2^u_blockLevel pixels square) are a
+// contiguous range of it: [prefix, prefix + count), the prefix from pass "blocks". A thread walks
+// only the blocks that a band around a line can touch. The start pixel of a segment lies within
+// MERGE_SLACK of its p1 when its flag (u_starts.z) is set; only flagged segments can absorb,
+// precede or follow another (harness/reference.py has the same rule), so the bands, widened by
+// MERGE_SLACK, hold every candidate.
+uniform isampler2D u_blockPrefix;
+uniform int u_blockLevel;
+uniform sampler2D u_starts;  // (start pixel x, y, flag, 0) per segment
+
+const float MERGE_SLACK = 8.0;
+const float MERGE_CONE = 0.06;  // > tan 3°: how fast a cone around a line widens, px per px
+
+bool nearStart(int i) {
+  return texelFetch(u_starts, listTexel(i), 0).z > 0.5;
+}
+
+// The band {P + u·v + s·n : u0 ≤ u ≤ u1, |s| ≤ w0 + k·(u − u0)} (v a unit vector), walked
+// column by column of blocks along the major axis of v: every block it touches, once.
+struct Band {
+  vec2 p;
+  vec2 v;
+  float u0;
+  float u1;
+  float w0;
+  float k;
+};
+
+float bandWidth(Band b, float u) {
+  return b.w0 + b.k * (u - b.u0) + 1.0;  // + 1 px against rounding
+}
+
+bool bandXMajor(Band b) {
+  return abs(b.v.x) >= abs(b.v.y);
+}
+
+// The blocks that hold image pixels (the pyramid is padded to powers of two).
+ivec2 blockGrid() {
+  return ((textureSize(u_base, 0) - 1) >> u_blockLevel) + 1;
+}
+
+// (first, last) column of blocks along the major axis.
+ivec2 bandColumns(Band b) {
+  ivec2 grid = blockGrid();
+  float size = float(1 << u_blockLevel);
+  bool xm = bandXMajor(b);
+  float pm = xm ? b.p.x : b.p.y;
+  float vm = xm ? b.v.x : b.v.y;
+  float w = bandWidth(b, b.u1);
+  float m0 = pm + vm * b.u0, m1 = pm + vm * b.u1;
+  int lo = int(floor((min(m0, m1) - w) / size));
+  int hi = int(floor((max(m0, m1) + w) / size));
+  return ivec2(max(lo, 0), min(hi, (xm ? grid.x : grid.y) - 1));
+}
+
+// (first, last) block along the minor axis in column c; first > last when none.
+ivec2 bandRows(Band b, int c) {
+  ivec2 grid = blockGrid();
+  float size = float(1 << u_blockLevel);
+  bool xm = bandXMajor(b);
+  float pm = xm ? b.p.x : b.p.y, vm = xm ? b.v.x : b.v.y;
+  float pn = xm ? b.p.y : b.p.x, vn = xm ? b.v.y : b.v.x;
+  float wMax = bandWidth(b, b.u1);
+  float ua = (float(c) * size - wMax - pm) / vm;
+  float ub = (float(c + 1) * size + wMax - pm) / vm;
+  float uLo = max(min(ua, ub), b.u0), uHi = min(max(ua, ub), b.u1);
+  if (uLo > uHi) return ivec2(1, 0);
+  float w = bandWidth(b, uHi);
+  float n0 = pn + vn * uLo, n1 = pn + vn * uHi;
+  int lo = int(floor((min(n0, n1) - w) / size));
+  int hi = int(floor((max(n0, n1) + w) / size));
+  return ivec2(max(lo, 0), min(hi, (xm ? grid.y : grid.x) - 1));
+}
+
+// The list indices [first, end) of the segments that start in block (c, r) of band b.
+ivec2 bandBlock(Band b, int c, int r, int count) {
+  ivec2 block = bandXMajor(b) ? ivec2(c, r) : ivec2(r, c);
+  int n = pyramidCell(block, u_blockLevel);
+  if (n == 0) return ivec2(0);  // most blocks: one fetch
+  int first = texelFetch(u_blockPrefix, block, 0).r;
+  return ivec2(first, min(first + n, count));
+}
+
+// Where a longer segment that absorbs b, or one that b follows, can start: behind b's start,
+// within a cone (the two point the same way within 3° and b's start lies on the other's line).
+Band coneBehind(vec4 b, vec2 vb) {
+  float reach = float(textureSize(u_base, 0).x + textureSize(u_base, 0).y);
+  return Band(b.xy, -vb, -MERGE_ACROSS - MERGE_SLACK - 1.0, reach,
+              MERGE_ACROSS + MERGE_SLACK + 0.5, MERGE_CONE);
+}

@@ -1,7 +1,9 @@
 // @include histopyramid.glsl
 // @include merge.glsl
 // Pass "merge.winner": each segment keeps one predecessor among those that chose it — the
-// nearest (ties: lower index) — so merged chains never branch. Out: (predecessor or -1, …).
+// nearest (ties: lower index) — so merged chains never branch. A predecessor starts in the cone
+// behind this segment's start: only the blocks of that cone are searched.
+// Out: (predecessor or -1, …).
 uniform isampler2D u_links;
 out ivec4 o_winner;
 
@@ -13,13 +15,21 @@ void main() {
   vec4 b = texelFetch(u_ends, listTexel(j), 0);
   vec2 vb = unitOf(b);
   float best = 1e30;
-  for (int i = 0; i < count; i++) {
-    if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
-    vec4 a = texelFetch(u_ends, listTexel(i), 0);
-    float along = relate(a, unitOf(a), lengthOf(i), b, vb).along;
-    if (along < best) {
-      best = along;
-      o_winner.x = i;
+  Band band = coneBehind(b, vb);
+  ivec2 columns = bandColumns(band);
+  for (int c = columns.x; c <= columns.y; c++) {
+    ivec2 rows = bandRows(band, c);
+    for (int r = rows.x; r <= rows.y; r++) {
+      ivec2 range = bandBlock(band, c, r, count);
+      for (int i = range.x; i < range.y; i++) {
+        if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
+        vec4 a = texelFetch(u_ends, listTexel(i), 0);
+        float along = relate(a, unitOf(a), lengthOf(i), b, vb).along;
+        if (along < best || (along == best && i < o_winner.x)) {
+          best = along;
+          o_winner.x = i;
+        }
+      }
     }
   }
 }
