@@ -98,6 +98,30 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
         np.testing.assert_allclose(cov, st.scan.cov[..., slot, :][atom], rtol=1e-4, atol=1e-2)
 
 
+@pytest.mark.parametrize("blur", [0, 1, 2])
+def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur: int) -> None:
+    # Widths that are not multiples of 4: gradient.x packs four pixels per texel and clamps the
+    # row at the border; a 1-pixel-wide image has three empty lanes.
+    rng = np.random.default_rng(blur)
+    for width, height in ((83, 61), (1, 9), (6, 5)):
+        image = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+        image[:, : width // 2] //= 3  # an edge, so there are atoms and segments too
+        gpu = harness.stages(image, ["gradient"], {"blur": blur})["gradient"]
+        luma = ref.luminance(image)
+        gx, gy = ref.gradient(luma, blur)
+        np.testing.assert_array_equal(gpu[..., 0], gx, err_msg=f"{width}x{height} gx")
+        np.testing.assert_array_equal(gpu[..., 1], gy, err_msg=f"{width}x{height} gy")
+        np.testing.assert_array_equal(gpu[..., 2], gx * gx + gy * gy)
+        np.testing.assert_array_equal(gpu[..., 3], luma)
+    photo_image = photo("building.jpg")
+    options = {"blur": blur}
+    assert_same_segments(
+        harness.detect(photo_image, options).segments,
+        ref.detect(photo_image, options),
+        f"building.jpg blur {blur}",
+    )
+
+
 def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
     for bins, gap in [(24, 2), (32, 1), (8, 0), (64, 3)]:
         js = harness.evaluate(

@@ -94,14 +94,8 @@ const MERGE_INPUTS = {
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
-  {
-    name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'], ints: ['u_radius'],
-    arrays: ['u_smooth', 'u_diff'],
-  },
-  {
-    name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'],
-    ints: ['u_radius', 'u_shift'], arrays: ['u_smooth', 'u_diff'],
-  },
+  { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
+  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half', 'u_frame'] },
   { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
@@ -148,13 +142,6 @@ const PASSES = [
   })),
 ];
 
-/** Gradient kernels (7 taps), as harness/reference.py GRADIENT_KERNELS: [S, D, shift, radius]. */
-const GRADIENT_KERNELS = [
-  [[0, 0, 16, 32, 16, 0, 0], [0, 0, -1, 0, 1, 0, 0], 0, 1],
-  [[0, 1, 4, 6, 4, 1, 0], [0, -1, -2, 0, 2, 1, 0], 0, 2],
-  [[1, 6, 15, 20, 15, 6, 1], [-1, -4, -5, 0, 5, 4, 1], 4, 3],
-];
-
 /** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
 const BLOCK_LEVEL = 4;
 
@@ -177,15 +164,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let opts = validateOptions(options);
   const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
   let passes = {};
-  let compiledBins = null;
+  let compiledKey = null;
 
+  // The passes are compiled for the angle bins and the gradient kernel (BLUR, see kernels.glsl),
+  // so changing either recompiles.
   function compile() {
-    if (compiledBins === opts.angleBins) return;
+    const key = `${opts.angleBins}/${opts.blur}`;
+    if (compiledKey === key) return;
     const next = {};
     try {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
-          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH },
+          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH, BLUR: opts.blur },
         });
       });
     } catch (error) {
@@ -194,7 +184,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     Object.values(passes).forEach((p) => p.dispose());
     passes = next;
-    compiledBins = opts.angleBins;
+    compiledKey = key;
   }
 
   const maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
@@ -336,7 +326,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     textures = {
       frame: t('frame', 'rgba8'),
       luminance: t('luminance', 'r32f'),
-      half: t('gradient.half', 'rgba32i'),
+      half: createTexture(gl, 'gradient.half', Math.ceil(width / 4), height, 'rgba32i'),
       gradient: t('gradient', 'rgba32i'),
       atoms: t('atoms', 'rgba32f'),
       base: t('pyramid.base', 'r32i'),
@@ -476,13 +466,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { width, height } = size;
     const tex = textures;
     const common = { u_offsets: tables.offsets, u_bins: tables.bins };
-    const [smooth, diff, shift, radius] = GRADIENT_KERNELS[opts.blur];
-    const kernel = { u_smooth: smooth, u_diff: diff, u_radius: radius, u_shift: shift };
 
     // 1–2. The gradient, once; the line atoms and their mask (the HistoPyramid base).
-    passes['gradient.x'].run(targets.half, { u_frame: tex.frame }, kernel);
+    passes['gradient.x'].run(targets.half, { u_frame: tex.frame });
     done('gradient.x', targets.half);
-    passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, kernel);
+    passes['gradient.y'].run(targets.gradient, { u_half: tex.half, u_frame: tex.frame });
     done('gradient.y', targets.gradient);
     passes.atoms.run(targets.atoms, { u_gradient: tex.gradient, ...common },
       { u_threshold2: Math.ceil((16 * opts.threshold) ** 2) });
@@ -736,7 +724,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const detector = {
     gl,
     get options() { return { ...opts }; },
-    /** Changes options live; angleBins recompiles the passes, gap rebuilds the tables. */
+    /** Changes options live; angleBins and blur recompile the passes, gap rebuilds the tables. */
     setOptions(next) {
       const merged = validateOptions(next, opts);
       const previous = opts;
