@@ -21,20 +21,29 @@ int pyramidTotal() {
 }
 
 // The base pixel holding element `index`; `rest` is its rank among that pixel's set bits.
+// The four children are tested one after the other, unrolled (loops over them are slow on
+// SwiftShader); the last needs no test for a valid index.
 ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
   for (int level = u_levels - 1; level >= 0; level--) {
     node *= 2;
-    for (int c = 0; c < 4; c++) {
-      ivec2 child = node + ivec2(c & 1, c >> 1);
-      int v = pyramidCell(child, level);
-      if (r < v) {
-        node = child;
-        break;
-      }
-      r -= v;
+    int v = pyramidCell(node, level);
+    if (r < v) continue;
+    r -= v;
+    v = pyramidCell(node + ivec2(1, 0), level);
+    if (r < v) {
+      node.x += 1;
+      continue;
     }
+    r -= v;
+    v = pyramidCell(node + ivec2(0, 1), level);
+    if (r < v) {
+      node.y += 1;
+      continue;
+    }
+    r -= v;
+    node += 1;
   }
   rest = r;
   return node;
