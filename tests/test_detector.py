@@ -164,6 +164,42 @@ def test_an_edge_at_every_degree_is_one_accurate_segment(harness: Harness) -> No
     assert not failures, f"{len(failures)} of 360 angles fail: " + "; ".join(failures[:20])
 
 
+def broken_edge(angle: float, notch_at: float) -> tuple[np.ndarray, np.ndarray]:
+    """A 700 px step edge across a 1000×760 image, notched 6 px wide at ``notch_at`` of its
+    length: two collinear pieces, one of them long, for the merge's spatial lookup."""
+    a = np.deg2rad(angle)
+    d, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    c = np.array([499.5, 379.5])
+    p1, p2 = c - d * 350, c + d * 350
+    body = np.array([p1, p2, p2 + n * 40, p1 + n * 40])
+    q = p1 + d * 700 * notch_at
+    notch = np.array([q - d * 3 - n, q + d * 3 - n, q + d * 3 + n * 8, q - d * 3 + n * 8])
+    image = synthetic.render_polygons(1000, 760, 60.0, [(body, 190.0), (notch, 60.0)])
+    return image, np.concatenate([p1, p2])
+
+
+@pytest.mark.parametrize(("angle", "notch_at"), [(37.0, 0.85), (37.0, 0.15), (270.0, 0.9)])
+def test_merge_finds_a_partner_that_starts_far_away(
+    harness: Harness, angle: float, notch_at: float
+) -> None:
+    # The long piece starts ~600 px behind the short one's start: the predecessor search (a
+    # cone behind the start, walked block by block) must reach that far, as all pairs would.
+    image, edge = broken_edge(angle, notch_at)
+    truth = edge.reshape(2, 2)
+
+    def error(segments: np.ndarray) -> float:
+        """Endpoint error of the segment nearest the whole notched edge."""
+        return min(
+            min(np.abs(e - truth).max(), np.abs(e[::-1] - truth).max())
+            for e in segments[:, :4].reshape(-1, 2, 2)
+        )
+
+    assert error(harness.detect(image, {"mergeGap": -1}).segments) > 50, "the notch splits it"
+    merged = harness.detect(image, {"mergeGap": 12}).segments
+    assert_same_segments(merged, ref.detect(image, {"mergeGap": 12}), f"{angle}° {notch_at}")
+    assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
+
+
 def test_same_bytes_across_launches() -> None:
     image = photo("building.jpg")
     results = []
