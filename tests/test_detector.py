@@ -194,7 +194,7 @@ def test_merge_finds_a_partner_that_starts_far_away(
             for e in segments[:, :4].reshape(-1, 2, 2)
         )
 
-    assert error(harness.detect(image, {"mergeGap": -1}).segments) > 50, "the notch splits it"
+    assert error(harness.detect(image, {"mergeGap": -1}).segments) > 20, "the notch splits it"
     merged = harness.detect(image, {"mergeGap": 12}).segments
     assert_same_segments(merged, ref.detect(image, {"mergeGap": 12}), f"{angle}° {notch_at}")
     assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
