@@ -32,6 +32,7 @@ from aiohttp import web
 
 import server
 
+from .primitives import Parallels, Quads
 from .result import Detection
 
 T = TypeVar("T")
@@ -328,17 +329,30 @@ class AsyncHarness:
         options: dict[str, Any] | None = None,
         *,
         method: str = "detect",
+        primitives: list[str] | None = None,
+        primitive_options: dict[str, Any] | None = None,
     ) -> dict:
         """Runs the detector on one image; segments as an (N, stride) float32 array.
 
         ``method="detectAsync"`` uses the page's non-blocking read-back (fence + PBO) instead.
+        ``primitives`` (``["quads", "parallel"]``) also runs the primitive stage: the result
+        then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`).
         """
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
-        result = await self.call(method, self._blob(rgba), width, height, options or {})
+        request = (
+            None
+            if primitives is None
+            else {"kinds": list(primitives), "options": primitive_options or {}}
+        )
+        result = await self.call(method, self._blob(rgba), width, height, options or {}, request)
         stride = int(result["stride"])
         flat = decode(result["segments"], np.float32)
         result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
+        if "quads" in result:
+            result["quads"] = _decode_quads(result["quads"])
+        if "parallel" in result:
+            result["parallel"] = _decode_parallel(result["parallel"])
         return result
 
     async def stages(
@@ -369,9 +383,17 @@ class AsyncHarness:
         key = self._blob(rgba)
         return await self.call("benchmark", key, width, height, options or {}, frames, profile)
 
-    async def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
-        """The line list of one image, as a :class:`Detection`."""
-        raw = await self.detect_raw(image, options)
+    async def detect(
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        primitives: list[str] | None = None,
+        primitive_options: dict[str, Any] | None = None,
+    ) -> Detection:
+        """The line list of one image (and the primitives asked for), as a :class:`Detection`."""
+        raw = await self.detect_raw(
+            image, options, primitives=primitives, primitive_options=primitive_options
+        )
         return Detection(
             width=int(raw["width"]),
             height=int(raw["height"]),
@@ -379,6 +401,8 @@ class AsyncHarness:
             fields=list(raw["fields"]),
             ms=float(raw["ms"]),
             timings={k: float(v) for k, v in raw.get("timings", {}).items()},
+            quads=raw.get("quads"),
+            parallel=raw.get("parallel"),
         )
 
     async def close(self) -> None:
@@ -399,6 +423,26 @@ class AsyncHarness:
         if self.profile_dir is not None:
             shutil.rmtree(self.profile_dir, ignore_errors=True)
             self.profile_dir = None
+
+
+def _decode_quads(raw: dict[str, Any]) -> Quads:
+    n = int(raw["count"])
+    return Quads(
+        corners=decode(raw["corners"], np.float32).reshape(n, 4, 2),
+        segments=decode(raw["segments"], np.int32).reshape(n, 4).astype(np.int64),
+        sense=decode(raw["sense"], np.int32).astype(np.int64),
+        score=decode(raw["score"], np.float32),
+    )
+
+
+def _decode_parallel(raw: dict[str, Any]) -> Parallels:
+    n = int(raw["count"])
+    return Parallels(
+        segments=decode(raw["segments"], np.int32).reshape(n, 2).astype(np.int64),
+        opposite=decode(raw["opposite"], np.uint8).astype(bool),
+        distance=decode(raw["distance"], np.float32),
+        overlap=decode(raw["overlap"], np.float32),
+    )
 
 
 def _page_message(error: Exception) -> str:
@@ -477,12 +521,32 @@ class Harness:
         return self._run(self._async.luminance(image))
 
     def detect_raw(
-        self, image: np.ndarray, options: dict[str, Any] | None = None, *, method: str = "detect"
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        *,
+        method: str = "detect",
+        primitives: list[str] | None = None,
+        primitive_options: dict[str, Any] | None = None,
     ) -> dict:
-        return self._run(self._async.detect_raw(image, options, method=method))
+        return self._run(
+            self._async.detect_raw(
+                image,
+                options,
+                method=method,
+                primitives=primitives,
+                primitive_options=primitive_options,
+            )
+        )
 
-    def detect(self, image: np.ndarray, options: dict[str, Any] | None = None) -> Detection:
-        return self._run(self._async.detect(image, options))
+    def detect(
+        self,
+        image: np.ndarray,
+        options: dict[str, Any] | None = None,
+        primitives: list[str] | None = None,
+        primitive_options: dict[str, Any] | None = None,
+    ) -> Detection:
+        return self._run(self._async.detect(image, options, primitives, primitive_options))
 
     def stages(
         self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None

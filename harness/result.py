@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from .primitives import Parallels, Quads
 
 
 @dataclass
@@ -21,6 +24,8 @@ class Detection:
     fields: list[str]
     ms: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
+    quads: Quads | None = None  # when the primitive stage ran (see harness/primitives.py)
+    parallel: Parallels | None = None
 
     def __len__(self) -> int:
         return int(self.segments.shape[0])
@@ -47,7 +52,7 @@ class Detection:
         return out
 
     def to_json(self, image: str) -> dict[str, Any]:
-        return {
+        out = {
             "image": image,
             "width": self.width,
             "height": self.height,
@@ -56,3 +61,30 @@ class Detection:
             "count": len(self),
             "segments": self.records(),
         }
+        if self.quads is not None:
+            q = self.quads
+            out["quads"] = [
+                {
+                    "corners": [[round(float(x), 3), round(float(y), 3)] for x, y in q.corners[k]],
+                    "score": round(float(q.score[k]), 3),
+                    "segments": [int(s) for s in q.segments[k]],
+                    "sense": "cw" if q.sense[k] == 0 else "ccw",
+                }
+                for k in range(len(q))
+            ]
+        if self.parallel is not None:
+            p = self.parallel
+            out["parallel"] = [
+                {
+                    "segments": [int(s) for s in p.segments[k]],
+                    "lines": [
+                        [round(float(v), 3) for v in self.segments[int(s), :4]]
+                        for s in p.segments[k]
+                    ],
+                    "distance": round(float(p.distance[k]), 3),
+                    "overlap": round(float(p.overlap[k]), 3),
+                    "opposite": bool(p.opposite[k]),
+                }
+                for k in range(len(p))
+            ]
+        return out

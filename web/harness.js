@@ -1,8 +1,10 @@
 // The page the Python harness drives. It exposes `window.harnessPage`:
 //   state: 'loading' | 'ready' | 'error', error: message when state is 'error';
 //   info() → renderer strings; luminance(key, w, h) → base64 of the luma bytes;
-//   detect(key, w, h, options) → {segments: base64 Float32Array, stride, count, ms, timings};
-//   detectAsync(key, w, h, options) → the same as detect, read back behind a fence;
+//   detect(key, w, h, options, primitives) → {segments: base64 Float32Array, stride, count, ms,
+//     timings}; with primitives = {kinds: ['quads', 'parallel'], options} also quads / parallel
+//     (their typed arrays as base64);
+//   detectAsync(key, w, h, options, primitives) → the same as detect, read back behind a fence;
 //   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
 //   benchmark(key, w, h, options, frames, profile) → [timings of each run].
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
@@ -17,6 +19,22 @@ async function fetchBytes(key) {
   const response = await fetch(`/_harness/blob/${encodeURIComponent(key)}`);
   if (!response.ok) throw new Error(`image bytes ${key}: HTTP ${response.status}`);
   return new Uint8Array(await response.arrayBuffer());
+}
+
+/** The primitive lists of a detect() result, typed arrays as base64 (undefined when none). */
+function primitivesOut(result) {
+  const out = {};
+  for (const kind of ['quads', 'parallel']) {
+    if (!result[kind]) continue;
+    out[kind] = Object.fromEntries(Object.entries(result[kind]).map(([k, v]) =>
+      [k, ArrayBuffer.isView(v) ? toBase64(v) : v]));
+  }
+  return out;
+}
+
+function primitiveArgs(primitives) {
+  return primitives ? { primitives: primitives.kinds, primitiveOptions: primitives.options || {} }
+    : {};
 }
 
 function toBase64(view) {
@@ -48,9 +66,9 @@ async function start() {
     const data = await fetchBytes(key);
     return toBase64(detector.luminance({ data, width, height }));
   };
-  page.detect = async (key, width, height, options) => {
+  page.detect = async (key, width, height, options, primitives) => {
     const data = await fetchBytes(key);
-    const result = withOptions(options).detect({ data, width, height });
+    const result = withOptions(options).detect({ data, width, height }, primitiveArgs(primitives));
     return {
       segments: toBase64(result.segments),
       stride: result.stride,
@@ -60,16 +78,18 @@ async function start() {
       height: result.height,
       ms: result.timings.upload + result.timings.pipeline, // upload to the 1-pixel sync
       timings: result.timings,
+      ...primitivesOut(result),
     };
   };
-  page.detectAsync = async (key, width, height, options) => {
+  page.detectAsync = async (key, width, height, options, primitives) => {
     const data = await fetchBytes(key);
-    const result = await withOptions(options).detectAsync({ data, width, height });
+    const result = await withOptions(options).detectAsync({ data, width, height },
+      primitiveArgs(primitives));
     return {
       segments: toBase64(result.segments), stride: result.stride, fields: result.fields,
       count: result.count, width: result.width, height: result.height,
       truncated: result.truncated, atoms: result.atoms, ms: result.timings.total,
-      timings: result.timings,
+      timings: result.timings, ...primitivesOut(result),
     };
   };
   // Intermediate textures of the pipeline, for stage-by-stage comparison with the reference.
@@ -82,12 +102,13 @@ async function start() {
     return out;
   };
   // Speed: the same frame `frames` times; returns the timings of each run (profile: per pass).
-  page.benchmark = async (key, width, height, options, frames, profile) => {
+  page.benchmark = async (key, width, height, options, frames, profile, primitives) => {
     const data = await fetchBytes(key);
     const det = withOptions(options);
     const runs = [];
     for (let i = 0; i < frames; i++) {
-      runs.push(det.detect({ data, width, height }, { profile: !!profile }).timings);
+      runs.push(det.detect({ data, width, height },
+        { profile: !!profile, ...primitiveArgs(primitives) }).timings);
     }
     return runs;
   };

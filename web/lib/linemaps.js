@@ -18,8 +18,13 @@ import {
 } from './gl.js';
 import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
+// Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
+import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 
 export { CapabilityError, ShaderError } from './gl.js';
+export {
+  PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
+} from './primitives.js';
 
 /** The columns of one segment record in `detect().segments` (stride = their count). */
 export const SEGMENT_FIELDS = Object.freeze([
@@ -721,6 +726,31 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return out;
   }
 
+  // --- primitives (web/lib/primitives.js) -------------------------------------------------
+  // The primitive stage shares this context and reads the final line list where it lies.
+  const primitiveStage = await createPrimitiveStage(gl);
+
+  /** The final line list on the GPU (merged when merging is on) and the count's pyramid. */
+  function lineList() {
+    const planes = opts.mergeGap >= 0 ? output.merged : output.textures;
+    return {
+      ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
+      outWidth: OUT_WIDTH, rows: output.rows, pyramid: pyramid.tex, levels: pyramid.levels,
+    };
+  }
+
+  /** Validates a primitive request up front: null when none was asked for. */
+  function primitiveRequest(kinds, options) {
+    if (kinds === null || kinds === undefined) return null;
+    return { kinds: validateKinds(kinds), options: validatePrimitiveOptions(options) };
+  }
+
+  /** Queues the primitive passes for the current line list of `count` entries. */
+  function queuePrimitives(request, width, height, count) {
+    primitiveStage.run(lineList(), request.kinds, request.options, { width, height, count });
+  }
+  // --- end primitives -----------------------------------------------------------------------
+
   const detector = {
     gl,
     get options() { return { ...opts }; },
@@ -773,7 +803,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * The line list of one frame (synchronous read-back). `timings.total` covers upload to
      * read-back; with `{profile: true}` each pass is timed (each then waits for the GPU).
      */
-    detect(source, { profile = false } = {}) {
+    detect(source, { profile = false, primitives = null, primitiveOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
       prepare();
       const t0 = performance.now();
       const { width, height } = upload(source);
@@ -785,12 +816,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t2 = performance.now();
       const segments = readSegments(count);
       const t3 = performance.now();
+      let found = null; // primitives: see above
+      if (request) {
+        queuePrimitives(request, width, height, count);
+        found = primitiveStage.read(count);
+        timings.primitives = performance.now() - t3;
+      }
       return {
         segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
         count: segments.length / SEGMENT_FIELDS.length, total,
-        width, height, atoms: atomCount,
+        width, height, atoms: atomCount, ...found,
         timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
-          total: t3 - t0 },
+          total: performance.now() - t0 },
       };
     },
 
@@ -801,7 +838,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * `truncated` when the node list was too small for this frame's atoms (it grows for the
      * next frame; detect() never truncates).
      */
-    async detectAsync(source, { timeout = 5000 } = {}) {
+    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
       prepare();
       const t0 = performance.now();
       const { width, height } = upload(source);
@@ -810,6 +848,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
       readTotalInto(read, 1);
       readPlanesInto(read);
+      if (request) queuePrimitives(request, width, height, opts.maxSegments); // behind the fence
       const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
       gl.flush();
       const frameSize = size;
@@ -837,10 +876,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       expectAtoms = Math.max(expectAtoms, atomTotal);
       if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, capacity) };
       const segments = interleave(planes, count);
+      const found = request ? primitiveStage.read(count) : null; // the fence has passed
       const t1 = performance.now();
       return {
         segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
         count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
+        ...found,
         truncated: atomTotal > capacity,
         timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
       };
@@ -860,7 +901,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       return readTexture(gl, textures[name]);
     },
 
+    /** The final line list's textures (and the pyramid holding its length), for primitives. */
+    get lineList() { return lineList(); },
+
     dispose() {
+      primitiveStage.dispose();
       releaseSized();
       releaseNodes();
       freeBuffers.forEach((b) => gl.deleteBuffer(b));

@@ -1,0 +1,441 @@
+"""Primitives from the line segment map, in NumPy: the reference twin of ``web/lib/primitives.js``.
+
+It consumes a line list (``(N, len(reference.FIELDS))`` float32 records, the GPU's read-back or
+``reference.detect``'s) and applies exactly the rules of the GPU passes in ``web/shaders/``
+(``quads_*``, ``parallel_*``), vectorised over segments:
+
+- **Quadrilaterals.** Every segment of at least ``minSide`` px writes its id at the pixel of
+  its start into a *start map* (one channel per 90° quadrant of its angle, so up to four starts
+  share a pixel; where more land on one pixel and channel the highest id wins — the GPU draws
+  them as points in list order). One thread per segment then looks at the ±``window`` px around
+  its end for segments that start there and turn by ``minAngle``…``maxAngle`` degrees, and
+  keeps the two nearest per turning sense (clockwise / counter-clockwise on screen; ties: the
+  lower id). A second thread per segment follows those candidates for three steps (2³ chains
+  per sense) and keeps the chains that come back to it; it reports a chain only when it is the
+  chain's lowest segment index, so every quadrilateral is reported once, from one thread. The
+  best chain per sense is the one with the highest summed score (ties: the first in (a, b, c)
+  order). Corners are the intersections of the four fitted lines, clockwise on screen from the
+  top-left-most (smallest x + y).
+- **Parallel pairs.** Every segment of at least ``minParallelLength`` px is drawn into a
+  *coverage map* (a point per step of its major axis, highest id wins). One thread per segment
+  casts 8 rays along its normal on each side, up to ``maxDistance`` px; a ray stops at the
+  first segment it meets whose direction is within ``parallelAngle`` of its own or of the
+  opposite. The segment met by most rays (ties: lower id) is that side's partner if its
+  midpoint lies ``minDistance``…``maxDistance`` px from the line and the two overlap along it
+  by at least ``minOverlap`` of the shorter one. Pairs are mutual partners, reported once from
+  the lower index.
+
+Decisions are integer pixel lookups and comparisons of float32 values computed in the GPU's
+operation order; the tests compare ids exactly and geometry within ``CORNER_TOLERANCE``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .reference import FIELDS
+
+F32 = np.float32
+
+PRIMITIVE_KINDS = ("quads", "parallel")
+
+PRIMITIVE_DEFAULTS: dict[str, Any] = {
+    "minSide": 20.0,
+    "window": 3,
+    "minAngle": 70.0,
+    "maxAngle": 110.0,
+    "maxQuads": 1024,
+    "parallelAngle": 5.0,
+    "minDistance": 2.0,
+    "maxDistance": 40,
+    "minOverlap": 0.5,
+    "minParallelLength": 20.0,
+    "maxParallel": 1024,
+}
+
+PRIMITIVE_LIMITS: dict[str, tuple[float, float, type]] = {
+    "minSide": (2.0, 100000.0, float),
+    "window": (0, 8, int),
+    "minAngle": (0.0, 180.0, float),
+    "maxAngle": (0.0, 180.0, float),
+    "maxQuads": (1, 65536, int),
+    "parallelAngle": (0.0, 45.0, float),
+    "minDistance": (0.0, 256.0, float),
+    "maxDistance": (1, 256, int),
+    "minOverlap": (0.0, 1.0, float),
+    "minParallelLength": (2.0, 100000.0, float),
+    "maxParallel": (1, 65536, int),
+}
+
+RAYS = 8  # per side of a segment, at fractions (k + 0.5) / RAYS of its length
+CANDIDATES = 2  # successors kept per end and turning sense
+CORNER_TOLERANCE = 1e-2  # px: GPU vs reference (float32 both; the GPU may fuse multiply-adds)
+
+
+def validate_primitive_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
+    merged = dict(PRIMITIVE_DEFAULTS)
+    for key, value in (options or {}).items():
+        if key not in PRIMITIVE_DEFAULTS:
+            known = ", ".join(PRIMITIVE_DEFAULTS)
+            raise ValueError(f'unknown primitive option "{key}" (known: {known})')
+        low, high, kind = PRIMITIVE_LIMITS[key]
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ValueError(f'primitive option "{key}" must be a number, got {value!r}')
+        if kind is int and int(value) != value:
+            raise ValueError(f'primitive option "{key}" must be an integer, got {value!r}')
+        if not low <= value <= high:
+            raise ValueError(
+                f'primitive option "{key}" must be in [{low:g}, {high:g}], got {value!r}'
+            )
+        merged[key] = kind(value)
+    if merged["minAngle"] > merged["maxAngle"]:
+        raise ValueError(
+            f'primitive option "minAngle" ({merged["minAngle"]:g}) must not exceed '
+            f'"maxAngle" ({merged["maxAngle"]:g})'
+        )
+    if merged["minDistance"] > merged["maxDistance"]:
+        raise ValueError(
+            f'primitive option "minDistance" ({merged["minDistance"]:g}) must not exceed '
+            f'"maxDistance" ({merged["maxDistance"]:g})'
+        )
+    return merged
+
+
+def validate_kinds(kinds: Any) -> list[str]:
+    if isinstance(kinds, str) or not all(isinstance(k, str) for k in kinds):
+        raise ValueError(f"primitives must be a list of names, got {kinds!r}")
+    for kind in kinds:
+        if kind not in PRIMITIVE_KINDS:
+            raise ValueError(f'unknown primitive "{kind}" (known: {", ".join(PRIMITIVE_KINDS)})')
+    return [k for k in PRIMITIVE_KINDS if k in kinds]
+
+
+@dataclass
+class Quads:
+    """Quadrilaterals: ``corners`` (Q, 4, 2) clockwise on screen from the top-left-most,
+    ``segments`` (Q, 4) the line-list indices of the sides in chain order from the lowest,
+    ``sense`` (Q,) 0 when the chain turns clockwise (a dark quad on a bright ground), 1 when it
+    turns counter-clockwise, ``score`` (Q,) the summed scores of the four sides."""
+
+    corners: np.ndarray
+    segments: np.ndarray
+    sense: np.ndarray
+    score: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.score)
+
+
+@dataclass
+class Parallels:
+    """Parallel pairs: ``segments`` (P, 2) line-list indices (lower first), ``opposite`` (P,)
+    True when they point opposite ways (the two sides of a bar), ``distance`` (P,) px from the
+    first's line to the second's midpoint, ``overlap`` (P,) fraction of the shorter one."""
+
+    segments: np.ndarray
+    opposite: np.ndarray
+    distance: np.ndarray
+    overlap: np.ndarray
+
+    def __len__(self) -> int:
+        return len(self.distance)
+
+
+def _columns(seg: np.ndarray) -> dict[str, np.ndarray]:
+    seg = np.asarray(seg, F32).reshape(-1, len(FIELDS))
+    return {name: seg[:, i] for i, name in enumerate(FIELDS)}
+
+
+def _rounded(x: np.ndarray) -> np.ndarray:
+    """The pixel holding a point: floor(x + 0.5), as the shaders compute it."""
+    return np.floor(x.astype(F32) + F32(0.5)).astype(np.int64)
+
+
+def _wrap180(d: np.ndarray) -> np.ndarray:
+    d = d.astype(F32)
+    d = np.where(d > F32(180.0), d - F32(360.0), d)
+    return np.where(d <= F32(-180.0), d + F32(360.0), d)
+
+
+# ------------------------------------------------------------------------------ quadrilaterals
+
+
+def start_map(seg: np.ndarray, width: int, height: int, min_side: float) -> np.ndarray:
+    """(4, H, W) int: per quadrant of the angle, the highest id starting at each pixel, or -1."""
+    c = _columns(seg)
+    n = len(c["x1"])
+    out = np.full((4, height, width), -1, np.int64)
+    ids = np.arange(n)
+    x, y = _rounded(c["x1"]), _rounded(c["y1"])
+    quadrant = np.clip(np.floor(c["angle"] / F32(90.0)).astype(np.int64), 0, 3)
+    ok = (c["length"] >= F32(min_side)) & (x >= 0) & (x < width) & (y >= 0) & (y < height)
+    np.maximum.at(out, (quadrant[ok], y[ok], x[ok]), ids[ok])
+    return out
+
+
+def successors(seg: np.ndarray, starts: np.ndarray, opts: dict[str, Any]) -> np.ndarray:
+    """(N, 2, CANDIDATES) int: per turning sense the nearest segments starting at each end."""
+    c = _columns(seg)
+    n = len(c["x1"])
+    _, height, width = starts.shape
+    w = opts["window"]
+    dy, dx = np.mgrid[-w : w + 1, -w : w + 1]
+    dx, dy = dx.ravel(), dy.ravel()
+    ex, ey = _rounded(c["x2"]), _rounded(c["y2"])
+    px = ex[:, None] + dx[None, :]
+    py = ey[:, None] + dy[None, :]
+    inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+    cand = starts[:, np.clip(py, 0, height - 1), np.clip(px, 0, width - 1)]  # (4, N, K)
+    cand = np.where(inside[None], cand, -1).transpose(1, 2, 0).reshape(n, -1)
+    dist2 = np.repeat(dx * dx + dy * dy, 4)[None, :]
+    ids = np.arange(n)
+    j = np.maximum(cand, 0)
+    turn = _wrap180(c["angle"][j] - c["angle"][:, None])
+    lo, hi = F32(opts["minAngle"]), F32(opts["maxAngle"])
+    valid = (cand >= 0) & (cand != ids[:, None]) & (c["length"][:, None] >= F32(opts["minSide"]))
+    key = dist2 * 65536 + cand
+    big = np.int64(1) << 40
+    out = np.full((n, 2, CANDIDATES), -1, np.int64)
+    for sense, t in enumerate((turn, -turn)):
+        k = np.where(valid & (t >= lo) & (t <= hi), key, big)
+        best = np.sort(k, axis=1)[:, :CANDIDATES]
+        out[:, sense, :] = np.where(best < big, best % 65536, -1)
+    return out
+
+
+def _intersect(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Intersections of the lines through segments a and b ((..., 4) x1 y1 x2 y2), float32."""
+    a, b = a.astype(F32), b.astype(F32)
+    dax, day = a[..., 2] - a[..., 0], a[..., 3] - a[..., 1]
+    dbx, dby = b[..., 2] - b[..., 0], b[..., 3] - b[..., 1]
+    cross = dax * dby - day * dbx
+    wx, wy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    t = (wx * dby - wy * dbx) / cross
+    return np.stack([a[..., 0] + dax * t, a[..., 1] + day * t], axis=-1)
+
+
+def canonical_corners(corners: np.ndarray, sense: np.ndarray) -> np.ndarray:
+    """Chain-order corners (Q, 4, 2) → clockwise on screen, from the smallest x + y (first on
+    ties)."""
+    corners = np.asarray(corners, F32)
+    rev = corners[:, [0, 3, 2, 1]]
+    cw = np.where((np.asarray(sense) == 1)[:, None, None], rev, corners)
+    first = np.argmin(cw[..., 0] + cw[..., 1], axis=1)
+    order = (first[:, None] + np.arange(4)[None, :]) % 4
+    return np.take_along_axis(cw, order[..., None], axis=1)
+
+
+def find_quads(
+    seg: np.ndarray, width: int, height: int, options: dict[str, Any] | None = None
+) -> Quads:
+    """The quadrilaterals of a line list (see the module docstring for the rules)."""
+    opts = validate_primitive_options(options)
+    c = _columns(seg)
+    n = len(c["x1"])
+    if n == 0:
+        return Quads(
+            np.zeros((0, 4, 2), F32),
+            np.zeros((0, 4), np.int64),
+            np.zeros(0, np.int64),
+            np.zeros(0, F32),
+        )
+    nxt = successors(seg, start_map(seg, width, height, opts["minSide"]), opts)
+    ids = np.arange(n)
+    score = c["score"]
+    found = []
+    for sense in (0, 1):
+        s = nxt[:, sense, :]  # (N, 2)
+        best_score = np.full(n, -np.inf, F32)
+        best = np.full((n, 3), -1, np.int64)
+        for a in range(CANDIDATES):
+            j = s[:, a]
+            for b in range(CANDIDATES):
+                k = np.where(j >= 0, s[np.maximum(j, 0), b], -1)
+                for cc in range(CANDIDATES):
+                    l_ = np.where(k >= 0, s[np.maximum(k, 0), cc], -1)
+                    lq = np.maximum(l_, 0)
+                    closed = (s[lq, 0] == ids) | (s[lq, 1] == ids)
+                    ok = (
+                        (j > ids)
+                        & (k > ids)
+                        & (l_ > ids)
+                        & (j != k)
+                        & (k != l_)
+                        & (l_ != j)
+                        & closed
+                    )
+                    jq, kq = np.maximum(j, 0), np.maximum(k, 0)
+                    total = ((score + score[jq]) + score[kq]) + score[lq]
+                    better = ok & (total > best_score)
+                    best_score = np.where(better, total, best_score)
+                    best[better] = np.stack([j, k, l_], axis=1)[better]
+        has = best[:, 0] >= 0
+        for i in ids[has]:
+            found.append((i, sense, best[i], best_score[i]))
+    found.sort(key=lambda f: (f[0], f[1]))
+    if not found:
+        return Quads(
+            np.zeros((0, 4, 2), F32),
+            np.zeros((0, 4), np.int64),
+            np.zeros(0, np.int64),
+            np.zeros(0, F32),
+        )
+    chain = np.array([[f[0], *f[2]] for f in found], np.int64)
+    sense_arr = np.array([f[1] for f in found], np.int64)
+    lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[chain]  # (Q, 4, 4)
+    corners = _intersect(lines, np.roll(lines, -1, axis=1))  # c_m = side m ∩ side m+1
+    return Quads(
+        corners=canonical_corners(corners, sense_arr),
+        segments=chain,
+        sense=sense_arr,
+        score=np.array([f[3] for f in found], F32),
+    )
+
+
+# ------------------------------------------------------------------------------ parallel pairs
+
+
+def coverage_map(seg: np.ndarray, width: int, height: int, min_length: float) -> np.ndarray:
+    """(H, W) int: the highest id of the segments drawn through each pixel, or -1."""
+    c = _columns(seg)
+    out = np.full((height, width), -1, np.int64)
+    for i in np.flatnonzero(c["length"] >= F32(min_length)):
+        x1, y1 = c["x1"][i], c["y1"][i]
+        dx, dy = c["x2"][i] - x1, c["y2"][i] - y1
+        steps = int(np.ceil(max(abs(dx), abs(dy))))
+        f = np.arange(steps + 1, dtype=F32) / F32(max(steps, 1))
+        x, y = _rounded(x1 + dx * f), _rounded(y1 + dy * f)
+        ok = (x >= 0) & (x < width) & (y >= 0) & (y < height)
+        out[y[ok], x[ok]] = np.maximum(out[y[ok], x[ok]], i)
+    return out
+
+
+def _geometry(c: dict[str, np.ndarray]) -> tuple[np.ndarray, ...]:
+    dx, dy = c["x2"] - c["x1"], c["y2"] - c["y1"]
+    norm = np.sqrt(dx * dx + dy * dy)
+    inv = np.maximum(norm, F32(1e-6))
+    return dx, dy, norm, dx / inv, dy / inv
+
+
+def _parallel_dev(ai: np.ndarray, aj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    delta = np.abs(aj.astype(F32) - ai.astype(F32))
+    delta = np.where(delta > F32(180.0), F32(360.0) - delta, delta)
+    opposite = delta > F32(90.0)
+    return np.where(opposite, F32(180.0) - delta, delta), opposite
+
+
+def partners(seg: np.ndarray, cover: np.ndarray, opts: dict[str, Any]) -> np.ndarray:
+    """(N, 2) int: each segment's partner on the +normal and the -normal side, or -1."""
+    c = _columns(seg)
+    n = len(c["x1"])
+    height, width = cover.shape
+    dx, dy, norm, ux, uy = _geometry(c)
+    nx, ny = -uy, ux
+    frac = ((np.arange(RAYS, dtype=F32) + F32(0.5)) / F32(RAYS))[None, :]
+    mx = c["x1"][:, None] + dx[:, None] * frac  # (N, RAYS)
+    my = c["y1"][:, None] + dy[:, None] * frac
+    reach = np.arange(1, opts["maxDistance"] + 1, dtype=F32)
+    ids = np.arange(n)
+    valid_i = c["length"] >= F32(opts["minParallelLength"])
+    out = np.full((n, 2), -1, np.int64)
+    for side, sign in enumerate((F32(1.0), F32(-1.0))):
+        step = sign * reach  # (R,)
+        px = _rounded(mx[..., None] + nx[:, None, None] * step)
+        py = _rounded(my[..., None] + ny[:, None, None] * step)
+        inside = (px >= 0) & (px < width) & (py >= 0) & (py < height)
+        hit = np.where(inside, cover[np.clip(py, 0, height - 1), np.clip(px, 0, width - 1)], -1)
+        dev, _ = _parallel_dev(c["angle"][:, None, None], c["angle"][np.maximum(hit, 0)])
+        good = (hit >= 0) & (hit != ids[:, None, None]) & (dev <= F32(opts["parallelAngle"]))
+        # GLSL walks r = 1..maxDistance and stops at the first good hit; leaving the image ends it
+        stopped = np.cumsum(~inside, axis=2) > 0
+        good &= ~stopped
+        first = np.argmax(good, axis=2)
+        ray = np.where(good.any(axis=2), np.take_along_axis(hit, first[..., None], 2)[..., 0], -1)
+        counts = (ray[:, :, None] == ray[:, None, :]).sum(axis=2)
+        key = np.where(ray >= 0, counts * 131072 - ray, -1)
+        pick = np.take_along_axis(ray, np.argmax(key, axis=1)[:, None], 1)[:, 0]
+        j = np.maximum(pick, 0)
+        # distance and overlap along i's line
+        mid_x = (c["x1"][j] + c["x2"][j]) * F32(0.5)
+        mid_y = (c["y1"][j] + c["y2"][j]) * F32(0.5)
+        distance = np.abs(nx * (mid_x - c["x1"]) + ny * (mid_y - c["y1"]))
+        s1 = ux * (c["x1"][j] - c["x1"]) + uy * (c["y1"][j] - c["y1"])
+        s2 = ux * (c["x2"][j] - c["x1"]) + uy * (c["y2"][j] - c["y1"])
+        lo = np.maximum(F32(0.0), np.minimum(s1, s2))
+        hi = np.minimum(norm, np.maximum(s1, s2))
+        overlap = np.maximum(F32(0.0), hi - lo) / np.maximum(np.minimum(norm, norm[j]), F32(1e-6))
+        ok = (
+            valid_i
+            & (pick >= 0)
+            & (distance >= F32(opts["minDistance"]))
+            & (distance <= F32(opts["maxDistance"]))
+            & (overlap >= F32(opts["minOverlap"]))
+        )
+        out[:, side] = np.where(ok, pick, -1)
+    return out
+
+
+def pair_geometry(seg: np.ndarray, i: np.ndarray, j: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(distance, overlap, opposite) of pairs (i, j), measured along i's line."""
+    c = _columns(seg)
+    _, _, norm, ux, uy = _geometry(c)
+    nx, ny = -uy[i], ux[i]
+    mid_x = (c["x1"][j] + c["x2"][j]) * F32(0.5)
+    mid_y = (c["y1"][j] + c["y2"][j]) * F32(0.5)
+    distance = np.abs(nx * (mid_x - c["x1"][i]) + ny * (mid_y - c["y1"][i]))
+    s1 = ux[i] * (c["x1"][j] - c["x1"][i]) + uy[i] * (c["y1"][j] - c["y1"][i])
+    s2 = ux[i] * (c["x2"][j] - c["x1"][i]) + uy[i] * (c["y2"][j] - c["y1"][i])
+    lo = np.maximum(F32(0.0), np.minimum(s1, s2))
+    hi = np.minimum(norm[i], np.maximum(s1, s2))
+    overlap = np.maximum(F32(0.0), hi - lo) / np.maximum(np.minimum(norm[i], norm[j]), F32(1e-6))
+    _, opposite = _parallel_dev(c["angle"][i], c["angle"][j])
+    return distance, overlap, opposite
+
+
+def find_parallel(
+    seg: np.ndarray, width: int, height: int, options: dict[str, Any] | None = None
+) -> Parallels:
+    """The parallel pairs of a line list (see the module docstring for the rules)."""
+    opts = validate_primitive_options(options)
+    n = len(np.asarray(seg).reshape(-1, len(FIELDS)))
+    if n == 0:
+        z = np.zeros(0, F32)
+        return Parallels(np.zeros((0, 2), np.int64), np.zeros(0, bool), z, z)
+    cover = coverage_map(seg, width, height, opts["minParallelLength"])
+    part = partners(seg, cover, opts)
+    ids = np.arange(n)
+    pairs = []
+    for side in (0, 1):
+        j = part[:, side]
+        jq = np.maximum(j, 0)
+        mutual = (j > ids) & ((part[jq, 0] == ids) | (part[jq, 1] == ids))
+        pairs.extend((i, side, j[i]) for i in ids[mutual])
+    pairs.sort()
+    if not pairs:
+        z = np.zeros(0, F32)
+        return Parallels(np.zeros((0, 2), np.int64), np.zeros(0, bool), z, z)
+    pi = np.array([p[0] for p in pairs], np.int64)
+    pj = np.array([p[2] for p in pairs], np.int64)
+    distance, overlap, opposite = pair_geometry(seg, pi, pj)
+    return Parallels(np.stack([pi, pj], axis=1), opposite, distance, overlap)
+
+
+def detect_primitives(
+    seg: np.ndarray,
+    width: int,
+    height: int,
+    kinds: Any = PRIMITIVE_KINDS,
+    options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """``{"quads": Quads, "parallel": Parallels}`` for the kinds asked for."""
+    out: dict[str, Any] = {}
+    for kind in validate_kinds(kinds):
+        if kind == "quads":
+            out[kind] = find_quads(seg, width, height, options)
+        else:
+            out[kind] = find_parallel(seg, width, height, options)
+    return out

@@ -1,0 +1,466 @@
+// Primitives from the line segment map (the second half of the GTC 2016 talk): quadrilaterals
+// and parallel line pairs, found on the GPU by one thread per line of the compact line list,
+// each looking up a map only around its own line — never an all-pairs search.
+//
+//   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out
+//   parallel: primitives.map (coverage map, points) → parallel.partner → parallel.mutual →
+//             pyramid → parallel.out
+//
+// The stage runs on the detector's GL context after the line list exists; only the compact
+// primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
+
+import {
+  createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
+  describeCompileError, shaderHeader, ShaderError,
+} from './gl.js';
+
+export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
+
+/** Default primitive options, in one place (harness/primitives.py has the same table). */
+export const PRIMITIVE_DEFAULTS = Object.freeze({
+  minSide: 20, // px: a quadrilateral's sides are segments at least this long
+  window: 3, // px: the next side starts within ±window of the previous side's end
+  minAngle: 70, // degrees: the turn from one side to the next, at least …
+  maxAngle: 110, // … and at most (wide enough for perspective)
+  maxQuads: 1024, // capacity of the quadrilateral list
+  parallelAngle: 5, // degrees: parallel (or opposite) within this
+  minDistance: 2, // px between a pair's lines, at least …
+  maxDistance: 40, // … and at most (also how far the rays look)
+  minOverlap: 0.5, // overlap along the line, fraction of the shorter segment
+  minParallelLength: 20, // px: segments shorter than this take no part in pairs
+  maxParallel: 1024, // capacity of the pair list
+});
+
+const PRIMITIVE_LIMITS = {
+  minSide: [2, 100000, false],
+  window: [0, 8, true],
+  minAngle: [0, 180, false],
+  maxAngle: [0, 180, false],
+  maxQuads: [1, 65536, true],
+  parallelAngle: [0, 45, false],
+  minDistance: [0, 256, false],
+  maxDistance: [1, 256, true],
+  minOverlap: [0, 1, false],
+  minParallelLength: [2, 100000, false],
+  maxParallel: [1, 65536, true],
+};
+
+/** Validated copy of `options` over `base`; unknown keys and bad values throw, naming them. */
+export function validatePrimitiveOptions(options = {}, base = PRIMITIVE_DEFAULTS) {
+  if (options === null || typeof options !== 'object') {
+    throw new TypeError(`primitive options must be an object, got ${options === null ? 'null' : typeof options}`);
+  }
+  const merged = { ...base };
+  for (const [key, value] of Object.entries(options)) {
+    if (!(key in PRIMITIVE_DEFAULTS)) {
+      throw new RangeError(`unknown primitive option "${key}" (known: ${Object.keys(PRIMITIVE_DEFAULTS).join(', ')})`);
+    }
+    const [low, high, integer] = PRIMITIVE_LIMITS[key];
+    if (typeof value !== 'number' || !Number.isFinite(value)) {
+      throw new TypeError(`primitive option "${key}" must be a number, got ${JSON.stringify(value)}`);
+    }
+    if (integer && !Number.isInteger(value)) {
+      throw new RangeError(`primitive option "${key}" must be an integer, got ${value}`);
+    }
+    if (value < low || value > high) {
+      throw new RangeError(`primitive option "${key}" must be in [${low}, ${high}], got ${value}`);
+    }
+    merged[key] = value;
+  }
+  if (merged.minAngle > merged.maxAngle) {
+    throw new RangeError(`primitive option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
+  }
+  if (merged.minDistance > merged.maxDistance) {
+    throw new RangeError(`primitive option "minDistance" (${merged.minDistance}) must not exceed "maxDistance" (${merged.maxDistance})`);
+  }
+  return merged;
+}
+
+/** The kinds asked for, in a fixed order; an unknown kind throws. */
+export function validateKinds(kinds) {
+  if (!Array.isArray(kinds)) {
+    throw new TypeError(`primitives must be an array of names (${PRIMITIVE_KINDS.join(', ')}), got ${JSON.stringify(kinds)}`);
+  }
+  for (const kind of kinds) {
+    if (!PRIMITIVE_KINDS.includes(kind)) {
+      throw new RangeError(`unknown primitive "${kind}" (known: ${PRIMITIVE_KINDS.join(', ')})`);
+    }
+  }
+  return PRIMITIVE_KINDS.filter((k) => kinds.includes(k));
+}
+
+const LIST = ['u_ends', 'u_shape', 'u_listPyramid'];
+const LIST_INTS = ['u_listLevel', 'u_maxSegments', 'u_outWidth'];
+const PYRAMID = ['u_base', 'u_pyramid'];
+
+const PASSES = [
+  { name: 'quads.next', file: 'quads_next.frag', inputs: [...LIST, 'u_starts'],
+    ints: [...LIST_INTS, 'u_window'] },
+  { name: 'quads.close', file: 'quads_close.frag', inputs: [...LIST, 'u_next'], ints: LIST_INTS },
+  { name: 'quads.out', file: 'quads_out.frag', inputs: [...PYRAMID, ...LIST, 'u_cw', 'u_ccw'],
+    ints: [...LIST_INTS, 'u_levels', 'u_maxQuads'] },
+  { name: 'parallel.partner', file: 'parallel_partner.frag', inputs: [...LIST, 'u_cover'],
+    ints: [...LIST_INTS, 'u_maxDistance'] },
+  { name: 'parallel.mutual', file: 'parallel_mutual.frag', inputs: [...LIST, 'u_partners'],
+    ints: LIST_INTS },
+  { name: 'parallel.out', file: 'parallel_out.frag',
+    inputs: [...PYRAMID, ...LIST, 'u_partners'], ints: [...LIST_INTS, 'u_levels', 'u_maxParallel'] },
+  { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+];
+
+/** The points program of the two lookup maps: its own vertex shader, no vertex buffer. */
+function createPointsPass(gl, vertex, fragment) {
+  const compile = (type, file, src) => {
+    const shader = gl.createShader(type);
+    gl.shaderSource(shader, shaderHeader({}, src.prelude) + src.body);
+    gl.compileShader(shader);
+    if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS)) {
+      const log = gl.getShaderInfoLog(shader) || '(no log)';
+      gl.deleteShader(shader);
+      const d = describeCompileError('primitives.map', file, src.body, log);
+      throw new ShaderError(d.message, { pass: 'primitives.map', file, line: d.line, log });
+    }
+    return shader;
+  };
+  const vs = compile(gl.VERTEX_SHADER, 'primitives_points.vert', vertex);
+  const fs = compile(gl.FRAGMENT_SHADER, 'primitives_id.frag', fragment);
+  const program = gl.createProgram();
+  gl.attachShader(program, vs);
+  gl.attachShader(program, fs);
+  gl.linkProgram(program);
+  gl.deleteShader(vs);
+  gl.deleteShader(fs);
+  if (!gl.getProgramParameter(program, gl.LINK_STATUS)) {
+    const log = gl.getProgramInfoLog(program);
+    gl.deleteProgram(program);
+    throw new ShaderError(`shader link error in pass "primitives.map": ${log}`,
+      { pass: 'primitives.map', log });
+  }
+  const loc = (name) => gl.getUniformLocation(program, name);
+  const names = ['u_ends', 'u_shape', 'u_listPyramid'];
+  const samplers = names.map(loc);
+  const u = Object.fromEntries(['u_listLevel', 'u_maxSegments', 'u_outWidth', 'u_mode',
+    'u_quadrant', 'u_steps', 'u_minLength', 'u_size'].map((n) => [n, loc(n)]));
+  return {
+    /** Clears `target` to -1 and draws `count` points once per entry of `draws` (a channel to
+     * write, with u_quadrant set to it, or null for all channels). */
+    run(target, list, uniforms, count, draws) {
+      gl.useProgram(program);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
+      gl.viewport(0, 0, target.width, target.height);
+      gl.clearBufferiv(gl.COLOR, 0, new Int32Array([-1, -1, -1, -1]));
+      [list.ends, list.shape, list.pyramid].forEach((tex, unit) => {
+        gl.activeTexture(gl.TEXTURE0 + unit);
+        gl.bindTexture(gl.TEXTURE_2D, tex.texture);
+        gl.uniform1i(samplers[unit], unit);
+      });
+      gl.uniform1i(u.u_listLevel, list.levels - 1);
+      gl.uniform1i(u.u_maxSegments, list.capacity);
+      gl.uniform1i(u.u_outWidth, list.outWidth);
+      gl.uniform2i(u.u_size, target.width, target.height);
+      gl.uniform1f(u.u_minLength, uniforms.minLength);
+      gl.uniform1i(u.u_mode, uniforms.mode);
+      gl.uniform1i(u.u_steps, uniforms.steps || 1);
+      for (const channel of draws) {
+        if (channel !== null) {
+          gl.colorMask(channel === 0, channel === 1, channel === 2, channel === 3);
+          gl.uniform1i(u.u_quadrant, channel);
+        }
+        gl.drawArrays(gl.POINTS, 0, count);
+      }
+      gl.colorMask(true, true, true, true);
+      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    },
+    dispose() { gl.deleteProgram(program); },
+  };
+}
+
+/** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its. */
+function buildPyramid(gl, name, width, rows) {
+  const base = createTexture(gl, `${name}.base`, width, rows, 'r32i');
+  const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
+  const ph = Math.max(2, 2 ** Math.ceil(Math.log2(rows)));
+  const levels = Math.max(Math.log2(pw), Math.log2(ph));
+  const texture = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, texture);
+  gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  const framebuffers = [null];
+  for (let l = 1; l <= levels; l++) {
+    const fb = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l - 1);
+    framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb,
+      width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)) });
+  }
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  return { base, levels, framebuffers,
+    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'r32i',
+      spec: ['R32I', 'RED_INTEGER', 'INT'] } };
+}
+
+function deletePyramid(gl, p) {
+  p.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
+  gl.deleteTexture(p.tex.texture);
+  deleteTexture(gl, p.base);
+}
+
+/**
+ * Creates the primitive stage on a detector's context. Resolves once every pass has compiled.
+ * `run(list, kinds, options, size)` queues the passes for the line list `list` (the detector's
+ * `lineList`); `read(kinds)` reads the compact lists back (synchronously).
+ */
+export async function createPrimitiveStage(gl) {
+  const [sources, vertex, idFrag] = await Promise.all([
+    Promise.all(PASSES.map((p) => fetchShader(p.file))),
+    fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
+  ]);
+  const passes = {};
+  try {
+    PASSES.forEach((pass, i) => { passes[pass.name] = createPass(gl, { ...pass, ...sources[i] }); });
+    passes.map = createPointsPass(gl, vertex, idFrag);
+  } catch (error) {
+    Object.values(passes).forEach((p) => p.dispose());
+    throw error;
+  }
+
+  let sized = null; // per image size: the two lookup maps
+  let listed = null; // per line-list capacity and primitive capacities
+  let opts = validatePrimitiveOptions({});
+  let shapeTarget = null; // framebuffer over the line list's shape plane (ids → read-back rank)
+
+  function ensureSized(width, height) {
+    if (sized && sized.width === width && sized.height === height) return;
+    releaseSized();
+    const starts = createTexture(gl, 'quads.starts', width, height, 'rgba32i');
+    const cover = createTexture(gl, 'parallel.cover', width, height, 'r32i');
+    sized = { width, height, starts, cover,
+      startsTarget: createTarget(gl, 'quads.starts', [starts]),
+      coverTarget: createTarget(gl, 'parallel.cover', [cover]) };
+  }
+
+  function releaseSized() {
+    if (!sized) return;
+    deleteTarget(gl, sized.startsTarget);
+    deleteTarget(gl, sized.coverTarget);
+    deleteTexture(gl, sized.starts);
+    deleteTexture(gl, sized.cover);
+    sized = null;
+  }
+
+  function ensureListed(list) {
+    const key = `${list.outWidth}/${list.rows}/${opts.maxQuads}/${opts.maxParallel}`;
+    if (listed && listed.key === key) return;
+    releaseListed();
+    const w = list.outWidth;
+    const t = (name, rows, format) => createTexture(gl, name, w, rows, format);
+    const qRows = Math.ceil(opts.maxQuads / w);
+    const pRows = Math.ceil(opts.maxParallel / w);
+    const quadPyramid = buildPyramid(gl, 'quads.pyramid', w, list.rows);
+    const pairPyramid = buildPyramid(gl, 'parallel.pyramid', w, list.rows);
+    const tex = {
+      next: t('quads.next', list.rows, 'rgba32i'),
+      cw: t('quads.cw', list.rows, 'rgba32i'),
+      ccw: t('quads.ccw', list.rows, 'rgba32i'),
+      quads: [t('quads.c01', qRows, 'rgba32f'), t('quads.c23', qRows, 'rgba32f'),
+        t('quads.ids', qRows, 'rgba32i'), t('quads.info', qRows, 'rgba32f')],
+      partners: t('parallel.partners', list.rows, 'rgba32i'),
+      pairs: [t('parallel.ids', pRows, 'rgba32i'), t('parallel.info', pRows, 'rgba32f')],
+    };
+    listed = {
+      key, tex, qRows, pRows, quadPyramid, pairPyramid,
+      targets: {
+        next: createTarget(gl, 'quads.next', [tex.next]),
+        close: createTarget(gl, 'quads.close', [quadPyramid.base, tex.cw, tex.ccw]),
+        quads: createTarget(gl, 'quads.out', tex.quads),
+        partners: createTarget(gl, 'parallel.partner', [tex.partners]),
+        mutual: createTarget(gl, 'parallel.mutual', [pairPyramid.base]),
+        pairs: createTarget(gl, 'parallel.out', tex.pairs),
+      },
+    };
+  }
+
+  function releaseListed() {
+    if (!listed) return;
+    Object.values(listed.targets).forEach((t) => deleteTarget(gl, t));
+    const { tex } = listed;
+    [tex.next, tex.cw, tex.ccw, tex.partners, ...tex.quads, ...tex.pairs]
+      .forEach((t) => deleteTexture(gl, t));
+    deletePyramid(gl, listed.quadPyramid);
+    deletePyramid(gl, listed.pairPyramid);
+    listed = null;
+  }
+
+  function reduce(p) {
+    for (let l = 1; l <= p.levels; l++) {
+      gl.bindTexture(gl.TEXTURE_2D, p.tex.texture);
+      if (l > 1) {
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, l - 2);
+        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, l - 2);
+      }
+      gl.bindTexture(gl.TEXTURE_2D, null);
+      passes['primitives.pyramid'].run(p.framebuffers[l], { u_below: l === 1 ? p.base : p.tex },
+        { u_fromMask: l === 1 ? 1 : 0 });
+    }
+    gl.bindTexture(gl.TEXTURE_2D, p.tex.texture);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, p.levels - 1);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+  }
+
+  const pixel = new Int32Array(4);
+  function readTotal(p) {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, pixel);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return pixel[0];
+  }
+
+  function readRows(target, attachment, rows, integer) {
+    const out = integer ? new Int32Array(target.width * rows * 4)
+      : new Float32Array(target.width * rows * 4);
+    if (rows === 0) return out;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0 + attachment);
+    gl.readPixels(0, 0, target.width, rows, integer ? gl.RGBA_INTEGER : gl.RGBA,
+      integer ? gl.INT : gl.FLOAT, out);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return out;
+  }
+
+  let lastList = null;
+  let lastKinds = [];
+
+  /** Queues the primitive passes for line list `list`; nothing is read back. */
+  function run(list, kinds, options, { width, height, count = list.capacity }) {
+    opts = validatePrimitiveOptions(options);
+    const wanted = validateKinds(kinds);
+    ensureSized(width, height);
+    ensureListed(list);
+    lastList = list;
+    lastKinds = wanted;
+    const tex = listed.tex;
+    const inputs = { u_ends: list.ends, u_shape: list.shape, u_listPyramid: list.pyramid };
+    const ints = { u_listLevel: list.levels - 1, u_maxSegments: list.capacity,
+      u_outWidth: list.outWidth };
+    const n = Math.min(count, list.capacity);
+    if (wanted.includes('quads')) {
+      passes.map.run(sized.startsTarget, list, { mode: 0, minLength: opts.minSide }, n,
+        [0, 1, 2, 3]);
+      passes['quads.next'].run(listed.targets.next, { ...inputs, u_starts: sized.starts },
+        { ...ints, u_window: opts.window, u_minSide: opts.minSide, u_minAngle: opts.minAngle,
+          u_maxAngle: opts.maxAngle });
+      passes['quads.close'].run(listed.targets.close, { ...inputs, u_next: tex.next }, ints);
+      reduce(listed.quadPyramid);
+      const p = listed.quadPyramid;
+      passes['quads.out'].run(listed.targets.quads, {
+        ...inputs, u_base: p.base, u_pyramid: p.tex, u_cw: tex.cw, u_ccw: tex.ccw,
+      }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
+    }
+    if (wanted.includes('parallel')) {
+      const steps = Math.max(width, height) + 4;
+      passes.map.run(sized.coverTarget, list, { mode: 1, minLength: opts.minParallelLength,
+        steps }, n * steps, [null]);
+      passes['parallel.partner'].run(listed.targets.partners, { ...inputs, u_cover: sized.cover },
+        { ...ints, u_minLength: opts.minParallelLength, u_angle: opts.parallelAngle,
+          u_minDistance: opts.minDistance, u_maxDistance: opts.maxDistance,
+          u_minOverlap: opts.minOverlap });
+      passes['parallel.mutual'].run(listed.targets.mutual, { ...inputs, u_partners: tex.partners },
+        ints);
+      reduce(listed.pairPyramid);
+      const p = listed.pairPyramid;
+      passes['parallel.out'].run(listed.targets.pairs, {
+        ...inputs, u_base: p.base, u_pyramid: p.tex, u_partners: tex.partners,
+      }, { ...ints, u_levels: p.levels, u_maxParallel: opts.maxParallel });
+    }
+  }
+
+  /**
+   * The read-back rank of every line-list entry: merged-away pieces (length 0) are dropped
+   * from `detect().segments`, so primitive ids are mapped to indices of that array.
+   */
+  function readRanks(count) {
+    if (!shapeTarget || shapeTarget.textures[0] !== lastList.shape) {
+      deleteTarget(gl, shapeTarget);
+      shapeTarget = createTarget(gl, 'primitives.shape', [lastList.shape]);
+    }
+    const shape = readRows(shapeTarget, 0, Math.ceil(count / lastList.outWidth), false);
+    const rank = new Int32Array(count);
+    let kept = 0;
+    for (let i = 0; i < count; i++) {
+      rank[i] = shape[i * 4] > 0 ? kept : -1;
+      if (shape[i * 4] > 0) kept += 1;
+    }
+    return rank;
+  }
+
+  /** Reads the compact lists of the last run() back; `count` is the line list's length. */
+  function read(count) {
+    const out = {};
+    const rank = readRanks(Math.min(count, lastList.capacity));
+    const w = lastList.outWidth;
+    if (lastKinds.includes('quads')) {
+      const total = readTotal(listed.quadPyramid);
+      const n = Math.min(total, opts.maxQuads);
+      const rows = Math.ceil(n / w);
+      const t = listed.targets.quads;
+      const [c01, c23, ids, info] = [0, 1, 2, 3].map((a) => readRows(t, a, rows, a === 2));
+      const order = [...Array(n).keys()].sort((a, b) =>
+        (rank[ids[a * 4]] - rank[ids[b * 4]]) || (info[a * 4 + 1] - info[b * 4 + 1]));
+      const quads = { count: n, total, corners: new Float32Array(n * 8),
+        segments: new Int32Array(n * 4), sense: new Int32Array(n), score: new Float32Array(n) };
+      order.forEach((q, k) => {
+        quads.corners.set(c01.subarray(q * 4, q * 4 + 4), k * 8);
+        quads.corners.set(c23.subarray(q * 4, q * 4 + 4), k * 8 + 4);
+        for (let m = 0; m < 4; m++) quads.segments[k * 4 + m] = rank[ids[q * 4 + m]];
+        quads.sense[k] = info[q * 4 + 1];
+        quads.score[k] = info[q * 4];
+      });
+      out.quads = quads;
+    }
+    if (lastKinds.includes('parallel')) {
+      const total = readTotal(listed.pairPyramid);
+      const n = Math.min(total, opts.maxParallel);
+      const rows = Math.ceil(n / w);
+      const t = listed.targets.pairs;
+      const [ids, info] = [0, 1].map((a) => readRows(t, a, rows, a === 0));
+      const order = [...Array(n).keys()].sort((a, b) =>
+        (rank[ids[a * 4]] - rank[ids[b * 4]]) || (ids[a * 4 + 3] - ids[b * 4 + 3]));
+      const pairs = { count: n, total, segments: new Int32Array(n * 2),
+        opposite: new Uint8Array(n), distance: new Float32Array(n),
+        overlap: new Float32Array(n), deviation: new Float32Array(n) };
+      order.forEach((q, k) => {
+        pairs.segments[k * 2] = rank[ids[q * 4]];
+        pairs.segments[k * 2 + 1] = rank[ids[q * 4 + 1]];
+        pairs.opposite[k] = ids[q * 4 + 2];
+        pairs.distance[k] = info[q * 4];
+        pairs.overlap[k] = info[q * 4 + 1];
+        pairs.deviation[k] = info[q * 4 + 2];
+      });
+      out.parallel = pairs;
+    }
+    return out;
+  }
+
+  return {
+    get options() { return { ...opts }; },
+    /** Named textures of the last run, for debug views. */
+    get textures() {
+      if (!listed || !sized) return {};
+      return { starts: sized.starts, cover: sized.cover, ...listed.tex,
+        quadPyramid: listed.quadPyramid.tex, pairPyramid: listed.pairPyramid.tex };
+    },
+    run,
+    read,
+    dispose() {
+      releaseSized();
+      releaseListed();
+      deleteTarget(gl, shapeTarget);
+      shapeTarget = null;
+      Object.values(passes).forEach((p) => p.dispose());
+    },
+  };
+}
