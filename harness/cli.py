@@ -16,7 +16,7 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
-from . import reference
+from . import primitives, reference
 from .browser import ChromiumNotFoundError, Harness, HarnessError
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
@@ -47,15 +47,27 @@ class ReferenceBackend:
         "webgl": None,
     }
 
-    def detect(self, image: Any, options: dict[str, Any]) -> Detection:
+    def detect(
+        self,
+        image: Any,
+        options: dict[str, Any],
+        kinds: list[str] | None = None,
+        primitive_options: dict[str, Any] | None = None,
+    ) -> Detection:
         start = time.perf_counter()
         segments = reference.detect(image, options)
+        found: dict[str, Any] = {}
+        if kinds:
+            h, w = image.shape[:2]
+            found = primitives.detect_primitives(segments, w, h, kinds, primitive_options)
         return Detection(
             width=int(image.shape[1]),
             height=int(image.shape[0]),
             segments=segments,
             fields=list(reference.FIELDS),
             ms=(time.perf_counter() - start) * 1000.0,
+            quads=found.get("quads"),
+            parallel=found.get("parallel"),
         )
 
     def __enter__(self) -> ReferenceBackend:
@@ -137,6 +149,20 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="N",
             help=f"{OPTION_HELP[name]} ({default})",
         )
+    prims = detect.add_argument_group("primitives (run only when asked for)")
+    prims.add_argument("--quads", action="store_true", help="find quadrilaterals (JSON 'quads')")
+    prims.add_argument(
+        "--parallel", action="store_true", help="find parallel line pairs (JSON 'parallel')"
+    )
+    for name, default in primitives.PRIMITIVE_DEFAULTS.items():
+        prims.add_argument(
+            flag_name(name),
+            dest=f"prim_{name}",
+            type=primitives.PRIMITIVE_LIMITS[name][2],
+            default=None,
+            metavar="N",
+            help=f"primitive option {name} ({default})",
+        )
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -145,11 +171,24 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench import add_arguments as add_bench_arguments
 
     add_bench_arguments(bench_parser)
+    prim_bench = sub.add_parser(
+        "bench-primitives",
+        help="quadrilateral figures on synthetic marker scenes; writes docs/PRIMITIVES.md",
+        description="Benchmark the primitive stage (quadrilaterals) on synthetic scenes.",
+    )
+    from .bench_primitives import add_arguments as add_prim_bench_arguments
+
+    add_prim_bench_arguments(prim_bench)
     return parser
 
 
 def _results(
-    paths: list[str], harness: Any, options: dict[str, Any], overlay: Path | None
+    paths: list[str],
+    harness: Any,
+    options: dict[str, Any],
+    overlay: Path | None,
+    kinds: list[str] | None = None,
+    primitive_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
     used_names: set[str] = set()
@@ -161,7 +200,11 @@ def _results(
             yield {"image": path, "error": str(error)}, False
             continue
         try:
-            detection = harness.detect(image, options)
+            detection = (
+                harness.detect(image, options, kinds, primitive_options)
+                if kinds
+                else harness.detect(image, options)
+            )
         except HarnessError as error:
             print(f"error: {path}: {error}", file=sys.stderr)
             yield {"image": path, "error": str(error)}, False
@@ -176,7 +219,9 @@ def _results(
             used_names.add(candidate)
             overlay.mkdir(parents=True, exist_ok=True)
             out = overlay / f"{candidate}.png"
-            draw_overlay(image, detection.lines).save(out)
+            draw_overlay(
+                image, detection.lines, quads=detection.quads, parallel=detection.parallel
+            ).save(out)
             result["overlay"] = str(out)
         yield result, True
 
@@ -191,8 +236,15 @@ def run_detect(args: argparse.Namespace) -> int:
         for name in reference.DEFAULT_OPTIONS
         if getattr(args, name) is not None
     }
+    kinds = [k for k in primitives.PRIMITIVE_KINDS if getattr(args, k)]
+    given_prims = {
+        name: getattr(args, f"prim_{name}")
+        for name in primitives.PRIMITIVE_DEFAULTS
+        if getattr(args, f"prim_{name}") is not None
+    }
     try:
         options = reference.validate_options(given)
+        primitive_options = primitives.validate_primitive_options(given_prims)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -219,11 +271,14 @@ def run_detect(args: argparse.Namespace) -> int:
             else:
                 header = dict(harness.header)
             header["options"] = options
+            if kinds:
+                header["primitives"] = kinds
+                header["primitiveOptions"] = primitive_options
             results: list[dict[str, Any]] = []
             if args.jsonl:
                 _emit({"header": header}, None)
             for done, (result, ok) in enumerate(
-                _results(paths, harness, options, args.overlay), start=1
+                _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
             ):
                 failed += not ok
                 progress.update(done, result["image"])
@@ -258,6 +313,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench
 
             return bench.main(args)
+        if args.command == "bench-primitives":
+            from . import bench_primitives
+
+            return bench_primitives.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

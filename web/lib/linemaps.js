@@ -746,8 +746,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   /** Queues the primitive passes for the current line list of `count` entries. */
-  function queuePrimitives(request, width, height, count) {
-    primitiveStage.run(lineList(), request.kinds, request.options, { width, height, count });
+  function queuePrimitives(request, width, height, count, segments = null) {
+    primitiveStage.run(lineList(), request.kinds, request.options,
+      { width, height, count, segments, stride: SEGMENT_FIELDS.length });
   }
   // --- end primitives -----------------------------------------------------------------------
 
@@ -818,7 +819,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t3 = performance.now();
       let found = null; // primitives: see above
       if (request) {
-        queuePrimitives(request, width, height, count);
+        queuePrimitives(request, width, height, count, segments);
         found = primitiveStage.read(count);
         timings.primitives = performance.now() - t3;
       }

@@ -334,8 +334,13 @@ export async function createPrimitiveStage(gl) {
   let lastList = null;
   let lastKinds = [];
 
-  /** Queues the primitive passes for line list `list`; nothing is read back. */
-  function run(list, kinds, options, { width, height, count = list.capacity }) {
+  /**
+   * Queues the primitive passes for line list `list`; nothing is read back. `segments` (the
+   * records read back, when the caller has them) bounds the points drawn per segment into the
+   * coverage map by the longest one; without them every segment gets max(W, H) + 4.
+   */
+  function run(list, kinds, options, { width, height, count = list.capacity, segments = null,
+    stride = 12 }) {
     opts = validatePrimitiveOptions(options);
     const wanted = validateKinds(kinds);
     ensureSized(width, height);
@@ -361,7 +366,12 @@ export async function createPrimitiveStage(gl) {
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
     }
     if (wanted.includes('parallel')) {
-      const steps = Math.max(width, height) + 4;
+      let steps = Math.max(width, height) + 4;
+      if (segments) {
+        let longest = 0;
+        for (let k = 4; k < segments.length; k += stride) longest = Math.max(longest, segments[k]);
+        steps = Math.min(steps, Math.ceil(longest) + 2); // t = 0 … ceil(max(|dx|, |dy|))
+      }
       passes.map.run(sized.coverTarget, list, { mode: 1, minLength: opts.minParallelLength,
         steps }, n * steps, [null]);
       passes['parallel.partner'].run(listed.targets.partners, { ...inputs, u_cover: sized.cover },

@@ -1,0 +1,217 @@
+"""``python -m harness bench-primitives``: quadrilateral figures on synthetic marker scenes.
+
+Recall and precision of the quadrilaterals, the corner error of matched ones, duplicates, and
+the extra milliseconds the primitive stage adds per frame (WebGL, SwiftShader here). Writes
+``docs/PRIMITIVES.md`` (the figures) and overlays of the real photos into ``docs/img/``.
+
+Matching: a detection matches a ground-truth quad when the mean distance between their corners
+(best of the four cyclic alignments; both are clockwise on screen) is at most ``MATCH_PX``; each
+ground truth is matched once, further matches count as duplicates. Detections inside a marker
+(its inner pattern) are neither true nor false positives.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .markers import QuadScene, quad_set
+
+ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_OUT = ROOT / "docs" / "PRIMITIVES.md"
+PHOTOS = ROOT / "tests" / "data" / "photos"
+OVERLAY_PHOTOS = ("left01.jpg", "sudoku.png", "box.png")
+MATCH_PX = 3.0
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--count", type=int, default=20, help="scenes per noise level (20)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the Markdown file")
+    parser.add_argument("--no-write", action="store_true", help="print the figures, write nothing")
+
+
+def align(det: np.ndarray, gt: np.ndarray) -> tuple[float, np.ndarray]:
+    """Mean corner distance of the best cyclic alignment, and the per-corner distances."""
+    best = (np.inf, np.zeros(4))
+    for shift in range(4):
+        d = np.hypot(*(np.roll(det, shift, axis=0) - gt).T)
+        if d.mean() < best[0]:
+            best = (float(d.mean()), d)
+    return best
+
+
+def _inside(points: np.ndarray, quad: np.ndarray, margin: float = 1.0) -> bool:
+    e = np.roll(quad, -1, axis=0) - quad
+    rel = points[:, None, :] - quad[None, :, :]
+    cross = e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]
+    norm = np.hypot(e[:, 0], e[:, 1])[None, :]
+    return bool(np.all(cross / norm >= margin))
+
+
+def score_scene(scene: QuadScene, corners: np.ndarray) -> dict[str, Any]:
+    """tp / fp / fn / duplicates and matched corner errors for one scene."""
+    matched = np.zeros(len(scene.corners), bool)
+    errors: list[float] = []
+    tp = fp = dup = 0
+    hits = np.zeros(len(scene.corners), bool)
+    for det in corners:
+        best, best_k, best_d = np.inf, -1, None
+        for k, gt in enumerate(scene.corners):
+            m, d = align(det, gt)
+            if m < best:
+                best, best_k, best_d = m, k, d
+        if best <= MATCH_PX:
+            if matched[best_k]:
+                dup += 1
+            else:
+                matched[best_k] = True
+                tp += 1
+                errors.extend(best_d.tolist())
+            hits[best_k] = True
+        elif any(
+            kind == "marker" and _inside(det, gt)
+            for kind, gt in zip(scene.kind, scene.corners, strict=True)
+        ):
+            continue  # the marker's inner pattern
+        else:
+            fp += 1
+    return {
+        "tp": tp,
+        "fp": fp,
+        "dup": dup,
+        "matched": matched,
+        "errors": errors,
+    }
+
+
+def evaluate(h: Any, scenes: list[QuadScene]) -> dict[str, Any]:
+    rows = []
+    extra_ms = []
+    for scene in scenes:
+        with_prims = h.detect(scene.image, primitives=["quads"])
+        plain = h.detect(scene.image)
+        extra_ms.append(with_prims.timings["primitives"])
+        del plain
+        rows.append((scene, score_scene(scene, with_prims.quads.corners)))
+    return {"rows": rows, "ms": extra_ms}
+
+
+def summarise(rows: list[tuple[QuadScene, dict[str, Any]]], min_side: float = 0.0) -> dict:
+    tp = fp = dup = n_gt = 0
+    errors: list[float] = []
+    marker_hits = marker_total = 0
+    for scene, r in rows:
+        keep = scene.side >= min_side
+        n_gt += int(keep.sum())
+        tp += int((r["matched"] & keep).sum())
+        fp += r["fp"]
+        dup += r["dup"]
+        errors.extend(r["errors"])
+        for k, kind in enumerate(scene.kind):
+            if kind == "marker" and keep[k]:
+                marker_total += 1
+                marker_hits += int(r["matched"][k])
+    return {
+        "gt": n_gt,
+        "recall": tp / max(n_gt, 1),
+        "precision": tp / max(tp + fp, 1),
+        "marker_recall": marker_hits / max(marker_total, 1),
+        "markers": marker_total,
+        "median_error": float(np.median(errors)) if errors else float("nan"),
+        "p90_error": float(np.percentile(errors, 90)) if errors else float("nan"),
+        "duplicates": dup,
+    }
+
+
+def overlays(h: Any, out_dir: Path) -> list[tuple[str, int, int, Path]]:
+    from .images import load_image
+    from .overlay import draw_overlay
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    made = []
+    for name in OVERLAY_PHOTOS:
+        image = load_image(PHOTOS / name)
+        det = h.detect(image, primitives=["quads", "parallel"])
+        path = out_dir / f"primitives-{Path(name).stem}.png"
+        draw_overlay(
+            image, det.lines, quads=det.quads, parallel=det.parallel, segments=det.segments
+        ).save(path)
+        made.append((name, len(det.quads), len(det.parallel), path))
+    return made
+
+
+def main(args: argparse.Namespace) -> int:
+    from .browser import Harness
+
+    levels = ("clean", "low", "high")
+    results = {}
+    with Harness() as h:
+        renderer = h.info.renderer_string
+        for level in levels:
+            t0 = time.perf_counter()
+            scenes = quad_set(level, count=args.count, seed=args.seed)
+            results[level] = evaluate(h, scenes)
+            print(f"[bench-primitives] {level}: {time.perf_counter() - t0:.1f} s", flush=True)
+        made = [] if args.no_write else overlays(h, ROOT / "docs" / "img")
+    lines = [
+        "| level | quads | recall | precision | markers ≥ 50 px: recall | median corner error |"
+        " 90th pct | duplicates | primitive stage ms/frame (median) |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for level in levels:
+        r = results[level]
+        s = summarise(r["rows"])
+        m = summarise(r["rows"], min_side=50.0)
+        lines.append(
+            f"| {level} | {s['gt']} | {s['recall']:.3f} | {s['precision']:.3f} | "
+            f"{m['marker_recall']:.3f} ({m['markers']}) | {s['median_error']:.3f} px | "
+            f"{s['p90_error']:.3f} px | {s['duplicates']} | {np.median(r['ms']):.1f} |"
+        )
+    table = "\n".join(lines)
+    print(table)
+    for name, nq, npar, path in made:
+        print(f"{name}: {nq} quads, {npar} parallel pairs → {path.relative_to(ROOT)}")
+    if not args.no_write:
+        write_doc(args.out, table, made, renderer, args)
+    return 0
+
+
+def write_doc(out: Path, table: str, made: list, renderer: str, args: argparse.Namespace) -> None:
+    photos = "\n".join(
+        f"- `{name}`: {nq} quadrilaterals, {npar} parallel pairs — ![{name}](img/{path.name})"
+        for name, nq, npar, path in made
+    )
+    text = f"""# Primitives — measured
+
+Reproduce with `python -m harness bench-primitives` (`--count {args.count} --seed {args.seed}`;
+renderer: {renderer}). The rules are in `docs/ALGORITHM.md` ("Primitives").
+
+## Quadrilaterals on synthetic scenes
+
+{args.count} scenes of 640×480 per level, each with up to four quadrilaterals — square markers
+(black border, 3×3 inner cells; 60 %) and plain rectangles — under random perspective-like
+warps, sides 30–300 px (log-uniform), with thin clutter bars; degraded as the line benchmark's
+levels (`clean`; `low`: blur 0.6, noise 2, JPEG 90; `high`: blur 1.5, noise 12, JPEG 40).
+A detection matches when its mean corner distance to a ground-truth quad is ≤ {MATCH_PX:g} px;
+detections inside a marker (its pattern) are not counted. Corner error: per corner of the
+matched quads. The time is what `detect(…, {{primitives: ['quads']}})` adds to a frame
+(queue, passes and read-back of the compact list), default options.
+
+{table}
+
+Targets (issue 5): recall ≥ 0.95 for markers with sides ≥ 50 px at low noise, median corner
+error ≤ 0.5 px, no quadrilateral reported twice.
+
+## Photos
+
+Quadrilaterals in green (corner 0 marked), parallel pairs in yellow (their two segments), the
+line segments underneath in their direction's colour.
+
+{photos}
+"""
+    out.write_text(text)

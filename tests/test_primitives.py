@@ -1,0 +1,379 @@
+"""The primitive stage: quadrilaterals and parallel pairs from the line list, on the GPU and in the
+NumPy reference (harness/primitives.py), which must make the same choices on the same list."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from harness import Harness, HarnessError, markers, synthetic
+from harness import primitives as prim
+from harness import reference as ref
+from harness.bench_primitives import align, score_scene
+
+from .conftest import PHOTOS, ROOT, photo
+
+browser = pytest.mark.browser
+BOTH = ["quads", "parallel"]
+SIZE = 256
+
+
+def render(polys: list[tuple[np.ndarray, float]], background: float = 200.0, size: int = SIZE):
+    return synthetic.render_polygons(size, size, background, polys)
+
+
+def square(centre: tuple[float, float], side: float, angle_deg: float = 0.0) -> np.ndarray:
+    a = np.deg2rad(angle_deg)
+    rot = np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
+    half = (markers.UNIT - 0.5) * side
+    return np.asarray(centre) + half @ rot.T
+
+
+def gpu(harness: Harness, image: np.ndarray, options=None, prim_options=None, kinds=BOTH):
+    # the page keeps the detector options of the previous call: always give them all
+    return harness.detect(image, {**ref.DEFAULT_OPTIONS, **(options or {})}, kinds, prim_options)
+
+
+def assert_corners(found: np.ndarray, truth: np.ndarray, tol: float = 0.5) -> None:
+    mean, per_corner = align(found, truth)
+    assert per_corner.max() <= tol, f"corners {found.tolist()} vs {truth.tolist()}"
+    assert mean <= tol
+
+
+def assert_parity(det, label: str) -> None:
+    """The reference, run on the GPU's own line list, makes the same choices."""
+    cpu = prim.detect_primitives(det.segments, det.width, det.height, BOTH)
+    q, cq = det.quads, cpu["quads"]
+    np.testing.assert_array_equal(q.segments, cq.segments, err_msg=f"{label}: quad sides")
+    np.testing.assert_array_equal(q.sense, cq.sense, err_msg=f"{label}: quad senses")
+    if len(q):
+        worst = float(np.abs(q.corners - cq.corners).max())
+        assert worst <= prim.CORNER_TOLERANCE, f"{label}: corners differ by {worst}"
+        np.testing.assert_allclose(q.score, cq.score, rtol=1e-5, err_msg=label)
+    p, cp = det.parallel, cpu["parallel"]
+    np.testing.assert_array_equal(p.segments, cp.segments, err_msg=f"{label}: pairs")
+    np.testing.assert_array_equal(p.opposite, cp.opposite, err_msg=f"{label}: opposite")
+    np.testing.assert_allclose(p.distance, cp.distance, atol=1e-3, err_msg=label)
+    np.testing.assert_allclose(p.overlap, cp.overlap, atol=1e-3, err_msg=label)
+
+
+# ------------------------------------------------------------------ reference on made-up lists
+
+
+def records(lines: list[list[float]], score: float = 10.0) -> np.ndarray:
+    """Line-list records (reference.FIELDS) for segments given as x1, y1, x2, y2."""
+    out = np.zeros((len(lines), len(ref.FIELDS)), np.float32)
+    for k, (x1, y1, x2, y2) in enumerate(lines):
+        d = np.array([x2 - x1, y2 - y1])
+        angle = (np.degrees(np.arctan2(d[1], d[0])) + 360.0) % 360.0
+        out[k, :4] = x1, y1, x2, y2
+        out[k, 4] = np.hypot(*d)
+        out[k, 5] = angle
+        out[k, 7] = score
+    return out
+
+
+def test_reference_closes_a_chain_of_four_once_from_its_lowest_index() -> None:
+    # sides listed out of chain order, each ending within 2 px of the next one's start
+    seg = records([[100, 20, 100, 99], [20, 20, 99, 21], [99, 100, 21, 99], [20, 100, 21, 21]])
+    q = prim.find_quads(seg, 128, 128)
+    assert len(q) == 1
+    assert q.segments.tolist() == [[0, 2, 3, 1]]  # chain from the lowest index
+    assert q.sense.tolist() == [0]  # clockwise on screen
+    # corner 0 (top-left-most) is where side 3, (20, 100) → (21, 21), meets side 1
+    a = np.array([[-1 / 79, 1.0], [1.0, 1 / 79]])
+    corner = np.linalg.solve(a, [20 - 20 / 79, 20 + 100 / 79])
+    assert q.corners[0, 0].tolist() == pytest.approx(corner.tolist(), abs=1e-3)
+    assert q.score[0] == pytest.approx(40.0)
+
+
+def test_reference_rejects_ends_beyond_the_window_and_wrong_turns() -> None:
+    sides = [[20, 20, 100, 20], [100, 20, 100, 100], [100, 100, 20, 100], [20, 100, 20, 20]]
+    assert len(prim.find_quads(records(sides), 128, 128)) == 1
+    gapped = [list(s) for s in sides]
+    gapped[2][0] = 95.0  # starts 5 px before the corner: outside ±3 px …
+    assert len(prim.find_quads(records(gapped), 128, 128)) == 0
+    assert len(prim.find_quads(records(gapped), 128, 128, {"window": 5})) == 1  # … inside ±5
+    reversed_side = [list(s) for s in sides]
+    reversed_side[1] = [100, 100, 100, 20]  # one side of the other polarity: no closed chain
+    assert len(prim.find_quads(records(reversed_side), 128, 128)) == 0
+    short = [list(s) for s in sides]
+    short[0] = [85, 20, 100, 20]  # 15 px < minSide 20 (and it no longer reaches the corner)
+    assert len(prim.find_quads(records(short), 128, 128)) == 0
+
+
+def test_reference_pairs_are_mutual_nearest_and_reported_once() -> None:
+    seg = records([[20, 50, 200, 50], [200, 60, 20, 60], [20, 90, 200, 90], [20, 200, 60, 120]])
+    p = prim.find_parallel(seg, 256, 256)
+    # 0–1 (a bar, opposite directions, 10 px) and 1–2 (same side of 1? no: 1 sees 0 and 2)
+    pairs = {tuple(s) for s in p.segments.tolist()}
+    assert (0, 1) in pairs
+    assert (1, 2) in pairs
+    assert (0, 2) not in pairs  # 1 lies between them: rays stop at the nearest parallel line
+    k = p.segments.tolist().index([0, 1])
+    assert bool(p.opposite[k])
+    assert p.distance[k] == pytest.approx(10.0, abs=1e-4)
+    assert p.overlap[k] == pytest.approx(1.0)
+    assert len(pairs) == len(p)  # no pair twice
+
+
+def test_options_are_validated_by_name() -> None:
+    with pytest.raises(ValueError, match='unknown primitive option "minSides"'):
+        prim.validate_primitive_options({"minSides": 3})
+    with pytest.raises(ValueError, match='"window" must be in'):
+        prim.validate_primitive_options({"window": 9})
+    with pytest.raises(ValueError, match='"window" must be an integer'):
+        prim.validate_primitive_options({"window": 1.5})
+    with pytest.raises(ValueError, match='"minAngle"'):
+        prim.validate_primitive_options({"minAngle": 100, "maxAngle": 80})
+    with pytest.raises(ValueError, match='unknown primitive "circles"'):
+        prim.validate_kinds(["quads", "circles"])
+    assert prim.validate_primitive_options({"minSide": 30})["minSide"] == 30.0
+
+
+# ------------------------------------------------------------------ the GPU stage on images
+
+
+@browser
+@pytest.mark.parametrize("angle", [0.0, 17.0, 45.0 - 7.0, 71.0])
+def test_squares_axis_aligned_and_rotated(harness: Harness, angle: float) -> None:
+    truth = square((128, 128), 120, angle)
+    det = gpu(harness, render([(truth, 40.0)]))
+    assert len(det.quads) == 1
+    assert det.quads.sense.tolist() == [0]  # a dark quad: its sides turn clockwise
+    assert_corners(det.quads.corners[0], truth)
+    assert_parity(det, f"square {angle}")
+
+
+@browser
+def test_bright_quad_on_dark_ground_turns_the_other_way(harness: Harness) -> None:
+    truth = square((128, 128), 100, 10.0)
+    det = gpu(harness, render([(truth, 220.0)], background=50.0))
+    assert det.quads.sense.tolist() == [1]
+    assert_corners(det.quads.corners[0], truth)
+    # corners come clockwise on screen from the top-left-most either way
+    c = det.quads.corners[0]
+    area = np.sum(c[:, 0] * np.roll(c[:, 1], -1) - np.roll(c[:, 0], -1) * c[:, 1])
+    assert area > 0
+    assert int(np.argmin(c.sum(axis=1))) == 0
+
+
+@browser
+def test_perspective_quads(harness: Harness) -> None:
+    rng = np.random.default_rng(4)
+    for k in range(3):
+        truth = markers._random_quad(rng, np.array([128.0, 128.0]), 130.0, 0.8, 0.12)
+        det = gpu(harness, render(markers.marker_polygons(truth, rng)))
+        outer = [c for c in det.quads.corners if align(c, truth)[0] <= 0.5]
+        assert len(outer) == 1, f"warp {k}: {det.quads.corners.tolist()}"
+        assert_parity(det, f"warp {k}")
+
+
+@browser
+def test_partly_occluded_side_is_found_with_gap_fill_only(harness: Harness) -> None:
+    truth = square((125, 125), 130)
+    for width, fill, without in (
+        (2.0, {"gap": 2, "mergeGap": -1}, {"gap": 0, "mergeGap": -1}),  # the fill-in bridges it
+        (4.0, {}, {"mergeGap": -1}),  # the merge of collinear pieces (mergeGap 4) bridges it
+    ):
+        occluder = np.array([[120, 40], [120 + width, 40], [120 + width, 80], [120, 80]], float)
+        image = render([(truth, 40.0), (occluder, 200.0)])
+        found = gpu(harness, image, fill)
+        assert len(found.quads) == 1, f"occluder {width} px with {fill}"
+        assert_corners(found.quads.corners[0], truth)
+        assert len(gpu(harness, image, without).quads) == 0, f"occluder {width} px, {without}"
+
+
+@browser
+def test_two_quads_sharing_a_side(harness: Harness) -> None:
+    dark = np.array([[40, 60], [128, 60], [128, 190], [40, 190]], float)
+    bright = np.array([[128, 60], [215, 60], [215, 190], [128, 190]], float)
+    det = gpu(harness, render([(dark, 30.0), (bright, 230.0)], background=128.0))
+    assert len(det.quads) == 2
+    by_sense = dict(zip(det.quads.sense.tolist(), det.quads.corners, strict=True))
+    assert_corners(by_sense[0], dark)  # darker than all around it
+    assert_corners(by_sense[1], bright)  # brighter than all around it
+    shared = set(det.quads.segments[0]) & set(det.quads.segments[1])
+    assert len(shared) == 1, "the common side is one segment of both"
+    assert_parity(det, "shared side")
+
+
+@browser
+def test_nested_quads_marker_border_inside_a_sheet(harness: Harness) -> None:
+    sheet = square((128, 128), 210, 6.0)
+    border = square((128, 128), 120, 6.0)
+    inner = square((128, 128), 70, 6.0)
+    det = gpu(harness, render([(sheet, 235.0), (border, 20.0), (inner, 235.0)], background=90.0))
+    assert len(det.quads) == 3
+    for truth, sense in ((sheet, 1), (border, 0), (inner, 1)):
+        match = [k for k, c in enumerate(det.quads.corners) if align(c, truth)[0] <= 0.5]
+        assert len(match) == 1
+        assert det.quads.sense[match[0]] == sense
+    assert_parity(det, "nested")
+
+
+@browser
+def test_lines_that_almost_close_are_no_quad(harness: Harness) -> None:
+    # a chamfered corner (a pentagon) and a square with one side missing (three bars' edges)
+    pentagon = np.array([[50, 50], [200, 50], [200, 185], [185, 200], [50, 200]], float)
+    u_shape = [
+        (np.array([[50, 50], [60, 50], [60, 200], [50, 200]], float), 40.0),
+        (np.array([[60, 190], [200, 190], [200, 200], [60, 200]], float), 40.0),
+        (np.array([[190, 50], [200, 50], [200, 190], [190, 190]], float), 40.0),
+    ]
+    for label, image in (("pentagon", render([(pentagon, 40.0)])), ("U", render(u_shape))):
+        det = gpu(harness, image)
+        assert len(det) >= 4, label
+        outer = [c for c in det.quads.corners if np.ptp(c[:, 0]) > 120]
+        assert outer == [], f"{label}: {det.quads.corners.tolist()}"
+        assert_parity(det, label)
+
+
+@browser
+@pytest.mark.parametrize("angle", [0.0, 33.0, 90.0, 131.0])
+def test_parallel_pairs_at_several_angles(harness: Harness, angle: float) -> None:
+    a = np.deg2rad(angle)
+    d, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    c = np.array([128.0, 128.0])
+
+    def bar(offset: float, width: float) -> np.ndarray:
+        p = c + n * offset - d * 80
+        return np.array([p, p + d * 160, p + d * 160 + n * width, p + n * width])
+
+    det = gpu(harness, render([(bar(-20, 8.0), 40.0), (bar(12, 6.0), 40.0)]))
+    p = det.parallel
+    assert len(p) == 3, f"{angle}°: {p}"  # each bar's two sides, and the 24 px gap between bars
+    widths = sorted(np.round(p.distance).tolist())
+    assert widths == pytest.approx([6, 8, 24], abs=1.0)
+    assert p.opposite.all()  # a bar's sides point opposite ways (the bright gap is a bar too)
+    assert np.all(p.overlap >= 0.9)
+    assert_parity(det, f"parallel {angle}")
+    # a step of two edges with the bright side the same way: a same-direction pair, 20 px
+    det = gpu(harness, render([(bar(-20, 80.0), 120.0), (bar(0, 60.0), 40.0)]))
+    p = det.parallel
+    assert len(p) == 1, f"{angle}°: {p}"
+    assert not p.opposite[0]
+    assert p.distance[0] == pytest.approx(20.0, abs=0.5)
+    assert_parity(det, f"steps {angle}")
+
+
+@browser
+def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> None:
+    cases = [(name, photo(name)) for name in ("left01.jpg", "sudoku.png", "box.png")]
+    cases += [(s.name, s.image) for s in markers.quad_set("low", count=3, seed=11)]
+    quads = pairs = 0
+    for label, image in cases:
+        det = gpu(harness, image)
+        assert_parity(det, label)
+        quads += len(det.quads)
+        pairs += len(det.parallel)
+    assert quads > 40, "the parity set should hold many quadrilaterals"
+    assert pairs > 200
+
+
+@browser
+def test_markers_are_found_with_accurate_corners(harness: Harness) -> None:
+    hits = total = 0
+    errors: list[float] = []
+    for scene in markers.quad_set("low", count=4, seed=5):
+        det = gpu(harness, scene.image, kinds=["quads"])
+        r = score_scene(scene, det.quads.corners)
+        big = scene.side >= 50
+        hits += int((r["matched"] & big).sum())
+        total += int(big.sum())
+        errors += r["errors"]
+        assert r["dup"] == 0
+    assert total >= 5
+    assert hits / total >= 0.9
+    assert float(np.median(errors)) <= 0.5
+
+
+@browser
+def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) -> None:
+    image = photo("left01.jpg")
+    a = harness.detect_raw(image, primitives=BOTH)
+    b = harness.detect_raw(image, primitives=BOTH)
+    for kind in BOTH:
+        for name, value in vars(a[kind]).items():
+            assert np.array_equal(value, getattr(b[kind], name)), f"{kind}.{name}"
+    plain = harness.detect_raw(image)
+    assert "quads" not in plain
+    assert "parallel" not in plain
+    assert "primitives" not in plain["timings"]
+    np.testing.assert_array_equal(plain["segments"], a["segments"])
+    # the asynchronous read-back gives the same primitives
+    c = harness.detect_raw(image, method="detectAsync", primitives=BOTH)
+    for kind in BOTH:
+        for name, value in vars(a[kind]).items():
+            assert np.array_equal(value, getattr(c[kind], name)), f"async {kind}.{name}"
+
+
+@browser
+def test_bad_primitive_options_are_named(harness: Harness) -> None:
+    image = render([(square((128, 128), 100), 40.0)])
+    with pytest.raises(HarnessError, match='unknown primitive option "sides"'):
+        harness.detect(image, None, ["quads"], {"sides": 4})
+    with pytest.raises(HarnessError, match='"maxAngle" must be in'):
+        harness.detect(image, None, ["quads"], {"maxAngle": 200})
+    with pytest.raises(HarnessError, match='unknown primitive "circles"'):
+        harness.detect(image, None, ["circles"])
+    assert len(harness.detect(image, None, ["quads"]).quads) == 1  # still works afterwards
+
+
+# ------------------------------------------------------------------ the CLI
+
+
+def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "harness", *args],
+        capture_output=True,
+        text=True,
+        cwd=ROOT,
+        timeout=240,
+        check=False,
+    )
+
+
+@browser
+def test_cli_quads_and_parallel_json_and_overlay(tmp_path: Path) -> None:
+    out = run_cli(
+        "detect", str(PHOTOS / "left01.jpg"), "--quads", "--parallel", "--overlay", str(tmp_path)
+    )
+    assert out.returncode == 0, out.stderr
+    doc = json.loads(out.stdout)
+    assert doc["primitives"] == BOTH
+    result = doc["results"][0]
+    assert len(result["quads"]) > 20
+    quad = result["quads"][0]
+    assert set(quad) == {"corners", "score", "segments", "sense"}
+    assert np.array(quad["corners"]).shape == (4, 2)
+    assert all(0 <= s < result["count"] for s in quad["segments"])
+    pair = result["parallel"][0]
+    assert set(pair) == {"segments", "lines", "distance", "overlap", "opposite"}
+    assert pair["lines"][0] == [
+        result["segments"][pair["segments"][0]][k] for k in ("x1", "y1", "x2", "y2")
+    ]
+    with Image.open(result["overlay"]) as im:
+        pixels = np.asarray(im.convert("RGB"))
+    green = (pixels[..., 1] == 255) & (pixels[..., 0] == 0) & (pixels[..., 2] == 60)
+    assert green.sum() > 500, "quadrilaterals are drawn"
+    plain = json.loads(run_cli("detect", str(PHOTOS / "box.png")).stdout)["results"][0]
+    assert "quads" not in plain
+    assert "parallel" not in plain
+
+
+def test_cli_reference_backend_and_bad_primitive_flag() -> None:
+    out = run_cli("detect", str(PHOTOS / "box.png"), "--backend", "reference", "--parallel")
+    assert out.returncode == 0, out.stderr
+    result = json.loads(out.stdout)["results"][0]
+    assert "quads" not in result
+    assert len(result["parallel"]) > 5
+    bad = run_cli("detect", str(PHOTOS / "box.png"), "--quads", "--min-angle", "120")
+    assert bad.returncode == 2
+    assert '"minAngle"' in bad.stderr
