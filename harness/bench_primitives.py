@@ -89,16 +89,25 @@ def score_scene(scene: QuadScene, corners: np.ndarray) -> dict[str, Any]:
     }
 
 
-def evaluate(h: Any, scenes: list[QuadScene]) -> dict[str, Any]:
+# The option sets the table reports: the defaults, and a wider turn range for strong perspective.
+SETTINGS: dict[str, dict[str, Any]] = {
+    "70–110° (default)": {},
+    "60–120°": {"minAngle": 60, "maxAngle": 120},
+}
+
+
+def evaluate(h: Any, scenes: list[QuadScene], options: dict[str, Any]) -> dict[str, Any]:
     rows = []
     extra_ms = []
+    both_ms = []
     for scene in scenes:
-        with_prims = h.detect(scene.image, primitives=["quads"])
-        plain = h.detect(scene.image)
-        extra_ms.append(with_prims.timings["primitives"])
-        del plain
-        rows.append((scene, score_scene(scene, with_prims.quads.corners)))
-    return {"rows": rows, "ms": extra_ms}
+        found = h.detect(scene.image, None, ["quads"], options)
+        extra_ms.append(found.timings["primitives"])
+        rows.append((scene, score_scene(scene, found.quads.corners)))
+        if not options:
+            both = h.detect(scene.image, None, ["quads", "parallel"], options)
+            both_ms.append(both.timings["primitives"])
+    return {"rows": rows, "ms": extra_ms, "both_ms": both_ms}
 
 
 def summarise(rows: list[tuple[QuadScene, dict[str, Any]]], min_side: float = 0.0) -> dict:
@@ -128,7 +137,8 @@ def summarise(rows: list[tuple[QuadScene, dict[str, Any]]], min_side: float = 0.
     }
 
 
-def overlays(h: Any, out_dir: Path) -> list[tuple[str, int, int, Path]]:
+def overlays(h: Any, out_dir: Path) -> list[tuple[str, int, int, Path, dict[str, float]]]:
+    """Overlay PNGs of the photos, and the stage's time on each (median of 5 frames)."""
     from .images import load_image
     from .overlay import draw_overlay
 
@@ -136,12 +146,18 @@ def overlays(h: Any, out_dir: Path) -> list[tuple[str, int, int, Path]]:
     made = []
     for name in OVERLAY_PHOTOS:
         image = load_image(PHOTOS / name)
-        det = h.detect(image, primitives=["quads", "parallel"])
+        ms: dict[str, float] = {}
+        for label, kinds in (("quads", ["quads"]), ("both", ["quads", "parallel"])):
+            runs = [h.detect(image, None, kinds).timings for _ in range(5)]
+            ms[label] = float(np.median([t["primitives"] for t in runs]))
+            ms["frame"] = float(np.median([t["upload"] + t["pipeline"] for t in runs]))
+        det = h.detect(image, None, ["quads", "parallel"])
         path = out_dir / f"primitives-{Path(name).stem}.png"
         draw_overlay(
             image, det.lines, quads=det.quads, parallel=det.parallel, segments=det.segments
         ).save(path)
-        made.append((name, len(det.quads), len(det.parallel), path))
+        ms["segments"] = len(det)
+        made.append((name, len(det.quads), len(det.parallel), path, ms))
     return made
 
 
@@ -155,27 +171,31 @@ def main(args: argparse.Namespace) -> int:
         for level in levels:
             t0 = time.perf_counter()
             scenes = quad_set(level, count=args.count, seed=args.seed)
-            results[level] = evaluate(h, scenes)
+            for label, options in SETTINGS.items():
+                results[level, label] = evaluate(h, scenes, options)
             print(f"[bench-primitives] {level}: {time.perf_counter() - t0:.1f} s", flush=True)
         made = [] if args.no_write else overlays(h, ROOT / "docs" / "img")
     lines = [
-        "| level | quads | recall | precision | markers ≥ 50 px: recall | median corner error |"
-        " 90th pct | duplicates | primitive stage ms/frame (median) |",
-        "|---|---|---|---|---|---|---|---|---|",
+        "| level | turn range | quads | recall | precision | markers ≥ 50 px: recall |"
+        " median corner error | 90th pct | duplicates | ms/frame: quads | quads + parallel |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for level in levels:
-        r = results[level]
-        s = summarise(r["rows"])
-        m = summarise(r["rows"], min_side=50.0)
-        lines.append(
-            f"| {level} | {s['gt']} | {s['recall']:.3f} | {s['precision']:.3f} | "
-            f"{m['marker_recall']:.3f} ({m['markers']}) | {s['median_error']:.3f} px | "
-            f"{s['p90_error']:.3f} px | {s['duplicates']} | {np.median(r['ms']):.1f} |"
-        )
+        for label in SETTINGS:
+            r = results[level, label]
+            s = summarise(r["rows"])
+            m = summarise(r["rows"], min_side=50.0)
+            both = f"{np.median(r['both_ms']):.1f}" if r["both_ms"] else "–"
+            lines.append(
+                f"| {level} | {label} | {s['gt']} | {s['recall']:.3f} | {s['precision']:.3f} | "
+                f"{m['marker_recall']:.3f} ({m['markers']}) | {s['median_error']:.3f} px | "
+                f"{s['p90_error']:.3f} px | {s['duplicates']} | {np.median(r['ms']):.1f} | "
+                f"{both} |"
+            )
     table = "\n".join(lines)
     print(table)
-    for name, nq, npar, path in made:
-        print(f"{name}: {nq} quads, {npar} parallel pairs → {path.relative_to(ROOT)}")
+    for name, nq, npar, path, ms in made:
+        print(f"{name}: {nq} quads, {npar} parallel pairs → {path.relative_to(ROOT)} {ms}")
     if not args.no_write:
         write_doc(args.out, table, made, renderer, args)
     return 0
@@ -183,9 +203,11 @@ def main(args: argparse.Namespace) -> int:
 
 def write_doc(out: Path, table: str, made: list, renderer: str, args: argparse.Namespace) -> None:
     photos = "\n".join(
-        f"- `{name}`: {nq} quadrilaterals, {npar} parallel pairs — ![{name}](img/{path.name})"
-        for name, nq, npar, path in made
+        f"| `{name}` | {ms['segments']} | {nq} | {npar} | {ms['frame']:.0f} | "
+        f"{ms['quads']:.1f} | {ms['both']:.1f} |"
+        for name, nq, npar, path, ms in made
     )
+    images = "\n".join(f"![{name}](img/{path.name})" for name, _, _, path, _ in made)
     text = f"""# Primitives — measured
 
 Reproduce with `python -m harness bench-primitives` (`--count {args.count} --seed {args.seed}`;
@@ -199,19 +221,38 @@ warps, sides 30–300 px (log-uniform), with thin clutter bars; degraded as the 
 levels (`clean`; `low`: blur 0.6, noise 2, JPEG 90; `high`: blur 1.5, noise 12, JPEG 40).
 A detection matches when its mean corner distance to a ground-truth quad is ≤ {MATCH_PX:g} px;
 detections inside a marker (its pattern) are not counted. Corner error: per corner of the
-matched quads. The time is what `detect(…, {{primitives: ['quads']}})` adds to a frame
-(queue, passes and read-back of the compact list), default options.
+matched quads. The times are the medians of what `detect(…, {{primitives: ['quads']}})` (and
+`['quads', 'parallel']`) adds to a frame: queueing the passes and reading the compact lists
+back (`timings.primitives`).
 
 {table}
 
 Targets (issue 5): recall ≥ 0.95 for markers with sides ≥ 50 px at low noise, median corner
 error ≤ 0.5 px, no quadrilateral reported twice.
 
+What the misses are (inspected on the clean and low sets): most are quads whose warp turns a
+corner by less than 70° or more than 110° (the 60°–120° rows find them); the others lack a
+side in the line list — an edge within a fraction of a degree of a bin's central-half
+boundary (e.g. 56.25° with 16 bins) that neither layer reports (a limit of the detector, see
+`ALGORITHM.md`), or, in `high`, a side broken by noise into pieces the merge does not join.
+Precision is 1.0: every reported quad is a real one (inner marker patterns are not counted,
+see above), and none is reported twice.
+
 ## Photos
 
-Quadrilaterals in green (corner 0 marked), parallel pairs in yellow (their two segments), the
-line segments underneath in their direction's colour.
+Time of the stage per frame on the photos (median of 5; SwiftShader, so the CPU's): the
+parallel pairs cost most, for the coverage map's points (one vertex per pixel of the longest
+segment, for every segment).
 
+| photo | segments | quads | pairs | frame ms | + quads ms | + quads + parallel ms |
+|---|---|---|---|---|---|---|
 {photos}
+
+Quadrilaterals in green (corner 0 marked), parallel pairs in yellow (their two segments and a
+thin line between their midpoints), the line segments underneath in their direction's colour.
+In `left01.jpg` the chessboard's inner squares are found, black and white (their green
+outlines coincide); the squares on the board's rim have no edge towards the white frame.
+
+{images}
 """
     out.write_text(text)
