@@ -109,10 +109,10 @@ const PASSES = [
 ];
 
 /** The points program of the two lookup maps: its own vertex shader, no vertex buffer. */
-function createPointsPass(gl, vertex, fragment) {
+function createPointsPass(gl, vertex, fragment, defines) {
   const compile = (type, file, src) => {
     const shader = gl.createShader(type);
-    gl.shaderSource(shader, shaderHeader({}, src.prelude) + src.body);
+    gl.shaderSource(shader, shaderHeader(defines, src.prelude) + src.body);
     gl.compileShader(shader);
     if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS)) {
       const log = gl.getShaderInfoLog(shader) || '(no log)';
@@ -218,9 +218,12 @@ export async function createPrimitiveStage(gl) {
     fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
   ]);
   const passes = {};
+  // Coverage points per sprite: a block of b points spans up to b + 2 px (with the margin).
+  const maxPointSize = gl.getParameter(gl.ALIASED_POINT_SIZE_RANGE)[1];
+  const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
     PASSES.forEach((pass, i) => { passes[pass.name] = createPass(gl, { ...pass, ...sources[i] }); });
-    passes.map = createPointsPass(gl, vertex, idFrag);
+    passes.map = createPointsPass(gl, vertex, idFrag, { COVER_BLOCK: coverBlock });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
     throw error;
@@ -366,14 +369,15 @@ export async function createPrimitiveStage(gl) {
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
     }
     if (wanted.includes('parallel')) {
-      let steps = Math.max(width, height) + 4;
+      let points = Math.max(width, height) + 4;
       if (segments) {
         let longest = 0;
         for (let k = 4; k < segments.length; k += stride) longest = Math.max(longest, segments[k]);
-        steps = Math.min(steps, Math.ceil(longest) + 2); // t = 0 … ceil(max(|dx|, |dy|))
+        points = Math.min(points, Math.ceil(longest) + 2); // t = 0 … ceil(max(|dx|, |dy|))
       }
+      const blocks = Math.ceil(points / coverBlock); // sprites per segment
       passes.map.run(sized.coverTarget, list, { mode: 1, minLength: opts.minParallelLength,
-        steps }, n * steps, [null]);
+        steps: blocks }, n * blocks, [null]);
       passes['parallel.partner'].run(listed.targets.partners, { ...inputs, u_cover: sized.cover },
         { ...ints, u_minLength: opts.minParallelLength, u_angle: opts.parallelAngle,
           u_minDistance: opts.minDistance, u_maxDistance: opts.maxDistance,
