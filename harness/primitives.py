@@ -284,6 +284,7 @@ def find_quads(
             np.zeros(0, np.int64),
             np.zeros(0, F32),
         )
+    found = found[: opts["maxQuads"]]  # the GPU keeps the first in its pyramid order instead
     chain = np.array([[f[0], *f[2]] for f in found], np.int64)
     sense_arr = np.array([f[1] for f in found], np.int64)
     lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[chain]  # (Q, 4, 4)
@@ -414,7 +415,7 @@ def find_parallel(
         jq = np.maximum(j, 0)
         mutual = (j > ids) & ((part[jq, 0] == ids) | (part[jq, 1] == ids))
         pairs.extend((i, side, j[i]) for i in ids[mutual])
-    pairs.sort()
+    pairs = sorted(pairs)[: opts["maxParallel"]]
     if not pairs:
         z = np.zeros(0, F32)
         return Parallels(np.zeros((0, 2), np.int64), np.zeros(0, bool), z, z)
