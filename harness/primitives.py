@@ -258,7 +258,7 @@ def find_quads(
                 for cc in range(CANDIDATES):
                     l_ = np.where(k >= 0, s[np.maximum(k, 0), cc], -1)
                     lq = np.maximum(l_, 0)
-                    closed = (s[lq, 0] == ids) | (s[lq, 1] == ids)
+                    closed = (s[lq] == ids[:, None]).any(axis=1)
                     ok = (
                         (j > ids)
                         & (k > ids)
