@@ -315,6 +315,19 @@ def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) 
 
 
 @browser
+def test_capacities_cap_the_compact_lists(harness: Harness) -> None:
+    image = photo("left01.jpg")
+    full = gpu(harness, image)
+    capped = gpu(harness, image, prim_options={"maxQuads": 5, "maxParallel": 7})
+    assert len(full.quads) > 5
+    assert len(full.parallel) > 7
+    assert len(capped.quads) == 5
+    assert len(capped.parallel) == 7
+    assert {tuple(s) for s in capped.quads.segments} <= {tuple(s) for s in full.quads.segments}
+    assert "primitives" in capped.timings
+
+
+@browser
 def test_bad_primitive_options_are_named(harness: Harness) -> None:
     image = render([(square((128, 128), 100), 40.0)])
     with pytest.raises(HarnessError, match='unknown primitive option "sides"'):
