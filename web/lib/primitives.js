@@ -108,6 +108,8 @@ const PASSES = [
   { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
 ];
 
+const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
+
 /** The points program of the two lookup maps: its own vertex shader, no vertex buffer. */
 function createPointsPass(gl, vertex, fragment, defines) {
   const compile = (type, file, src) => {
@@ -148,7 +150,7 @@ function createPointsPass(gl, vertex, fragment, defines) {
       gl.useProgram(program);
       gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
       gl.viewport(0, 0, target.width, target.height);
-      gl.clearBufferiv(gl.COLOR, 0, new Int32Array([-1, -1, -1, -1]));
+      gl.clearBufferiv(gl.COLOR, 0, NO_ID);
       [list.ends, list.shape, list.pyramid].forEach((tex, unit) => {
         gl.activeTexture(gl.TEXTURE0 + unit);
         gl.bindTexture(gl.TEXTURE_2D, tex.texture);
@@ -175,7 +177,7 @@ function createPointsPass(gl, vertex, fragment, defines) {
   };
 }
 
-/** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its. */
+/** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its own. */
 function buildPyramid(gl, name, width, rows) {
   const base = createTexture(gl, `${name}.base`, width, rows, 'r32i');
   const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
