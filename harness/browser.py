@@ -405,6 +405,22 @@ class AsyncHarness:
             parallel=raw.get("parallel"),
         )
 
+    async def primitive_maps(
+        self, image: np.ndarray, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The primitive stage's lookup maps of one frame: (segments (N, stride), start map
+        (4, H, W), coverage map (H, W)), ids as GPU list positions (-1: none)."""
+        rgba = to_rgba(image)
+        height, width = rgba.shape[:2]
+        request = {"kinds": ["quads", "parallel"], "options": {}}
+        out = await self.call(
+            "primitiveMaps", self._blob(rgba), width, height, options or {}, request
+        )
+        segments = decode(out["segments"], np.float32).reshape(-1, int(out["stride"]))
+        starts = decode(out["starts"], np.int32).reshape(height, width, 4).transpose(2, 0, 1)
+        cover = decode(out["cover"], np.int32).reshape(height, width, 4)[..., 0]
+        return segments, starts, cover
+
     async def close(self) -> None:
         """Closes the page, the browser, the server and removes the profile; never raises."""
         if self._context is not None:
@@ -561,6 +577,11 @@ class Harness:
         profile: bool = False,
     ) -> list[dict[str, float]]:
         return self._run(self._async.benchmark(image, options, frames, profile))
+
+    def primitive_maps(
+        self, image: np.ndarray, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self._run(self._async.primitive_maps(image, options))
 
     def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:
         return self._run(self._async.call(method, *args, timeout=timeout))

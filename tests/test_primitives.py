@@ -278,6 +278,36 @@ def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> 
 
 
 @browser
+@pytest.mark.parametrize("name", ["left01.jpg", "markers"])
+def test_lookup_maps_match_the_reference_pixel_for_pixel(harness: Harness, name: str) -> None:
+    image = photo(name) if name != "markers" else markers.quad_set("low", 1, seed=2)[0].image
+    seg, starts, cover = harness.primitive_maps(image, dict(ref.DEFAULT_OPTIONS))
+    h, w = cover.shape
+    opts = prim.validate_primitive_options({})
+    # the same pixels are covered …
+    np.testing.assert_array_equal(
+        prim.start_map(seg, w, h, opts["minSide"]) >= 0, starts >= 0, err_msg="start map"
+    )
+    ref_cover = prim.coverage_map(seg, w, h, opts["minParallelLength"])
+    np.testing.assert_array_equal(ref_cover >= 0, cover >= 0, err_msg="coverage map")
+    assert (cover >= 0).sum() > 1000
+    # … by the same segment: GPU ids are list positions (with the merge's holes), so they are
+    # ranked among the ids present before they are compared with the read-back indices
+    for gpu_map, cpu_map in (
+        (starts, prim.start_map(seg, w, h, opts["minSide"])),
+        (cover, ref_cover),
+    ):
+        ids = np.unique(gpu_map[gpu_map >= 0])
+        rank = np.full(ids.max() + 1, -1)
+        rank[ids] = np.searchsorted(ids, ids)
+        cpu_ids = np.unique(cpu_map[cpu_map >= 0])
+        assert len(ids) == len(cpu_ids)
+        np.testing.assert_array_equal(
+            np.where(gpu_map >= 0, cpu_ids[rank[np.maximum(gpu_map, 0)]], -1), cpu_map
+        )
+
+
+@browser
 def test_markers_are_found_with_accurate_corners(harness: Harness) -> None:
     hits = total = 0
     errors: list[float] = []

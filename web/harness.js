@@ -6,9 +6,11 @@
 //     (their typed arrays as base64);
 //   detectAsync(key, w, h, options, primitives) → the same as detect, read back behind a fence;
 //   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
-//   benchmark(key, w, h, options, frames, profile) → [timings of each run].
+//   benchmark(key, w, h, options, frames, profile) → [timings of each run];
+//   primitiveMaps(key, w, h, options, primitives) → the primitive stage's lookup maps.
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
 // out as base64 of typed arrays: arrays of numbers are slow through CDP.
+import { readTexture } from './lib/gl.js';
 import { createLineDetector } from './lib/linemaps.js';
 
 const page = { state: 'loading', error: null };
@@ -100,6 +102,17 @@ async function start() {
     const out = { segments: toBase64(result.segments), count: result.count, stride: result.stride };
     for (const name of names) out[name] = toBase64(det.readStage(name));
     return out;
+  };
+  // The primitive stage's lookup maps (start map: 4 channels, coverage map: channel 0) of one
+  // frame, for comparison with harness/primitives.py; the segments they were drawn from too.
+  page.primitiveMaps = async (key, width, height, options, primitives) => {
+    const data = await fetchBytes(key);
+    const det = withOptions(options);
+    const result = det.detect({ data, width, height }, primitiveArgs(primitives));
+    const tex = det.primitiveTextures;
+    return { segments: toBase64(result.segments), count: result.count, stride: result.stride,
+      starts: toBase64(readTexture(det.gl, tex.starts)),
+      cover: toBase64(readTexture(det.gl, tex.cover)) };
   };
   // Speed: the same frame `frames` times; returns the timings of each run (profile: per pass).
   page.benchmark = async (key, width, height, options, frames, profile, primitives) => {

@@ -904,6 +904,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     /** The final line list's textures (and the pyramid holding its length), for primitives. */
     get lineList() { return lineList(); },
+    /** The primitive stage's textures of the last frame (lookup maps, lists), for debug views. */
+    get primitiveTextures() { return primitiveStage.textures; },
 
     dispose() {
       primitiveStage.dispose();
