@@ -741,8 +741,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   /** Validates a primitive request up front: null when none was asked for. */
   function primitiveRequest(kinds, options) {
+    const checked = validatePrimitiveOptions(options); // a bad option throws even without kinds
     if (kinds === null || kinds === undefined) return null;
-    return { kinds: validateKinds(kinds), options: validatePrimitiveOptions(options) };
+    return { kinds: validateKinds(kinds), options: checked };
   }
 
   /** Queues the primitive passes for the current line list of `count` entries. */
