@@ -1,0 +1,31 @@
+// @include view.glsl
+// View "pyramid": one level of the HistoPyramid (stage 5). Level 0 is the base bit mask
+// (bit 0, bit 1: the two slots), level l ≥ 1 is mip l-1 of the count texture; each cell of
+// level l covers 2^l × 2^l pixels. After a frame the pyramid holds the segment starts (its
+// second use: the first compacts the atoms). Counts on a log scale, 0 shows the dimmed luma.
+uniform sampler2D u_frame;
+uniform isampler2D u_base;
+uniform isampler2D u_pyramid;
+uniform int u_level;
+out vec4 o_colour;
+
+void main() {
+  ivec2 p = imagePixel();
+  ivec2 c = p >> u_level;
+  int count;
+  if (u_level == 0) {
+    int v = texelFetch(u_base, p, 0).r;
+    count = (v & 1) + (v >> 1);
+  } else {
+    count = texelFetch(u_pyramid, c, u_level - 1).r;
+  }
+  vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
+  if (count > 0) {
+    float full = log2(1.0 + 2.0 * exp2(2.0 * float(u_level)));
+    colour = ramp(0.25 + 0.75 * log2(1.0 + float(count)) / full);
+  }
+  // Cell borders, so the level's grid is visible from level 3 up.
+  ivec2 inCell = p - (c << u_level);
+  if (u_level >= 3 && (inCell.x == 0 || inCell.y == 0)) colour = mix(colour, vec3(0.5), 0.35);
+  o_colour = vec4(colour, 1.0);
+}

@@ -1,0 +1,36 @@
+// @include view.glsl
+// View "lineSegmentMap": one layer of the line segment map (stage 4). Every atom of the layer
+// (bins k and k+1) shows the length of the run from it to its segment's end — the segmented
+// scan's "… 0 5 4 3 2 1 0 …" — bright at a segment's start, dark at its end. The map lives on
+// the dense node list: u_index maps a pixel to (node, bin); a node's scan state for slot s is
+// u_a{s} = (next code, last code, atom count, ·); slot 0 is the layer of the atom's own bin,
+// slot 1 the layer below.
+uniform sampler2D u_frame;
+uniform isampler2D u_index;
+uniform isampler2D u_a0;
+uniform isampler2D u_a1;
+uniform int u_bins;
+uniform int u_layer;
+uniform float u_scale;  // run length shown at full brightness
+out vec4 o_colour;
+
+ivec2 nodeTexel(int index) {
+  return ivec2(index % int(NODE_WIDTH), index / int(NODE_WIDTH));
+}
+
+void main() {
+  ivec2 p = imagePixel();
+  vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
+  ivec4 m = texelFetch(u_index, p, 0);
+  if (m.x >= 0) {
+    int slot = m.y == u_layer ? 0 : (m.y == (u_layer + 1) % u_bins ? 1 : -1);
+    if (slot < 0) {
+      colour = vec3(0.32);  // an atom of another layer
+    } else {
+      ivec4 a = slot == 0 ? texelFetch(u_a0, nodeTexel(m.x), 0)
+                          : texelFetch(u_a1, nodeTexel(m.x), 0);
+      colour = ramp(float(a.z) / u_scale);
+    }
+  }
+  o_colour = vec4(colour, 1.0);
+}
