@@ -57,6 +57,19 @@ CHROMIUM_ARGS = [
 ]
 
 
+def fake_camera_args(video: str | os.PathLike[str], *, allow: bool = True) -> list[str]:
+    """Chromium flags for a fake camera that plays ``video`` (a .y4m or .mjpeg file) in a loop.
+
+    With ``allow`` the camera permission prompt is answered yes, as a person would; without it
+    the page's ``getUserMedia`` fails as when the camera is denied.
+    """
+    args = [
+        "--use-fake-device-for-media-stream",
+        f"--use-file-for-fake-video-capture={Path(video).resolve()}",
+    ]
+    return [*args, "--use-fake-ui-for-media-stream"] if allow else args
+
+
 class HarnessError(RuntimeError):
     """The browser side failed: no WebGL2, a page error, a time-out."""
 
@@ -309,6 +322,16 @@ class AsyncHarness:
                 ) from error
             raise
 
+    @property
+    def page(self) -> Any:
+        """The Playwright page (async API) the harness drives."""
+        return self._page
+
+    @property
+    def context(self) -> Any:
+        """The Playwright browser context: ``await harness.context.new_page()`` for another."""
+        return self._context
+
     async def evaluate(self, script: str, arg: Any = None) -> Any:
         """Evaluates a JavaScript function in the page (its modules import as './lib/…')."""
         if self._page is None:
@@ -431,6 +454,26 @@ class Harness:
         except BaseException:
             future.cancel()
             raise
+
+    def run(self, coro: Coroutine[Any, Any, T]) -> T:
+        """Runs a coroutine that uses :attr:`page` or :attr:`context` on the harness's loop."""
+        return self._run(coro)
+
+    @property
+    def page(self) -> Any:
+        """The Playwright page (async API): use it inside coroutines passed to :meth:`run`."""
+        return self._async.page
+
+    @property
+    def context(self) -> Any:
+        """The Playwright browser context (async API), for :meth:`run` coroutines."""
+        return self._async.context
+
+    @property
+    def base_url(self) -> str:
+        """Where the harness's server serves ``web/`` (``http://127.0.0.1:PORT/``)."""
+        assert self._async.base_url is not None
+        return self._async.base_url
 
     def __enter__(self) -> Harness:
         self._loop = asyncio.new_event_loop()

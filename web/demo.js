@@ -912,7 +912,7 @@ window.lineMapsDemo = {
   },
   get stats() {
     return { fps: app.fps || 0, frames: app.frames, busy: app.busy, paused: app.paused,
-      renderer: app.renderer };
+      renderer: app.renderer, maxTextureSize: app.maxTextureSize };
   },
   exportObject,
 };
