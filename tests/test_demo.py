@@ -546,3 +546,40 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
         text = (ROOT / module).read_text(encoding="utf-8")
         for name in {line.split("'")[1] for line in text.splitlines() if " from './" in line}:
             assert f"web/lib/{name.removeprefix('./')}" in files, (module, name)
+
+
+def test_pause_single_step_and_per_pass_profile(demo: Demo) -> None:
+    demo.js("() => window.lineMapsDemo.setSource('clip')")
+    demo.run(demo.page.click("#pause"))
+    assert demo.js("() => document.querySelector('#stage video').paused")
+    assert demo.js("() => document.getElementById('pause').getAttribute('aria-pressed')") == "true"
+    demo.run(demo.page.wait_for_function("() => !window.lineMapsDemo.stats.busy"))
+    demo.run(demo.page.wait_for_timeout(300))
+    frames = demo.js("() => window.lineMapsDemo.stats.frames")
+    t0 = demo.js("() => document.querySelector('#stage video').currentTime")
+    demo.run(demo.page.wait_for_timeout(500))
+    assert demo.js("() => window.lineMapsDemo.stats.frames") == frames  # paused: no detection
+    demo.run(demo.page.click("#step"))
+    demo.run(
+        demo.page.wait_for_function(
+            "(n) => window.lineMapsDemo.stats.frames > n", arg=frames, timeout=30000
+        )
+    )
+    t1 = demo.js("() => document.querySelector('#stage video').currentTime")
+    assert abs((t1 - t0) - 1 / 30) < 0.01
+    # Per-pass milliseconds: detect(source, {profile: true}) on the paused frame.
+    demo.run(demo.page.check("#profile"))
+    demo.run(
+        demo.page.wait_for_function(
+            "() => document.querySelectorAll('#profile-table tbody tr').length > 5"
+        )
+    )
+    passes = demo.js(
+        "() => [...document.querySelectorAll('#profile-table tbody td:first-child')]"
+        ".map((td) => td.textContent)"
+    )
+    assert {"atoms", "scan.step", "linelist", "total"} <= set(passes)
+    assert "profiled" in demo.js("() => document.getElementById('stat-ms').textContent")
+    demo.run(demo.page.uncheck("#profile"))
+    demo.run(demo.page.click("#pause"))
+    assert not demo.js("() => document.querySelector('#stage video').paused")
