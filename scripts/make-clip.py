@@ -1,11 +1,11 @@
-"""Renders the demo page's default clip, web/assets/clip.webm (ours, MIT, like the code).
+"""Renders the demo page's default clip, web/assets/clip.webm and .mp4 (ours, MIT, like the code).
 
 A square marker (black border, a 4×4 inner pattern) on a card with stripes, tilting under
 perspective, and bars and rectangles sliding over a softly shaded background: straight edges
 at every angle, anti-aliased by 4× supersampling, with a little noise. The motion is periodic,
-so the clip loops without a jump. Needs numpy, Pillow and ffmpeg (libvpx-vp9)::
+so the clip loops without a jump. Needs numpy, Pillow and ffmpeg (libvpx-vp9, libx264)::
 
-    .venv/bin/python scripts/make-clip.py            # writes web/assets/clip.webm
+    .venv/bin/python scripts/make-clip.py        # web/assets/clip.webm (VP9) and clip.mp4 (H.264)
     .venv/bin/python scripts/make-clip.py --frames 30 out.webm
 """
 
@@ -108,34 +108,53 @@ def render(t: float, rng: np.random.Generator, base: np.ndarray) -> np.ndarray:
     return np.dstack([gray, gray, np.clip(gray.astype(np.int16) + 6, 0, 255).astype(np.uint8)])
 
 
+def encoder_command(ffmpeg: str, output: Path, crf: int) -> list[str]:
+    """ffmpeg reading raw RGB frames on stdin; VP9 for .webm, H.264 for .mp4 (older Safari)."""
+    source = ["-f", "rawvideo", "-pix_fmt", "rgb24", "-s", f"{WIDTH}x{HEIGHT}", "-r", str(FPS)]
+    if output.suffix == ".mp4":
+        codec = ["-c:v", "libx264", "-preset", "slow", "-crf", str(crf - 12), "-profile:v",
+                 "main", "-movflags", "+faststart"]  # fmt: skip
+    else:
+        codec = ["-c:v", "libvpx-vp9", "-b:v", "0", "-crf", str(crf), "-row-mt", "1",
+                 "-deadline", "good", "-cpu-used", "2"]  # fmt: skip
+    return [
+        ffmpeg, "-y", "-loglevel", "error", *source, "-i", "-", *codec, "-g", str(FPS * 2),
+        "-pix_fmt", "yuv420p", "-an", "-metadata", "title=Line Segment Maps demo clip (MIT)",
+        str(output),
+    ]  # fmt: skip
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("output", nargs="?", default=str(ROOT / "web" / "assets" / "clip.webm"))
+    assets = ROOT / "web" / "assets"
+    parser.add_argument(
+        "outputs", nargs="*", type=Path, default=[assets / "clip.webm", assets / "clip.mp4"]
+    )
     parser.add_argument("--frames", type=int, default=FPS * SECONDS)
-    parser.add_argument("--crf", type=int, default=36)
+    parser.add_argument("--crf", type=int, default=36, help="VP9 quality (H.264 uses crf - 12)")
     args = parser.parse_args(argv)
     ffmpeg = shutil.which("ffmpeg")
     if ffmpeg is None:
         print("ffmpeg not found: apt-get install ffmpeg", file=sys.stderr)
         return 2
-    command = [
-        ffmpeg, "-y", "-loglevel", "error", "-f", "rawvideo", "-pix_fmt", "rgb24",
-        "-s", f"{WIDTH}x{HEIGHT}", "-r", str(FPS), "-i", "-",
-        "-c:v", "libvpx-vp9", "-b:v", "0", "-crf", str(args.crf), "-row-mt", "1",
-        "-deadline", "good", "-cpu-used", "2", "-g", str(FPS * 2), "-pix_fmt", "yuv420p",
-        "-an", "-metadata", "title=Line Segment Maps demo clip (MIT)", args.output,
-    ]  # fmt: skip
     rng = np.random.default_rng(4)
     base = background()
-    with subprocess.Popen(command, stdin=subprocess.PIPE) as encoder:
+    encoders = [
+        subprocess.Popen(encoder_command(ffmpeg, out, args.crf), stdin=subprocess.PIPE)
+        for out in args.outputs
+    ]
+    for i in range(args.frames):
+        frame = render(i / args.frames, rng, base).tobytes()
+        for encoder in encoders:
+            assert encoder.stdin is not None
+            encoder.stdin.write(frame)
+    code = 0
+    for encoder, out in zip(encoders, args.outputs, strict=True):
         assert encoder.stdin is not None
-        for i in range(args.frames):
-            encoder.stdin.write(render(i / args.frames, rng, base).tobytes())
         encoder.stdin.close()
-        code = encoder.wait()
-    if code == 0:
-        size = Path(args.output).stat().st_size
-        print(f"wrote {args.output}: {args.frames} frames, {size / 1e6:.2f} MB")
+        code = code or encoder.wait()
+        if code == 0:
+            print(f"wrote {out}: {args.frames} frames, {out.stat().st_size / 1e6:.2f} MB")
     return code
 
 

@@ -201,7 +201,11 @@ def test_page_loads_plays_clip_and_finds_lines(demo: Demo) -> None:
 def test_fake_camera_finds_the_known_edges_and_draws_them(demo: Demo) -> None:
     kind = demo.js("() => window.lineMapsDemo.setSource('webcam')")
     assert kind == "webcam"
-    result = demo.wait_frames(1, source="webcam")
+    demo.wait_frames(1, source="webcam")
+    # Pause (the camera too can be frozen): the screenshot then shows the frame of lastResult.
+    demo.run(demo.page.click("#pause"))
+    demo.run(demo.page.wait_for_function("() => !window.lineMapsDemo.stats.busy"))
+    result = demo.result()
     assert (result["width"], result["height"]) == (WIDTH, HEIGHT)
     assert unmatched_edges(result["segments"]) == []
     # The overlay: strokes along every known edge, none in the middle of the rectangle or far
@@ -215,6 +219,7 @@ def test_fake_camera_finds_the_known_edges_and_draws_them(demo: Demo) -> None:
     assert not shot[: Y0 - 30, :].any()
     label = demo.js("() => document.getElementById('status').textContent")
     assert "Camera" in label
+    demo.run(demo.page.click("#pause"))
 
 
 @pytest.mark.parametrize(
@@ -583,3 +588,30 @@ def test_pause_single_step_and_per_pass_profile(demo: Demo) -> None:
     demo.run(demo.page.uncheck("#profile"))
     demo.run(demo.page.click("#pause"))
     assert not demo.js("() => document.querySelector('#stage video').paused")
+
+
+def test_both_clip_encodings_decode(demo: Demo) -> None:
+    """The WebM (VP9) plays in Chromium; the MP4 (H.264) fallback wherever H.264 is built in."""
+    sizes = {p.name: p.stat().st_size for p in (ROOT / "web" / "assets").glob("clip.*")}
+    assert set(sizes) == {"clip.webm", "clip.mp4"}
+    assert all(size < 2_000_000 for size in sizes.values())
+    decoded = demo.js(
+        """async () => {
+            const out = {};
+            for (const [name, type] of [['clip.webm', 'video/webm; codecs="vp9"'],
+                                        ['clip.mp4', 'video/mp4; codecs="avc1.4d401e"']]) {
+                const video = document.createElement('video');
+                if (!video.canPlayType(type)) { out[name] = 'unsupported'; continue; }
+                video.muted = true;
+                video.src = `assets/${name}`;
+                out[name] = await new Promise((resolve) => {
+                    video.onloadeddata = () => resolve(`${video.videoWidth}x${video.videoHeight}`);
+                    video.onerror = () => resolve(`error ${video.error && video.error.code}`);
+                });
+            }
+            return out;
+        }"""
+    )
+    assert decoded["clip.webm"] == "640x360"
+    assert decoded["clip.mp4"] in ("640x360", "unsupported")
+    print("clip decoding:", decoded)

@@ -11,7 +11,15 @@ import {
 } from './lib/linemaps.js';
 import { createStageViews, VIEWS } from './lib/views.js';
 
-const CLIP_URL = new URL('assets/clip.webm', import.meta.url).href;
+// The clip in VP9 WebM, and in H.264 MP4 for browsers without WebM (older Safari on iOS).
+const CLIP_URLS = {
+  webm: new URL('assets/clip.webm', import.meta.url).href,
+  mp4: new URL('assets/clip.mp4', import.meta.url).href,
+};
+function clipUrl() {
+  const probe = document.createElement('video');
+  return probe.canPlayType('video/webm; codecs="vp9"') ? CLIP_URLS.webm : CLIP_URLS.mp4;
+}
 const CLIP_FPS = 30;
 const $ = (id) => document.getElementById(id);
 
@@ -61,6 +69,7 @@ const app = {
   lastResult: null,
   frames: 0,
   frameTimes: [],
+  frameMs: [], // milliseconds of the last frames, for the median in `stats`
 };
 
 // ---------------------------------------------------------------- messages
@@ -225,6 +234,8 @@ function deliver(result, src, ms) {
   };
   const now = performance.now();
   app.frameTimes.push(now);
+  app.frameMs.push(ms);
+  if (app.frameMs.length > 30) app.frameMs.shift();
   while (app.frameTimes.length > 1 && now - app.frameTimes[0] > 2000) app.frameTimes.shift();
   render();
   showStats(result, ms);
@@ -271,6 +282,12 @@ function drawSegments(ctx, result) {
       ctx.stroke();
     }
   }
+}
+
+function median(values) {
+  if (!values.length) return 0;
+  const sorted = [...values].sort((a, b) => a - b);
+  return sorted[sorted.length >> 1];
 }
 
 function showStats(result, ms) {
@@ -383,7 +400,9 @@ async function openVideo(kind, url, label) {
   $('stage').prepend(video);
   try {
     await waitForVideo(video, label);
+    checkSize(video.videoWidth, video.videoHeight, label);
   } catch (error) {
+    video.removeAttribute('src');
     video.remove();
     throw error;
   }
@@ -431,6 +450,19 @@ async function openCamera(deviceId) {
   };
 }
 
+/** Frames beyond the GPU's texture size (or the detector's 2^24 pixels) are refused, said why. */
+function checkSize(w, h, label) {
+  const max = app.maxTextureSize;
+  if (max && (w > max || h > max)) {
+    throw new DemoError(`${label} is ${w}×${h} pixels: larger than this GPU allows ` +
+      `(at most ${max} pixels per side, its MAX_TEXTURE_SIZE). Scale it down and open it again.`);
+  }
+  if (w * h > 2 ** 24) {
+    throw new DemoError(`${label} is ${w}×${h} pixels: more than the detector's 16.7 million ` +
+      'pixels. Scale it down and open it again.');
+  }
+}
+
 async function openImage(url, label) {
   const image = new Image();
   image.crossOrigin = 'anonymous';
@@ -441,21 +473,12 @@ async function openImage(url, label) {
     throw new DemoError(`${label} could not be decoded as an image. Try a PNG, JPEG, WebP or ` +
       'GIF file.');
   }
-  const { naturalWidth: w, naturalHeight: h } = image;
-  const max = app.maxTextureSize;
-  if (max && (w > max || h > max)) {
-    throw new DemoError(`${label} is ${w}×${h} pixels: larger than this GPU allows ` +
-      `(at most ${max} pixels per side, its MAX_TEXTURE_SIZE). Scale it down and open it again.`);
-  }
-  if (w * h > 2 ** 24) {
-    throw new DemoError(`${label} is ${w}×${h} pixels: more than the detector's 16.7 million ` +
-      'pixels. Scale it down and open it again.');
-  }
+  checkSize(image.naturalWidth, image.naturalHeight, label);
   return { kind: 'image', label, element: image, isVideo: false, url };
 }
 
 function openSource(kind, url, label) {
-  if (kind === 'clip') return openVideo('clip', CLIP_URL, 'The demo clip');
+  if (kind === 'clip') return openVideo('clip', clipUrl(), 'The demo clip');
   if (kind === 'webcam') return openCamera(url);
   if (kind === 'video' || kind === 'image') {
     if (!url) return Promise.reject(new DemoError(`setSource("${kind}") needs a URL`));
@@ -912,7 +935,7 @@ window.lineMapsDemo = {
   },
   get stats() {
     return { fps: app.fps || 0, frames: app.frames, busy: app.busy, paused: app.paused,
-      renderer: app.renderer, maxTextureSize: app.maxTextureSize };
+      renderer: app.renderer, maxTextureSize: app.maxTextureSize, medianMs: median(app.frameMs) };
   },
   exportObject,
 };
