@@ -615,3 +615,45 @@ def test_both_clip_encodings_decode(demo: Demo) -> None:
     assert decoded["clip.webm"] == "640x360"
     assert decoded["clip.mp4"] in ("640x360", "unsupported")
     print("clip decoding:", decoded)
+
+
+def test_camera_picker_and_front_back_switch_with_several_cameras(demo: Demo) -> None:
+    # Chromium's fake camera is one device: a second one is added to enumerateDevices, and the
+    # constraints the page asks for are recorded (then passed on without the device id).
+    demo.js(
+        """() => {
+            const media = navigator.mediaDevices;
+            const gum = media.getUserMedia.bind(media);
+            const list = media.enumerateDevices.bind(media);
+            window.__asked = [];
+            media.getUserMedia = (constraints) => {
+                window.__asked.push(JSON.parse(JSON.stringify(constraints)));
+                const video = { ...constraints.video };
+                delete video.deviceId;
+                return gum({ ...constraints, video });
+            };
+            media.enumerateDevices = async () => [...await list(),
+                { kind: 'videoinput', deviceId: 'second', label: 'Back camera', groupId: 'g' }];
+        }"""
+    )
+    try:
+        assert demo.js("() => window.lineMapsDemo.setSource('webcam')") == "webcam"
+        demo.run(demo.page.wait_for_function("() => !document.getElementById('camera-row').hidden"))
+        asked = demo.js("() => window.__asked")
+        assert asked[-1]["video"]["width"] == {"ideal": 1280}
+        assert asked[-1]["video"]["height"] == {"ideal": 720}
+        assert asked[-1]["video"]["facingMode"] == {"ideal": "environment"}
+        labels = demo.js(
+            "() => [...document.getElementById('camera-select').options].map((o) => o.text)"
+        )
+        assert labels[-1] == "Back camera"
+        assert len(labels) == 2
+        demo.run(demo.page.select_option("#camera-select", "second"))
+        demo.run(demo.page.wait_for_function("() => window.__asked.length >= 2"))
+        assert demo.js("() => window.__asked.at(-1).video.deviceId") == {"exact": "second"}
+        demo.run(demo.page.click("#camera-facing"))
+        demo.run(demo.page.wait_for_function("() => window.__asked.length >= 3"))
+        assert demo.js("() => window.__asked.at(-1).video.facingMode") == {"ideal": "user"}
+        demo.wait_frames(1, source="webcam")
+    finally:
+        demo.open()  # the real mediaDevices again
