@@ -110,7 +110,10 @@ class Demo:
         return self.js("() => window.lineMapsDemo.lastResult")
 
     def wait_frames(self, more: int = 1, *, source: str | None = None) -> dict:
-        """Waits until `more` further frames have been processed (of `source`, if given)."""
+        """Waits until `more` further frames have been processed (of `source`, if given).
+
+        Only for sources that keep delivering frames (clip, camera): an image is processed once.
+        """
         start = self.js("() => window.lineMapsDemo.stats.frames")
         self.run(
             self.page.wait_for_function(
@@ -257,10 +260,17 @@ def test_option_from_the_ui_changes_the_result_and_the_hash_restores_it(demo: De
     before = demo.set_image(known_frame())
     assert unmatched_edges(before["segments"]) == []
     # 320 px and 240 px edges: a minimum length of 300 keeps the two long ones only.
+    frames = demo.js("() => window.lineMapsDemo.stats.frames")
     demo.run(demo.page.fill("#opt-minLength", "300"))
     demo.run(demo.page.dispatch_event("#opt-minLength", "change"))
-    demo.run(demo.page.wait_for_function("() => window.lineMapsDemo.options.minLength === 300"))
-    after = demo.wait_frames(1, source="image")
+    demo.run(
+        demo.page.wait_for_function(
+            "(n) => window.lineMapsDemo.options.minLength === 300 &&"
+            " window.lineMapsDemo.stats.frames > n",
+            arg=frames,
+        )
+    )
+    after = demo.result()
     assert 0 < after["count"] < before["count"]
     assert all(s[4] >= 299 for s in after["segments"])  # length
     url = demo.page.url
@@ -337,6 +347,7 @@ def test_files_that_are_not_images_or_too_large_are_said(demo: Demo) -> None:
             "#file", files=[{"name": "list.csv", "mimeType": "text/csv", "buffer": b"1,2\n"}]
         )
     )
+    demo.run(demo.page.wait_for_function("() => !document.getElementById('alert').hidden"))
     assert "“list.csv” is not an image or a video" in demo.alert()
     # An image wider than MAX_TEXTURE_SIZE.
     message = demo.js(

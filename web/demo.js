@@ -154,6 +154,7 @@ async function startDetector() {
   const info = app.detector.info();
   app.renderer = info.unmaskedRenderer || info.renderer;
   app.maxTextureSize = info.maxTextureSize;
+  $('renderer').textContent = app.renderer;
   app.lost = false;
 }
 
@@ -240,6 +241,8 @@ function deliver(result, src, ms) {
   render();
   showStats(result, ms);
   if (src.resolveFirst) {
+    // Said once per source (a live region that changed every frame would never stop talking).
+    say(`${src.label}: ${result.width}×${result.height}, ${result.count} segments.`);
     src.resolveFirst();
     src.resolveFirst = src.rejectFirst = null;
   }
@@ -317,7 +320,6 @@ function showStats(result, ms) {
       return tr;
     }));
   }
-  say(`${app.source ? app.source.label : ''} · ${result.count} segments · ${app.renderer}`);
 }
 
 /** Runs the loop of a video source: one detection per presented frame, skipped while busy. */
@@ -847,6 +849,7 @@ function wireControls() {
   });
   $('profile').addEventListener('change', (event) => {
     app.profile = event.target.checked;
+    $('profile-details').open = app.profile;
     app.frameTimes = [];
     processFrame();
   });
