@@ -279,11 +279,16 @@ def test_option_from_the_ui_changes_the_result_and_the_hash_restores_it(demo: De
     demo.run(demo.page.select_option("#opt-blur", "0"))
     demo.run(demo.page.wait_for_function("() => window.lineMapsDemo.options.blur === 0"))
     assert "blur=0" in demo.page.url
-    # A fresh load with that address restores both.
+    # Editing the address in place (hashchange) applies it too.
+    demo.js("() => { location.hash = '#minLength=300&blur=0&threshold=60'; }")
+    demo.run(demo.page.wait_for_function("() => window.lineMapsDemo.options.threshold === 60"))
+    assert demo.js("() => document.getElementById('opt-threshold').value") == "60"
+    # A fresh load with that address restores all three.
     demo.open("#" + demo.page.url.split("#", 1)[1], reload=True)
     options = demo.js("() => window.lineMapsDemo.options")
     assert options["minLength"] == 300
     assert options["blur"] == 0
+    assert options["threshold"] == 60
     assert demo.js("() => document.getElementById('opt-minLength').value") == "300"
     assert demo.result()["count"] >= 0
     assert demo.alert() == ""
