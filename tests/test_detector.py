@@ -98,6 +98,30 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
         np.testing.assert_allclose(cov, st.scan.cov[..., slot, :][atom], rtol=1e-4, atol=1e-2)
 
 
+@pytest.mark.parametrize("blur", [0, 1, 2])
+def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur: int) -> None:
+    # Widths that are not multiples of 4: gradient.x packs four pixels per texel and clamps the
+    # row at the border; a 1-pixel-wide image has three empty lanes.
+    rng = np.random.default_rng(blur)
+    for width, height in ((83, 61), (1, 9), (6, 5)):
+        image = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
+        image[:, : width // 2] //= 3  # an edge, so there are atoms and segments too
+        gpu = harness.stages(image, ["gradient"], {"blur": blur})["gradient"]
+        luma = ref.luminance(image)
+        gx, gy = ref.gradient(luma, blur)
+        np.testing.assert_array_equal(gpu[..., 0], gx, err_msg=f"{width}x{height} gx")
+        np.testing.assert_array_equal(gpu[..., 1], gy, err_msg=f"{width}x{height} gy")
+        np.testing.assert_array_equal(gpu[..., 2], gx * gx + gy * gy)
+        np.testing.assert_array_equal(gpu[..., 3], luma)
+    photo_image = photo("building.jpg")
+    options = {"blur": blur}
+    assert_same_segments(
+        harness.detect(photo_image, options).segments,
+        ref.detect(photo_image, options),
+        f"building.jpg blur {blur}",
+    )
+
+
 def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
     for bins, gap in [(24, 2), (32, 1), (8, 0), (64, 3)]:
         js = harness.evaluate(
@@ -138,6 +162,42 @@ def test_an_edge_at_every_degree_is_one_accurate_segment(harness: Harness) -> No
         if err[i] >= 1.0 or angle_error >= 0.5:
             failures.append(f"{angle}°: endpoint error {err[i]:.2f} px, angle {angle_error:.3f}°")
     assert not failures, f"{len(failures)} of 360 angles fail: " + "; ".join(failures[:20])
+
+
+def broken_edge(angle: float, notch_at: float) -> tuple[np.ndarray, np.ndarray]:
+    """A 700 px step edge across a 1000×760 image, notched 6 px wide at ``notch_at`` of its
+    length: two collinear pieces, one of them long, for the merge's spatial lookup."""
+    a = np.deg2rad(angle)
+    d, n = np.array([np.cos(a), np.sin(a)]), np.array([-np.sin(a), np.cos(a)])
+    c = np.array([499.5, 379.5])
+    p1, p2 = c - d * 350, c + d * 350
+    body = np.array([p1, p2, p2 + n * 40, p1 + n * 40])
+    q = p1 + d * 700 * notch_at
+    notch = np.array([q - d * 3 - n, q + d * 3 - n, q + d * 3 + n * 8, q - d * 3 + n * 8])
+    image = synthetic.render_polygons(1000, 760, 60.0, [(body, 190.0), (notch, 60.0)])
+    return image, np.concatenate([p1, p2])
+
+
+@pytest.mark.parametrize(("angle", "notch_at"), [(37.0, 0.85), (37.0, 0.15), (270.0, 0.9)])
+def test_merge_finds_a_partner_that_starts_far_away(
+    harness: Harness, angle: float, notch_at: float
+) -> None:
+    # The long piece starts ~600 px behind the short one's start: the predecessor search (a
+    # cone behind the start, walked block by block) must reach that far, as all pairs would.
+    image, edge = broken_edge(angle, notch_at)
+    truth = edge.reshape(2, 2)
+
+    def error(segments: np.ndarray) -> float:
+        """Endpoint error of the segment nearest the whole notched edge."""
+        return min(
+            min(np.abs(e - truth).max(), np.abs(e[::-1] - truth).max())
+            for e in segments[:, :4].reshape(-1, 2, 2)
+        )
+
+    assert error(harness.detect(image, {"mergeGap": -1}).segments) > 20, "the notch splits it"
+    merged = harness.detect(image, {"mergeGap": 12}).segments
+    assert_same_segments(merged, ref.detect(image, {"mergeGap": 12}), f"{angle}° {notch_at}")
+    assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
 
 
 def test_same_bytes_across_launches() -> None:

@@ -80,10 +80,11 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
   return merged;
 }
 
+const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
-  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape'],
-  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed'],
-  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links'],
+  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', ...MERGE_LOOKUP],
+  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
+  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', ...MERGE_LOOKUP],
   init: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
   step: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
@@ -93,14 +94,8 @@ const MERGE_INPUTS = {
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
-  {
-    name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'], ints: ['u_radius'],
-    arrays: ['u_smooth', 'u_diff'],
-  },
-  {
-    name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'],
-    ints: ['u_radius', 'u_shift'], arrays: ['u_smooth', 'u_diff'],
-  },
+  { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
+  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half', 'u_frame'] },
   { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
@@ -142,16 +137,9 @@ const PASSES = [
   ...['absorb', 'link', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
     inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
-      'u_extra', 'u_a', 'u_b'].filter((input) => MERGE_INPUTS[step].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
+      'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP].filter((input) => MERGE_INPUTS[step].includes(input)),
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel'],
   })),
-];
-
-/** Gradient kernels (7 taps), as harness/reference.py GRADIENT_KERNELS: [S, D, shift, radius]. */
-const GRADIENT_KERNELS = [
-  [[0, 0, 16, 32, 16, 0, 0], [0, 0, -1, 0, 1, 0, 0], 0, 1],
-  [[0, 1, 4, 6, 4, 1, 0], [0, -1, -2, 0, 2, 1, 0], 0, 2],
-  [[1, 6, 15, 20, 15, 6, 1], [-1, -4, -5, 0, 5, 4, 1], 4, 3],
 ];
 
 /** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
@@ -176,15 +164,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let opts = validateOptions(options);
   const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
   let passes = {};
-  let compiledBins = null;
+  let compiledKey = null;
 
+  // The passes are compiled for the angle bins and the gradient kernel (BLUR, see kernels.glsl),
+  // so changing either recompiles.
   function compile() {
-    if (compiledBins === opts.angleBins) return;
+    const key = `${opts.angleBins}/${opts.blur}`;
+    if (compiledKey === key) return;
     const next = {};
     try {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
-          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH },
+          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH, BLUR: opts.blur },
         });
       });
     } catch (error) {
@@ -193,7 +184,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     Object.values(passes).forEach((p) => p.dispose());
     passes = next;
-    compiledBins = opts.angleBins;
+    compiledKey = key;
   }
 
   const maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
@@ -252,6 +243,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const rows = Math.ceil(opts.maxSegments / OUT_WIDTH);
     const t = (name, format) => createTexture(gl, name, OUT_WIDTH, rows, format);
     const texs = ['ends', 'shape', 'extra'].map((name) => t(`linelist.${name}`, 'rgba32f'));
+    const starts = t('linelist.starts', 'rgba32f'); // start pixels, for the merge's lookup
     const merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
     const m = {
       absorbed: t('merge.absorbed', 'rgba32i'),
@@ -259,10 +251,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
-    const all = [...texs, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
+    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
     output = {
-      textures: texs, merged, rows, capacity: opts.maxSegments, all,
-      target: createTarget(gl, 'linelist', texs),
+      textures: texs, starts, merged, rows, capacity: opts.maxSegments, all,
+      target: createTarget(gl, 'linelist', [...texs, starts]),
       mergedTarget: createTarget(gl, 'merged', merged),
       merge: {
         ...m,
@@ -334,7 +326,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     textures = {
       frame: t('frame', 'rgba8'),
       luminance: t('luminance', 'r32f'),
-      half: t('gradient.half', 'rgba32i'),
+      half: createTexture(gl, 'gradient.half', Math.ceil(width / 4), height, 'rgba32i'),
       gradient: t('gradient', 'rgba32i'),
       atoms: t('atoms', 'rgba32f'),
       base: t('pyramid.base', 'r32i'),
@@ -474,13 +466,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { width, height } = size;
     const tex = textures;
     const common = { u_offsets: tables.offsets, u_bins: tables.bins };
-    const [smooth, diff, shift, radius] = GRADIENT_KERNELS[opts.blur];
-    const kernel = { u_smooth: smooth, u_diff: diff, u_radius: radius, u_shift: shift };
 
     // 1–2. The gradient, once; the line atoms and their mask (the HistoPyramid base).
-    passes['gradient.x'].run(targets.half, { u_frame: tex.frame }, kernel);
+    passes['gradient.x'].run(targets.half, { u_frame: tex.frame });
     done('gradient.x', targets.half);
-    passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, kernel);
+    passes['gradient.y'].run(targets.gradient, { u_half: tex.half, u_frame: tex.frame });
     done('gradient.y', targets.gradient);
     passes.atoms.run(targets.atoms, { u_gradient: tex.gradient, ...common },
       { u_threshold2: Math.ceil((16 * opts.threshold) ** 2) });
@@ -552,20 +542,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_gradient: tex.gradient,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) runMerge(pyramidInputs, done);
+    if (opts.mergeGap >= 0) {
+      // Block prefixes of the starts' pyramid: the merge's spatial lookup (see merge.glsl).
+      passes.blocks.run(pyramid.blocks, pyramidInputs,
+        { u_levels: pyramid.levels, u_blockLevel: blockLevel });
+      done('merge', pyramid.blocks);
+      runMerge(pyramidInputs, done);
+    }
     return { timings, scan: read, atomCount };
   }
 
   /**
-   * Joins collinear pieces of the line list and absorbs double reports: one thread per segment,
-   * then pointer jumping over the chains.
+   * Joins collinear pieces of the line list and absorbs double reports: one thread per segment
+   * searching only the blocks near its line (the line list is in Morton order of the starts, so
+   * each block's segments are one range of it), then pointer jumping over the chains.
    */
   function runMerge(pyramidInputs, done) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_bridge: opts.mergeGap };
-    const list = { ...pyramidInputs, u_ends: ends, u_shape: shape };
+      u_bridge: opts.mergeGap, u_blockLevel: Math.min(BLOCK_LEVEL, pyramid.levels) };
+    const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
+      u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
     passes['merge.absorb'].run(m.absorbedTarget, list, u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
@@ -726,7 +724,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const detector = {
     gl,
     get options() { return { ...opts }; },
-    /** Changes options live; angleBins recompiles the passes, gap rebuilds the tables. */
+    /** Changes options live; angleBins and blur recompile the passes, gap rebuilds the tables. */
     setOptions(next) {
       const merged = validateOptions(next, opts);
       const previous = opts;
