@@ -673,3 +673,19 @@ def test_camera_picker_and_front_back_switch_with_several_cameras(demo: Demo) ->
         demo.wait_frames(1, source="webcam")
     finally:
         demo.open()  # the real mediaDevices again
+
+
+def test_a_video_file_from_the_picker_is_played_and_detected(demo: Demo) -> None:
+    clip = (ROOT / "web" / "assets" / "clip.webm").read_bytes()
+    demo.run(
+        demo.page.set_input_files(
+            "#file", files=[{"name": "holiday.webm", "mimeType": "video/webm", "buffer": clip}]
+        )
+    )
+    demo.run(
+        demo.page.wait_for_function("() => window.lineMapsDemo.source === 'video'", timeout=30000)
+    )
+    result = demo.wait_frames(2, source="video")
+    assert result["count"] > 10
+    assert "holiday.webm" in demo.js("() => document.getElementById('status').textContent")
+    demo.js("() => window.lineMapsDemo.setSource('clip')")
