@@ -303,6 +303,68 @@ def test_option_from_the_ui_changes_the_result_and_the_hash_restores_it(demo: De
     assert options["minLength"] == 10
 
 
+def test_quadrilaterals_and_parallel_pairs_are_found_drawn_and_kept_in_the_hash(
+    demo: Demo,
+) -> None:
+    demo.open()
+    gray = known_frame()
+    gray[420:432, 100:540] = 30  # a bar below the rectangle: two parallel edges 12 px apart
+    assert "quads" not in demo.set_image(gray)
+
+    def toggle(box: str, key: str) -> dict:
+        frames = demo.js("() => window.lineMapsDemo.stats.frames")
+        demo.run(demo.page.check(box))
+        demo.run(
+            demo.page.wait_for_function(
+                "([n, key]) => window.lineMapsDemo.stats.frames > n &&"
+                " window.lineMapsDemo.lastResult[key] !== undefined",
+                arg=[frames, key],
+            )
+        )
+        return demo.result()
+
+    result = toggle("#show-quads", "quads")
+    corners = [
+        (X0 - 0.5, Y0 - 0.5),
+        (X1 - 0.5, Y0 - 0.5),
+        (X1 - 0.5, Y1 - 0.5),
+        (X0 - 0.5, Y1 - 0.5),
+    ]
+    assert len(result["quads"]) == 1, result["quads"]  # the bar's ends are too short for a quad
+    found = np.array(result["quads"][0]["corners"])
+    assert np.abs(found - np.array(corners)).max() < 1.5, found  # clockwise from top-left
+    assert "quads=1" in demo.page.url
+    shot = demo.stage_shot()
+    green = (shot[..., 1] > 200) & (shot[..., 0] < 120)
+    assert green[Y0 + 20 : Y1 - 20, X0 - 4 : X0 + 4].sum() > 50, "the quad is drawn in green"
+    assert green[Y0 + 20 : Y1 - 20, X0 + 40 : X1 - 40].sum() == 0
+
+    result = toggle("#show-parallel", "parallel")
+    segments = result["segments"]
+    bar = [
+        p
+        for p in result["parallel"]
+        if np.allclose(sorted(segments[i][1] for i in p["segments"]), [419.5, 431.5], atol=1)
+    ]
+    assert len(bar) == 1, result["parallel"]
+    assert abs(bar[0]["distance"] - 12) < 1
+    assert "parallel=1" in demo.page.url
+    yellow = (shot := demo.stage_shot())[..., 0] > 200
+    yellow &= (shot[..., 1] > 200) & (shot[..., 2] < 80)
+    assert yellow[418:434, 120:520].sum() > 100, "the pair is drawn in yellow"
+
+    # The address restores both, and the clip's frames then carry them too.
+    demo.open("#quads=1&parallel=1", reload=True)
+    assert demo.js("() => document.getElementById('show-quads').checked")
+    assert demo.js("() => document.getElementById('show-parallel').checked")
+    clip = demo.wait_frames(1, source="clip")
+    assert isinstance(clip["quads"], list)
+    assert isinstance(clip["parallel"], list)
+    demo.open("#quads=2", reload=True)
+    assert "quads=2" in demo.alert()
+    demo.open()
+
+
 def test_a_bad_value_in_an_option_field_is_said_and_not_applied(demo: Demo) -> None:
     demo.run(demo.page.fill("#opt-threshold", "5000"))
     demo.run(demo.page.dispatch_event("#opt-threshold", "change"))

@@ -38,7 +38,8 @@ const OPTION_UI = {
     help: 'Collinear pieces this close are joined.' },
   maxSegments: { label: 'Line list capacity', min: 1, max: 65536, step: 1 },
 };
-const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1 };
+// quads / parallel: 1 asks the detector for those primitives (issue 5) and draws them.
+const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1, quads: 0, parallel: 0 };
 
 /** An error whose message is meant for the person in front of the page. */
 class DemoError extends Error {
@@ -203,9 +204,11 @@ async function processFrame() {
       detector.setOptions(next);
     }
     const started = performance.now();
+    const primitives = ['quads', 'parallel'].filter((kind) => app.view[kind]);
+    const request = primitives.length ? { primitives } : {};
     const result = app.profile
-      ? detector.detect(src.element, { profile: true })
-      : await detector.detectAsync(src.element);
+      ? detector.detect(src.element, { profile: true, ...request })
+      : await detector.detectAsync(src.element, request);
     if (src !== app.source || detector !== app.detector) return; // the source changed meanwhile
     deliver(result, src, performance.now() - started);
   } catch (error) {
@@ -233,6 +236,8 @@ function deliver(result, src, ms) {
     height: result.height, timings: { ...result.timings }, truncated: !!result.truncated,
     source: src.kind, frame: app.frames,
   };
+  if (result.quads) app.lastResult.quads = quadList(result.quads);
+  if (result.parallel) app.lastResult.parallel = pairList(result.parallel);
   const now = performance.now();
   app.frameTimes.push(now);
   app.frameMs.push(ms);
@@ -264,6 +269,7 @@ function render() {
   if (overlay.width !== result.width) overlay.width = result.width;
   if (overlay.height !== result.height) overlay.height = result.height;
   drawSegments(overlay.getContext('2d'), result);
+  drawPrimitives(overlay.getContext('2d'), result);
   updateViewControls();
 }
 
@@ -287,6 +293,65 @@ function drawSegments(ctx, result) {
   }
 }
 
+/** Quadrilaterals as plain records: corners clockwise from the top-left-most, in pixels. */
+function quadList(quads) {
+  const out = [];
+  for (let q = 0; q < quads.count; q++) {
+    const c = quads.corners;
+    out.push({
+      corners: [0, 1, 2, 3].map((k) => [c[q * 8 + k * 2], c[q * 8 + k * 2 + 1]]),
+      score: quads.score[q], segments: Array.from(quads.segments.subarray(q * 4, q * 4 + 4)),
+    });
+  }
+  return out;
+}
+
+/** Parallel pairs as plain records: the two segments' indices, distance and overlap. */
+function pairList(pairs) {
+  const out = [];
+  for (let k = 0; k < pairs.count; k++) {
+    out.push({
+      segments: [pairs.segments[k * 2], pairs.segments[k * 2 + 1]],
+      distance: pairs.distance[k], overlap: pairs.overlap[k], opposite: !!pairs.opposite[k],
+    });
+  }
+  return out;
+}
+
+function drawPrimitives(ctx, result) {
+  const width = Math.max(2, result.width / 300);
+  ctx.lineJoin = 'round';
+  if (result.parallel) {
+    ctx.strokeStyle = 'rgb(255 230 0)';
+    ctx.lineWidth = width;
+    for (const pair of result.parallel) {
+      // The two lines and a rung between their midpoints.
+      const [a, b] = pair.segments.map((i) => result.segments[i]);
+      ctx.beginPath();
+      ctx.moveTo((a[0] + a[2]) / 2 + 0.5, (a[1] + a[3]) / 2 + 0.5);
+      ctx.lineTo((b[0] + b[2]) / 2 + 0.5, (b[1] + b[3]) / 2 + 0.5);
+      for (const s of [a, b]) {
+        ctx.moveTo(s[0] + 0.5, s[1] + 0.5);
+        ctx.lineTo(s[2] + 0.5, s[3] + 0.5);
+      }
+      ctx.stroke();
+    }
+  }
+  if (result.quads) {
+    for (const pass of ['under', 'colour']) {
+      ctx.strokeStyle = pass === 'under' ? 'rgb(0 0 0 / 70%)' : 'rgb(0 255 90)';
+      ctx.lineWidth = pass === 'under' ? width + 3 : width + 1;
+      for (const quad of result.quads) {
+        ctx.beginPath();
+        quad.corners.forEach(([x, y], k) => (k ? ctx.lineTo(x + 0.5, y + 0.5)
+          : ctx.moveTo(x + 0.5, y + 0.5)));
+        ctx.closePath();
+        ctx.stroke();
+      }
+    }
+  }
+}
+
 function median(values) {
   if (!values.length) return 0;
   const sorted = [...values].sort((a, b) => a - b);
@@ -299,7 +364,10 @@ function showStats(result, ms) {
   app.fps = fps;
   $('stat-fps').textContent = times.length > 1 ? fps.toFixed(1) : '–';
   $('stat-size').textContent = `${result.width}×${result.height}`;
-  $('stat-count').textContent = `${result.count}${result.truncated ? ' (node list grew)' : ''}`;
+  const found = [result.quads ? `${result.quads.count} quads` : '',
+    result.parallel ? `${result.parallel.count} pairs` : ''].filter(Boolean).join(', ');
+  $('stat-count').textContent = `${result.count}${result.truncated ? ' (node list grew)' : ''}` +
+    (found ? `; ${found}` : '');
   const t = result.timings;
   $('stat-ms').textContent = app.profile
     ? `${(t.pipeline + t.upload).toFixed(1)} (profiled)`
@@ -613,6 +681,9 @@ function parseHash(hash) {
     } else if (key === 'view') {
       if (raw in VIEWS) view.view = raw;
       else problems.push(`view=${raw} (known: ${Object.keys(VIEWS).join(', ')})`);
+    } else if (key === 'quads' || key === 'parallel') {
+      if (raw === '0' || raw === '1') view[key] = Number(raw);
+      else problems.push(`${key}=${raw} (0 or 1)`);
     } else if (key === 'layer' || key === 'level') {
       const value = Number(raw);
       if (Number.isInteger(value) && value >= 0) view[key] = value;
@@ -732,6 +803,8 @@ function syncControls() {
   $('layer').value = String(app.view.layer);
   $('level').value = String(app.view.level);
   $('show-segments').checked = app.showSegments;
+  $('show-quads').checked = !!app.view.quads;
+  $('show-parallel').checked = !!app.view.parallel;
   updateViewControls();
 }
 
@@ -847,6 +920,13 @@ function wireControls() {
     app.showSegments = event.target.checked;
     render();
   });
+  for (const kind of ['quads', 'parallel']) {
+    $(`show-${kind}`).addEventListener('change', (event) => {
+      app.view[kind] = event.target.checked ? 1 : 0;
+      writeHash();
+      processFrame(); // an image is processed once: run it again with the primitives
+    });
+  }
   $('profile').addEventListener('change', (event) => {
     app.profile = event.target.checked;
     $('profile-details').open = app.profile;

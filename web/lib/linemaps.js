@@ -50,7 +50,8 @@ export const DEFAULT_OPTIONS = Object.freeze({
   maxSegments: 4096, // capacity of the line list
 });
 
-const OPTION_LIMITS = {
+/** [low, high, integer] of each detector option (validateOptions enforces them). */
+export const OPTION_LIMITS = Object.freeze({
   angleBins: [8, 64, true],
   threshold: [1, 1442, false],
   minLength: [2, 100000, true],
@@ -58,7 +59,7 @@ const OPTION_LIMITS = {
   blur: [0, 2, true],
   mergeGap: [-1, 64, false],
   maxSegments: [1, 65536, true],
-};
+});
 
 /** Validated copy of `options` merged over `base`; unknown keys and bad values throw. */
 export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
@@ -846,6 +847,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t0 = performance.now();
       const { width, height } = upload(source);
       const read = takeBuffer();
+      const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
       const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
       const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
       readTotalInto(read, 1);
@@ -854,6 +856,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
       gl.flush();
       const frameSize = size;
+      const nodeCapacity = nodes.rows * NODE_WIDTH;
       const queued = performance.now();
       try {
         await whenDone(sync, timeout);
@@ -864,7 +867,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
       gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
       const [atomTotal, , , , total] = header;
-      const count = Math.min(total, opts.maxSegments);
+      const count = Math.min(total, maxSegments);
       const planes = [0, 1, 2].map((p) => {
         const plane = new Float32Array(count * 4);
         if (count) {
@@ -874,9 +877,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       });
       gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
       if (read.bytes === bufferBytes) freeBuffers.push(read.buffer); else gl.deleteBuffer(read.buffer);
-      const capacity = nodes.rows * NODE_WIDTH;
       expectAtoms = Math.max(expectAtoms, atomTotal);
-      if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, capacity) };
+      if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, nodeCapacity) };
       const segments = interleave(planes, count);
       const found = request ? primitiveStage.read(count) : null; // the fence has passed
       const t1 = performance.now();
@@ -884,7 +886,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
         count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
         ...found,
-        truncated: atomTotal > capacity,
+        truncated: atomTotal > nodeCapacity,
         timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
       };
     },
