@@ -247,7 +247,10 @@ function deliver(result, src, ms) {
   showStats(result, ms);
   if (src.resolveFirst) {
     // Said once per source (a live region that changed every frame would never stop talking).
-    say(`${src.label}: ${result.width}×${result.height}, ${result.count} segments.`);
+    // A video's count changes from frame to frame (the first may not be decoded yet): the
+    // segment count is on screen beside the timings instead.
+    say(src.isVideo ? `${src.label}: ${result.width}×${result.height}, detecting every frame.`
+      : `${src.label}: ${result.width}×${result.height}, ${result.count} segments.`);
     src.resolveFirst();
     src.resolveFirst = src.rejectFirst = null;
   }
