@@ -14,9 +14,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .synthetic import DEGRADATIONS, degrade, render_polygons
+from .synthetic import DEGRADATIONS, apply_homography, degrade, homography, render_polygons
 
-__all__ = ["QuadScene", "marker_polygons", "quad_scene", "quad_set", "warp"]
+__all__ = ["QuadScene", "marker_polygons", "quad_scene", "quad_set"]
 
 
 @dataclass
@@ -29,22 +29,6 @@ class QuadScene:
     corners: np.ndarray
     kind: list[str]
     side: np.ndarray
-
-
-def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    a = np.zeros((8, 8))
-    b = np.zeros(8)
-    for k, ((x, y), (u, v)) in enumerate(zip(src, dst, strict=True)):
-        a[2 * k] = [x, y, 1, 0, 0, 0, -u * x, -u * y]
-        a[2 * k + 1] = [0, 0, 0, x, y, 1, -v * x, -v * y]
-        b[2 * k], b[2 * k + 1] = u, v
-    return np.append(np.linalg.solve(a, b), 1.0).reshape(3, 3)
-
-
-def warp(h: np.ndarray, pts: np.ndarray) -> np.ndarray:
-    """Points (K, 2) through the homography ``h``."""
-    p = np.hstack([pts, np.ones((len(pts), 1))]) @ h.T
-    return p[:, :2] / p[:, 2:3]
 
 
 UNIT = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
@@ -76,7 +60,7 @@ def marker_polygons(
 ) -> list[tuple[np.ndarray, float]]:
     """A square marker through the homography onto ``corners``: a black border one cell wide
     and an inner (cells-2)² pattern of random black and white cells."""
-    h = _homography(UNIT, corners)
+    h = homography(UNIT, corners)
     black = float(rng.integers(0, 30))
     white = float(rng.integers(225, 256))
     polys = [(corners, black)]
@@ -86,7 +70,7 @@ def marker_polygons(
         for c in range(inner):
             if bits[r, c]:
                 cell = (UNIT + np.array([c + 1, r + 1])) / cells
-                polys.append((warp(h, cell), white))
+                polys.append((apply_homography(h, cell), white))
     return polys
 
 

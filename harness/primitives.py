@@ -36,7 +36,7 @@ from typing import Any
 
 import numpy as np
 
-from .reference import FIELDS
+from .reference import FIELDS, validate_against
 
 F32 = np.float32
 
@@ -77,21 +77,7 @@ CORNER_TOLERANCE = 1e-2  # px: GPU vs reference (float32 both; the GPU may fuse 
 
 def validate_primitive_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
-    merged = dict(PRIMITIVE_DEFAULTS)
-    for key, value in (options or {}).items():
-        if key not in PRIMITIVE_DEFAULTS:
-            known = ", ".join(PRIMITIVE_DEFAULTS)
-            raise ValueError(f'unknown primitive option "{key}" (known: {known})')
-        low, high, kind = PRIMITIVE_LIMITS[key]
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f'primitive option "{key}" must be a number, got {value!r}')
-        if kind is int and int(value) != value:
-            raise ValueError(f'primitive option "{key}" must be an integer, got {value!r}')
-        if not low <= value <= high:
-            raise ValueError(
-                f'primitive option "{key}" must be in [{low:g}, {high:g}], got {value!r}'
-            )
-        merged[key] = kind(value)
+    merged = validate_against(options, PRIMITIVE_DEFAULTS, PRIMITIVE_LIMITS, "primitive option")
     if merged["minAngle"] > merged["maxAngle"]:
         raise ValueError(
             f'primitive option "minAngle" ({merged["minAngle"]:g}) must not exceed '

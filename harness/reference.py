@@ -75,18 +75,29 @@ NONE = -1
 
 def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
     """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
-    merged = dict(DEFAULT_OPTIONS)
+    return validate_against(options, DEFAULT_OPTIONS, OPTION_LIMITS, "option")
+
+
+def validate_against(
+    options: dict[str, Any] | None,
+    defaults: dict[str, Any],
+    limits: dict[str, tuple[float, float, type]],
+    what: str,
+) -> dict[str, Any]:
+    """``options`` merged over ``defaults``, each checked against its ``(low, high, kind)`` in
+    ``limits``; errors name the key (``what`` says which kind of option it is)."""
+    merged = dict(defaults)
     for key, value in (options or {}).items():
-        if key not in DEFAULT_OPTIONS:
-            known = ", ".join(DEFAULT_OPTIONS)
-            raise ValueError(f'unknown option "{key}" (known: {known})')
-        low, high, kind = OPTION_LIMITS[key]
+        if key not in defaults:
+            known = ", ".join(defaults)
+            raise ValueError(f'unknown {what} "{key}" (known: {known})')
+        low, high, kind = limits[key]
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f'option "{key}" must be a number, got {value!r}')
+            raise ValueError(f'{what} "{key}" must be a number, got {value!r}')
         if kind is int and int(value) != value:
-            raise ValueError(f'option "{key}" must be an integer, got {value!r}')
+            raise ValueError(f'{what} "{key}" must be an integer, got {value!r}')
         if not low <= value <= high:
-            raise ValueError(f'option "{key}" must be in [{low:g}, {high:g}], got {value!r}')
+            raise ValueError(f'{what} "{key}" must be in [{low:g}, {high:g}], got {value!r}')
         merged[key] = kind(value)
     return merged
 

@@ -176,7 +176,7 @@ def _rect(center: FloatArray, length: float, width: float, angle: float) -> Poly
     return center + half @ _rotation(angle).T
 
 
-def _homography(src: FloatArray, dst: FloatArray) -> FloatArray:
+def homography(src: FloatArray, dst: FloatArray) -> FloatArray:
     """3x3 homography mapping four ``src`` points to four ``dst`` points (DLT, h33 = 1)."""
     a = np.zeros((8, 8))
     b = np.zeros(8)
@@ -187,7 +187,8 @@ def _homography(src: FloatArray, dst: FloatArray) -> FloatArray:
     return np.append(np.linalg.solve(a, b), 1.0).reshape(3, 3)
 
 
-def _apply_homography(h: FloatArray, pts: FloatArray) -> FloatArray:
+def apply_homography(h: FloatArray, pts: FloatArray) -> FloatArray:
+    """Points (K, 2) through the homography ``h``."""
     p = np.hstack([pts, np.ones((pts.shape[0], 1))]) @ h.T
     return p[:, :2] / p[:, 2:3]
 
@@ -272,8 +273,8 @@ def _make_shape(
         unit = np.array([[0, 0], [1, 0], [1, 1], [0, 1]], dtype=np.float64)
         inner_frac = rng.uniform(0.22, 0.3)
         inner_unit = inner_frac + unit * (1 - 2 * inner_frac)
-        h = _homography(unit, corners)
-        inner = _apply_homography(h, inner_unit)
+        h = homography(unit, corners)
+        inner = apply_homography(h, inner_unit)
         black = float(rng.integers(0, 26))
         white = float(rng.integers(230, 256))
         return _Shape([(corners, black), (inner, white)], [_sides(corners), _sides(inner)])

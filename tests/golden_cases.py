@@ -16,9 +16,11 @@ import numpy as np
 from harness import load_image
 from harness.synthetic import (
     Degradation,
+    apply_homography,
     circle,
     degrade,
     edge_at_angle,
+    homography,
     make_scene,
     render_polygons,
 )
@@ -34,22 +36,6 @@ def _rect(cx: float, cy: float, length: float, width: float, angle_deg: float) -
     n = np.array([-math.sin(a), math.cos(a)]) * (width / 2)
     c = np.array([cx, cy])
     return np.array([c - d - n, c + d - n, c + d + n, c - d + n])
-
-
-def _homography(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
-    """The 3x3 homography taking four points ``src`` to ``dst`` (direct linear transform)."""
-    rows, rhs = [], []
-    for (x, y), (u, v) in zip(src, dst, strict=True):
-        rows.append([x, y, 1, 0, 0, 0, -u * x, -u * y])
-        rows.append([0, 0, 0, x, y, 1, -v * x, -v * y])
-        rhs += [u, v]
-    h = np.linalg.solve(np.array(rows, float), np.array(rhs, float))
-    return np.append(h, 1.0).reshape(3, 3)
-
-
-def _warp(h: np.ndarray, points: np.ndarray) -> np.ndarray:
-    p = np.column_stack([points, np.ones(len(points))]) @ h.T
-    return p[:, :2] / p[:, 2:3]
 
 
 # --------------------------------------------------------------------------- synthetic cases
@@ -103,7 +89,7 @@ def marker() -> np.ndarray:
     """A black square with a white inner square, seen in perspective (a fiducial marker)."""
     unit = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
     outer = np.array([[70.2, 60.4], [255.6, 85.1], [240.3, 262.7], [62.8, 240.2]])
-    inner = _warp(_homography(unit, outer), 0.25 + 0.5 * unit)
+    inner = apply_homography(homography(unit, outer), 0.25 + 0.5 * unit)
     return render_polygons(320, 320, 128.0, [(outer, 15.0), (inner, 240.0)])
 
 

@@ -6,8 +6,8 @@
 // window.lineMapsDemo is the automation hook (see README, "The demo page"):
 //   ready, options, setSource(kind, url?), lastResult, and a few extras for scripts.
 import {
-  CapabilityError, createLineDetector, DEFAULT_OPTIONS, SEGMENT_FIELDS, ShaderError,
-  validateOptions,
+  CapabilityError, createLineDetector, DEFAULT_OPTIONS, OPTION_LIMITS, SEGMENT_FIELDS,
+  ShaderError, validateOptions,
 } from './lib/linemaps.js';
 import { createStageViews, VIEWS } from './lib/views.js';
 
@@ -25,18 +25,18 @@ const $ = (id) => document.getElementById(id);
 
 /** One labelled control per detector option (the library validates; these guide the input). */
 const OPTION_UI = {
-  angleBins: { label: 'Angle bins over 360°', min: 8, max: 64, step: 1,
+  angleBins: { label: 'Angle bins over 360°',
     help: 'More bins: finer angles, more passes to compile.' },
-  threshold: { label: 'Edge threshold', min: 1, max: 1442, step: 1,
+  threshold: { label: 'Edge threshold',
     help: 'Minimum gradient of a line atom (Sobel units: 4 × the step height).' },
-  minLength: { label: 'Minimum length (px)', min: 2, max: 100000, step: 1 },
-  gap: { label: 'Fill-in gap (atoms)', min: 0, max: 3, step: 1,
+  minLength: { label: 'Minimum length (px)' },
+  gap: { label: 'Fill-in gap (atoms)',
     help: 'Missing atoms bridged inside a run.' },
   blur: { label: 'Gradient kernel', choices: [[0, 'Sobel 3×3'], [1, 'Binomial 5×5'],
     [2, 'Binomial 7×7']] },
-  mergeGap: { label: 'Merge gap (px; −1 = off)', min: -1, max: 64, step: 'any',
+  mergeGap: { label: 'Merge gap (px; −1 = off)',
     help: 'Collinear pieces this close are joined.' },
-  maxSegments: { label: 'Line list capacity', min: 1, max: 65536, step: 1 },
+  maxSegments: { label: 'Line list capacity' },
 };
 // quads / parallel: 1 asks the detector for those primitives (issue 5) and draws them.
 const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1, quads: 0, parallel: 0 };
@@ -745,10 +745,11 @@ function buildOptionControls() {
     } else {
       input = document.createElement('input');
       input.type = 'number';
-      input.min = String(ui.min);
-      input.max = String(ui.max);
-      input.step = String(ui.step);
-      input.inputMode = ui.step === 1 ? 'numeric' : 'decimal';
+      const [low, high, integer] = OPTION_LIMITS[key]; // the library's own limits
+      input.min = String(low);
+      input.max = String(high);
+      input.step = integer ? '1' : 'any';
+      input.inputMode = integer ? 'numeric' : 'decimal';
     }
     input.id = `opt-${key}`;
     input.name = key;

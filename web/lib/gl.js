@@ -120,17 +120,24 @@ function compileShader(gl, type, source, passName, file, body) {
   return shader;
 }
 
-/** Compiles and links one pass's program. Fails at start-up, with the pass name and file line. */
-export function createProgram(gl, passName, file, body, defines = {}, prelude = '') {
-  const vertex = compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)',
-    VERTEX_SOURCE);
+/**
+ * Compiles and links one pass's program. Fails at start-up, with the pass name and file line.
+ * The vertex shader is the full-screen triangle unless `vertex` ({file, body, prelude}) gives
+ * one (point scatters), which gets the same header and defines.
+ */
+export function createProgram(gl, passName, file, body, defines = {}, prelude = '',
+  vertex = null) {
+  const vertexShader = vertex
+    ? compileShader(gl, gl.VERTEX_SHADER, shaderHeader(defines, vertex.prelude) + vertex.body,
+      passName, vertex.file, vertex.body)
+    : compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)', VERTEX_SOURCE);
   const fragment = compileShader(gl, gl.FRAGMENT_SHADER, shaderHeader(defines, prelude) + body,
     passName, file, body);
   const program = gl.createProgram();
-  gl.attachShader(program, vertex);
+  gl.attachShader(program, vertexShader);
   gl.attachShader(program, fragment);
   gl.linkProgram(program);
-  gl.deleteShader(vertex);
+  gl.deleteShader(vertexShader);
   gl.deleteShader(fragment);
   if (!gl.getProgramParameter(program, gl.LINK_STATUS)) {
     const log = gl.getProgramInfoLog(program);

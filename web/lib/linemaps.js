@@ -16,6 +16,7 @@ import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
   getContext, readTexture, rendererInfo,
 } from './gl.js';
+import { createPyramid, deletePyramid, reducePyramid as reducePyramidLevels } from './histopyramid.js';
 import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
 // Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
@@ -273,48 +274,15 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     };
   }
 
-  // The HistoPyramid: the base level is a W×H r32i bit mask (`base`); levels 1..L are the mip
-  // levels of one r32i texture of half the power-of-two-padded size. Each reduction renders a
-  // level while sampling only the level below (TEXTURE_BASE/MAX_LEVEL: no feedback loop).
-  // It serves twice per frame: to compact the atoms, then to compact the segment starts.
+  // The HistoPyramid (histopyramid.js) over the W×H base mask `textures.base`. It serves twice
+  // per frame: to compact the atoms, then to compact the segment starts.
   function buildPyramid(width, height) {
-    const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
-    const ph = Math.max(2, 2 ** Math.ceil(Math.log2(height)));
-    const levels = Math.max(Math.log2(pw), Math.log2(ph));
-    const texture = gl.createTexture();
-    gl.bindTexture(gl.TEXTURE_2D, texture);
-    gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-    gl.bindTexture(gl.TEXTURE_2D, null);
-    const framebuffers = [null];
-    for (let l = 1; l <= levels; l++) {
-      const fb = gl.createFramebuffer();
-      gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-      gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture,
-        l - 1);
-      framebuffers.push({
-        name: `pyramid.level${l}`, framebuffer: fb,
-        width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)),
-      });
-    }
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    const p = createPyramid(gl, 'pyramid', width, height);
     // Per 16×16 block, the atoms before it (see blocks.frag); one texel per block-level cell.
-    const blockLevel = Math.min(BLOCK_LEVEL, levels);
-    const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, pw >> blockLevel),
-      Math.max(1, ph >> blockLevel), 'r32i');
-    return {
-      tex: { name: 'pyramid', texture, width: pw / 2, height: ph / 2, format: 'r32i',
-        spec: ['R32I', 'RED_INTEGER', 'INT'] },
-      framebuffers, levels, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
-    };
-  }
-
-  function setLevelRange(base, max) {
-    gl.bindTexture(gl.TEXTURE_2D, pyramid.tex.texture);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, base);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, max);
-    gl.bindTexture(gl.TEXTURE_2D, null);
+    const blockLevel = Math.min(BLOCK_LEVEL, p.levels);
+    const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, p.paddedWidth >> blockLevel),
+      Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
+    return { ...p, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]) };
   }
 
   // Allocate per size, never per frame.
@@ -392,8 +360,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     Object.values(targets).forEach((t) => deleteTarget(gl, t));
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
     if (pyramid) {
-      pyramid.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
-      gl.deleteTexture(pyramid.tex.texture);
+      deletePyramid(gl, pyramid);
       deleteTexture(gl, pyramid.blocks.textures[0]);
       deleteTarget(gl, pyramid.blocks);
     }
@@ -438,15 +405,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   function reducePyramid(done) {
-    for (let l = 1; l <= pyramid.levels; l++) {
-      const below = l === 1 ? textures.base : pyramid.tex;
-      if (l > 1) setLevelRange(l - 2, l - 2);
-      passes.pyramid.run(pyramid.framebuffers[l], { u_below: below },
-        { u_fromMask: l === 1 ? 1 : 0 });
-      done('pyramid', pyramid.framebuffers[l]);
-    }
-    setLevelRange(0, pyramid.levels - 1);
+    reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base,
+      (target) => done('pyramid', target));
   }
+
 
   /** A target restricted to the rows of the node list that hold nodes. */
   function nodeRows(target, count) {

@@ -10,9 +10,10 @@
 // primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
 
 import {
-  createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
-  describeCompileError, shaderHeader, ShaderError,
+  createPass, createProgram, createTarget, createTexture, deleteTarget, deleteTexture,
+  fetchShader,
 } from './gl.js';
+import { createPyramid, deletePyramid, reducePyramid } from './histopyramid.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
 
@@ -112,32 +113,8 @@ const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are clea
 
 /** The points program of the two lookup maps: its own vertex shader, no vertex buffer. */
 function createPointsPass(gl, vertex, fragment, defines) {
-  const compile = (type, file, src) => {
-    const shader = gl.createShader(type);
-    gl.shaderSource(shader, shaderHeader(defines, src.prelude) + src.body);
-    gl.compileShader(shader);
-    if (!gl.getShaderParameter(shader, gl.COMPILE_STATUS)) {
-      const log = gl.getShaderInfoLog(shader) || '(no log)';
-      gl.deleteShader(shader);
-      const d = describeCompileError('primitives.map', file, src.body, log);
-      throw new ShaderError(d.message, { pass: 'primitives.map', file, line: d.line, log });
-    }
-    return shader;
-  };
-  const vs = compile(gl.VERTEX_SHADER, 'primitives_points.vert', vertex);
-  const fs = compile(gl.FRAGMENT_SHADER, 'primitives_id.frag', fragment);
-  const program = gl.createProgram();
-  gl.attachShader(program, vs);
-  gl.attachShader(program, fs);
-  gl.linkProgram(program);
-  gl.deleteShader(vs);
-  gl.deleteShader(fs);
-  if (!gl.getProgramParameter(program, gl.LINK_STATUS)) {
-    const log = gl.getProgramInfoLog(program);
-    gl.deleteProgram(program);
-    throw new ShaderError(`shader link error in pass "primitives.map": ${log}`,
-      { pass: 'primitives.map', log });
-  }
+  const program = createProgram(gl, 'primitives.map', 'primitives_id.frag', fragment.body,
+    defines, fragment.prelude, { file: 'primitives_points.vert', ...vertex });
   const loc = (name) => gl.getUniformLocation(program, name);
   const names = ['u_ends', 'u_shape', 'u_listPyramid'];
   const samplers = names.map(loc);
@@ -179,33 +156,12 @@ function createPointsPass(gl, vertex, fragment, defines) {
 
 /** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its own. */
 function buildPyramid(gl, name, width, rows) {
-  const base = createTexture(gl, `${name}.base`, width, rows, 'r32i');
-  const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
-  const ph = Math.max(2, 2 ** Math.ceil(Math.log2(rows)));
-  const levels = Math.max(Math.log2(pw), Math.log2(ph));
-  const texture = gl.createTexture();
-  gl.bindTexture(gl.TEXTURE_2D, texture);
-  gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
-  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-  gl.bindTexture(gl.TEXTURE_2D, null);
-  const framebuffers = [null];
-  for (let l = 1; l <= levels; l++) {
-    const fb = gl.createFramebuffer();
-    gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
-    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l - 1);
-    framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb,
-      width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)) });
-  }
-  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  return { base, levels, framebuffers,
-    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'r32i',
-      spec: ['R32I', 'RED_INTEGER', 'INT'] } };
+  return { ...createPyramid(gl, name, width, rows),
+    base: createTexture(gl, `${name}.base`, width, rows, 'r32i') };
 }
 
-function deletePyramid(gl, p) {
-  p.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
-  gl.deleteTexture(p.tex.texture);
+function deleteListPyramid(gl, p) {
+  deletePyramid(gl, p);
   deleteTexture(gl, p.base);
 }
 
@@ -293,27 +249,15 @@ export async function createPrimitiveStage(gl) {
     const { tex } = listed;
     [tex.next, tex.cw, tex.ccw, tex.partners, ...tex.quads, ...tex.pairs]
       .forEach((t) => deleteTexture(gl, t));
-    deletePyramid(gl, listed.quadPyramid);
-    deletePyramid(gl, listed.pairPyramid);
+    deleteListPyramid(gl, listed.quadPyramid);
+    deleteListPyramid(gl, listed.pairPyramid);
     listed = null;
   }
 
   function reduce(p) {
-    for (let l = 1; l <= p.levels; l++) {
-      gl.bindTexture(gl.TEXTURE_2D, p.tex.texture);
-      if (l > 1) {
-        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, l - 2);
-        gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, l - 2);
-      }
-      gl.bindTexture(gl.TEXTURE_2D, null);
-      passes['primitives.pyramid'].run(p.framebuffers[l], { u_below: l === 1 ? p.base : p.tex },
-        { u_fromMask: l === 1 ? 1 : 0 });
-    }
-    gl.bindTexture(gl.TEXTURE_2D, p.tex.texture);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, 0);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, p.levels - 1);
-    gl.bindTexture(gl.TEXTURE_2D, null);
+    reducePyramid(gl, p, passes['primitives.pyramid'], p.base);
   }
+
 
   const pixel = new Int32Array(4);
   function readTotal(p) {

@@ -1,0 +1,58 @@
+// The HistoPyramid's storage and reduction, shared by the detector (atoms, segment starts) and
+// the primitive stage (quad and pair lists). Level 0 is a separate r32i bit mask (the base, one
+// or two bits per texel); levels 1..L are the mip levels of one r32i texture of half the
+// power-of-two-padded size. Each reduction renders a level while sampling only the level below
+// (TEXTURE_BASE/MAX_LEVEL, so no feedback loop). The traversal is in ../shaders/histopyramid.glsl.
+
+/** Allocates levels 1..L of the pyramid over a `width`×`height` base. */
+export function createPyramid(gl, name, width, height) {
+  const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
+  const ph = Math.max(2, 2 ** Math.ceil(Math.log2(height)));
+  const levels = Math.max(Math.log2(pw), Math.log2(ph));
+  const texture = gl.createTexture();
+  gl.bindTexture(gl.TEXTURE_2D, texture);
+  gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+  const framebuffers = [null];
+  for (let l = 1; l <= levels; l++) {
+    const fb = gl.createFramebuffer();
+    gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
+    gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l - 1);
+    framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb,
+      width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)) });
+  }
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  return {
+    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'r32i',
+      spec: ['R32I', 'RED_INTEGER', 'INT'] },
+    framebuffers, levels, paddedWidth: pw, paddedHeight: ph,
+  };
+}
+
+export function deletePyramid(gl, pyramid) {
+  pyramid.framebuffers.slice(1).forEach((f) => gl.deleteFramebuffer(f.framebuffer));
+  gl.deleteTexture(pyramid.tex.texture);
+}
+
+function setLevelRange(gl, pyramid, base, max) {
+  gl.bindTexture(gl.TEXTURE_2D, pyramid.tex.texture);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_BASE_LEVEL, base);
+  gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAX_LEVEL, max);
+  gl.bindTexture(gl.TEXTURE_2D, null);
+}
+
+/**
+ * Reduces `base` (the level-0 mask texture) up the pyramid with `pass` (pyramid.frag);
+ * `done(framebuffer)` is called after each level (the detector's per-pass profiling).
+ */
+export function reducePyramid(gl, pyramid, pass, base, done = null) {
+  for (let l = 1; l <= pyramid.levels; l++) {
+    if (l > 1) setLevelRange(gl, pyramid, l - 2, l - 2);
+    pass.run(pyramid.framebuffers[l], { u_below: l === 1 ? base : pyramid.tex },
+      { u_fromMask: l === 1 ? 1 : 0 });
+    if (done) done(pyramid.framebuffers[l]);
+  }
+  setLevelRange(gl, pyramid, 0, pyramid.levels - 1);
+}
