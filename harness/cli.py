@@ -27,6 +27,7 @@ OPTION_HELP = {
     "angleBins": "angle bins over 360° (polarity kept)",
     "threshold": "minimum gradient magnitude of a line atom (Sobel units)",
     "minLength": "minimum segment length in pixels",
+    "minScore": "minimum score (length × mean contrast / 255) of a reported segment",
     "gap": "missing atoms bridged by the fill-in",
     "blur": "gradient kernel: 0 Sobel 3×3, 1 binomial 5×5, 2 binomial 7×7",
     "mergeGap": "join collinear pieces up to this many px apart (-1: off)",

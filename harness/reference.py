@@ -50,7 +50,8 @@ FIELDS = (
 DEFAULT_OPTIONS: dict[str, Any] = {
     "angleBins": 16,
     "threshold": 40.0,
-    "minLength": 10,
+    "minLength": 6,
+    "minScore": 2.2,
     "gap": 2,
     "blur": 2,
     "mergeGap": 4,
@@ -61,6 +62,7 @@ OPTION_LIMITS: dict[str, tuple[float, float, type]] = {
     "angleBins": (8, 64, int),
     "threshold": (1.0, 1442.0, float),
     "minLength": (2, 100000, int),
+    "minScore": (0.0, 1e9, float),
     "gap": (0, 3, int),
     "blur": (0, 2, int),
     "mergeGap": (-1, 64, float),
@@ -729,6 +731,12 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     return out[head].astype(f32)
 
 
+def keep_scored(seg: np.ndarray, min_score: float) -> np.ndarray:
+    """The segments (merged chains, when merging is on) whose score reaches ``min_score``:
+    the last filter, after the merge, so that weak pieces can still join a strong chain."""
+    return seg[seg[:, FIELDS.index("score")] >= np.float32(min_score)]
+
+
 @dataclass
 class Stages:
     """Every intermediate of one frame, for stage-by-stage comparison with the GPU."""
@@ -768,7 +776,7 @@ def from_atoms(
     start = starts(at, pred, state, bins, opts["minLength"])
     listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
     starts_xy = start_pixels(start, opts["maxSegments"])
-    segments = merge_segments(listed, opts["mergeGap"], starts_xy)
+    segments = keep_scored(merge_segments(listed, opts["mergeGap"], starts_xy), opts["minScore"])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

@@ -23,6 +23,7 @@ from PIL import Image
 
 from harness import Harness
 from harness.browser import fake_camera_args
+from harness.reference import DEFAULT_OPTIONS
 
 pytestmark = pytest.mark.browser
 
@@ -299,8 +300,8 @@ def test_option_from_the_ui_changes_the_result_and_the_hash_restores_it(demo: De
     assert "minLength=1" in alert
     assert "bogus" in alert
     options = demo.js("() => window.lineMapsDemo.options")
-    assert options["threshold"] == 40
-    assert options["minLength"] == 10
+    assert options["threshold"] == DEFAULT_OPTIONS["threshold"]
+    assert options["minLength"] == DEFAULT_OPTIONS["minLength"]
 
 
 def test_quadrilaterals_and_parallel_pairs_are_found_drawn_and_kept_in_the_hash(

@@ -200,6 +200,30 @@ def test_merge_finds_a_partner_that_starts_far_away(
     assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
 
 
+def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
+    # Two 16 px squares: one faint (contrast 30: each side scores about 16 × 30 / 255 ≈ 1.9),
+    # one strong (contrast 120), and a long faint edge (200 px at contrast 30 scores ≈ 24).
+    image = np.full((120, 300), 100, np.uint8)
+    image[30:46, 30:46] = 130
+    image[30:46, 90:106] = 220
+    image[80:120, 50:250] = 130
+
+    def sides(segments: np.ndarray, x0: int, x1: int, y0: int, y1: int) -> int:
+        mid = (segments[:, 0:2] + segments[:, 2:4]) / 2
+        inside = (mid[:, 0] >= x0) & (mid[:, 0] <= x1) & (mid[:, 1] >= y0) & (mid[:, 1] <= y1)
+        return int(np.count_nonzero(inside))
+
+    for options in ({}, {"minScore": 0}, {"minScore": 0, "mergeGap": -1}, {"mergeGap": -1}):
+        got = harness.detect(image, options).segments
+        assert_same_segments(got, ref.detect(image, options), f"{options}")
+        opts = ref.validate_options(options)
+        assert (got[:, ref.FIELDS.index("score")] >= opts["minScore"]).all()
+        faint = sides(got, 25, 51, 25, 51)
+        assert sides(got, 85, 111, 25, 51) == 4, f"{options}: the strong square has 4 sides"
+        assert sides(got, 45, 255, 75, 85) == 1, f"{options}: the long faint edge is kept"
+        assert faint == (4 if opts["minScore"] == 0 else 0), f"{options}: {faint} faint sides"
+
+
 def test_same_bytes_across_launches() -> None:
     image = photo("building.jpg")
     results = []
@@ -233,8 +257,9 @@ def test_empty_and_uniform_images(harness: Harness, shape: tuple[int, int]) -> N
 
 def test_max_segments_caps_the_line_list(harness: Harness) -> None:
     image = photo("sudoku.png")
-    full = harness.detect(image, {"mergeGap": -1})
-    capped = harness.detect(image, {"maxSegments": 10, "mergeGap": -1})
+    # The cap applies to the list before the score filter: turn that off to compare prefixes.
+    full = harness.detect(image, {"mergeGap": -1, "minScore": 0})
+    capped = harness.detect(image, {"maxSegments": 10, "mergeGap": -1, "minScore": 0})
     assert len(full) > 10
     np.testing.assert_array_equal(capped.segments, full.segments[:10])
 

@@ -66,7 +66,7 @@ def runs(pattern: str, gap: int) -> list[tuple[float, float, int]]:
     """(x of the first atom, x of the last atom, atom count) of each reported segment."""
     at = row_of_atoms(pattern)
     luma = np.zeros(at.bin.shape, np.uint8)
-    opts = ref.validate_options({"gap": gap, "minLength": 2, "mergeGap": -1})
+    opts = ref.validate_options({"gap": gap, "minLength": 2, "mergeGap": -1, "minScore": 0})
     st = ref.from_atoms(luma, luma.astype(np.int32), luma.astype(np.int32), at, opts)
     seg = st.segments
     ext = ref.END_EXTENSION

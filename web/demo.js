@@ -30,6 +30,8 @@ const OPTION_UI = {
   threshold: { label: 'Edge threshold',
     help: 'Minimum gradient of a line atom (Sobel units: 4 × the step height).' },
   minLength: { label: 'Minimum length (px)' },
+  minScore: { label: 'Minimum score',
+    help: 'Length × mean contrast / 255: drops short, faint segments (texture).' },
   gap: { label: 'Fill-in gap (atoms)',
     help: 'Missing atoms bridged inside a run.' },
   blur: { label: 'Gradient kernel', choices: [[0, 'Sobel 3×3'], [1, 'Binomial 5×5'],

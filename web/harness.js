@@ -11,7 +11,7 @@
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
 // out as base64 of typed arrays: arrays of numbers are slow through CDP.
 import { readTexture } from './lib/gl.js';
-import { createLineDetector } from './lib/linemaps.js';
+import { DEFAULT_OPTIONS, createLineDetector } from './lib/linemaps.js';
 
 const page = { state: 'loading', error: null };
 window.harnessPage = page;
@@ -54,10 +54,12 @@ async function start() {
   let detector = await createLineDetector(canvas);
   let currentOptions = JSON.stringify({});
 
+  // Each call's options are taken over the defaults, not over the previous call's (setOptions
+  // alone changes only the keys it is given), as in the CLI and the NumPy reference.
   function withOptions(options) {
     const key = JSON.stringify(options || {});
     if (key !== currentOptions) {
-      detector.setOptions(options || {});
+      detector.setOptions({ ...DEFAULT_OPTIONS, ...options });
       currentOptions = key;
     }
     return detector;

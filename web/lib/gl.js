@@ -208,12 +208,15 @@ export function deleteTarget(gl, target) {
  * A pass: one fragment program with named sampler inputs. `run(target, inputs, uniforms)` draws
  * a full-screen triangle into `target`. Uniform setters are chosen by JS type: number → float
  * unless the name is listed in `ints`; arrays of 2–4 numbers → vecN / ivecN; names in `arrays`
- * → int arrays.
+ * → int arrays. With a `vertex` shader ({file, body, prelude}), `run(…, {points, clear})`
+ * instead clears the target's first buffer to `clear` (an Int32Array) and draws `points`
+ * gl.POINTS (a scatter: the vertex shader places each point by gl_VertexID).
  */
 export function createPass(gl, {
   name, file, body, prelude = '', defines = {}, inputs = [], ints = [], arrays = [],
+  vertex = null,
 }) {
-  const program = createProgram(gl, name, file, body, defines, prelude);
+  const program = createProgram(gl, name, file, body, defines, prelude, vertex);
   const arrayNames = new Set(arrays);
   const samplerLocations = inputs.map((input) => gl.getUniformLocation(program, input));
   const intNames = new Set(ints);
@@ -228,7 +231,7 @@ export function createPass(gl, {
     name,
     file,
     program,
-    run(target, textures = {}, uniforms = {}) {
+    run(target, textures = {}, uniforms = {}, scatter = null) {
       gl.useProgram(program);
       gl.bindFramebuffer(gl.FRAMEBUFFER, target ? target.framebuffer : null);
       const width = target ? target.width : gl.drawingBufferWidth;
@@ -254,7 +257,12 @@ export function createPass(gl, {
           gl[setter](loc, value);
         }
       }
-      gl.drawArrays(gl.TRIANGLES, 0, 3);
+      if (scatter) {
+        gl.clearBufferiv(gl.COLOR, 0, scatter.clear);
+        gl.drawArrays(gl.POINTS, 0, scatter.points);
+      } else {
+        gl.drawArrays(gl.TRIANGLES, 0, 3);
+      }
     },
     dispose() {
       gl.deleteProgram(program);

@@ -44,7 +44,8 @@ export const SEGMENT_FIELDS = Object.freeze([
 export const DEFAULT_OPTIONS = Object.freeze({
   angleBins: 16, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
   threshold: 40, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
-  minLength: 10, // minimum run length in pixels (start to end atom, inclusive)
+  minLength: 6, // minimum run length in pixels (start to end atom, inclusive)
+  minScore: 2.2, // minimum score (length × mean contrast / 255) of a reported segment
   gap: 2, // missing atoms bridged by the fill-in
   blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
   mergeGap: 4, // px: collinear pieces this close are joined into one segment; -1: no merge
@@ -56,6 +57,7 @@ export const OPTION_LIMITS = Object.freeze({
   angleBins: [8, 64, true],
   threshold: [1, 1442, false],
   minLength: [2, 100000, true],
+  minScore: [0, 1e9, false],
   gap: [0, 3, true],
   blur: [0, 2, true],
   mergeGap: [-1, 64, false],
@@ -91,7 +93,8 @@ const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
   absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', ...MERGE_LOOKUP],
   link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
-  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', ...MERGE_LOOKUP],
+  mark: ['u_base', 'u_pyramid', 'u_links'],
+  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
   init: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
   step: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
@@ -141,11 +144,14 @@ const PASSES = [
       'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
-  ...['absorb', 'link', 'winner', 'init', 'step', 'out'].map((step) => ({
+  ...['absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
-    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
-      'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP].filter((input) => MERGE_INPUTS[step].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel'],
+    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_marks',
+      'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
+      .filter((input) => MERGE_INPUTS[step].includes(input)),
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size'],
+    // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
+    vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
   })),
 ];
 
@@ -156,6 +162,8 @@ const BLOCK_LEVEL = 4;
 export const NODE_WIDTH = 1024;
 
 const OUT_WIDTH = 256;
+
+const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
 
 /** Pointer-jumping steps that cover any run of up to W + H atoms. */
 export function scanSteps(width, height) {
@@ -169,7 +177,11 @@ export function scanSteps(width, height) {
 export async function createLineDetector(canvasOrGl, options = {}) {
   const gl = getContext(canvasOrGl);
   let opts = validateOptions(options);
-  const sources = await Promise.all(PASSES.map((pass) => fetchShader(pass.file)));
+  const sources = await Promise.all(PASSES.map(async (pass) => {
+    const fragment = await fetchShader(pass.file);
+    if (!pass.vertexFile) return fragment;
+    return { ...fragment, vertex: { file: pass.vertexFile, ...await fetchShader(pass.vertexFile) } };
+  }));
   let passes = {};
   let compiledKey = null;
 
@@ -240,7 +252,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     if (!output) return;
     output.all.forEach((t) => deleteTexture(gl, t));
     [output.target, output.mergedTarget, output.merge.absorbedTarget, output.merge.linksTarget,
-      output.merge.winnersTarget, output.merge.ping, output.merge.pong]
+      output.merge.winnersTarget, output.merge.marksTarget, output.merge.ping, output.merge.pong]
       .forEach((t) => deleteTarget(gl, t));
     output = null;
   }
@@ -255,10 +267,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const m = {
       absorbed: t('merge.absorbed', 'rgba32i'),
       links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
+      marks: t('merge.marks', 'r32i'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
-    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, ...m.a, ...m.b];
+    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, m.marks, ...m.a,
+      ...m.b];
     output = {
       textures: texs, starts, merged, rows, capacity: opts.maxSegments, all,
       target: createTarget(gl, 'linelist', [...texs, starts]),
@@ -268,6 +282,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         absorbedTarget: createTarget(gl, 'merge.absorbed', [m.absorbed]),
         linksTarget: createTarget(gl, 'merge.links', [m.links]),
         winnersTarget: createTarget(gl, 'merge.winners', [m.winners]),
+        marksTarget: createTarget(gl, 'merge.marks', [m.marks]),
         ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
         pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
       },
@@ -508,7 +523,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       ...pyramidInputs, u_index: tex.index, u_nodes: nodes.tex.nodes,
       u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners, ...scan, ...common,
       u_gradient: tex.gradient,
-    }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
+    }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
+      u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
     if (opts.mergeGap >= 0) {
       // Block prefixes of the starts' pyramid: the merge's spatial lookup (see merge.glsl).
@@ -536,7 +552,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
-    passes['merge.winner'].run(m.winnersTarget, { ...list, u_links: m.links }, u);
+    passes['merge.mark'].run(m.marksTarget, { ...pyramidInputs, u_links: m.links },
+      { ...u, u_size: [OUT_WIDTH, output.rows] }, { points: opts.maxSegments, clear: NO_MARK });
+    done('merge', m.marksTarget);
+    passes['merge.winner'].run(m.winnersTarget, { ...list, u_links: m.links, u_marks: m.marks }, u);
     done('merge', m.winnersTarget);
     passes['merge.init'].run(m.ping, { ...list, u_links: m.links, u_winners: m.winners,
       u_absorbed: m.absorbed, u_extra: extra }, u);
@@ -548,7 +567,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     done('merge', read);
     passes['merge.out'].run(output.mergedTarget, { ...list, u_a: read.textures[0],
-      u_b: read.textures[1], u_extra: extra }, u);
+      u_b: read.textures[1], u_extra: extra }, { ...u, u_minScore: opts.minScore });
     done('merge', output.mergedTarget);
   }
 

@@ -9,6 +9,7 @@
 // and its start pixel for the merge's spatial lookup (see merge.glsl).
 uniform int u_maxSegments;
 uniform int u_outWidth;
+uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
 uniform isampler2D u_index;
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
@@ -111,6 +112,7 @@ void main() {
   float length_ = t2 - t1;
   float score = length_ * max(contrast, 0.0) / 255.0;
 
+  if (score < u_minScore) return;
   o_ends = vec4(p1, p2);
   o_shape = vec4(length_, angle, float(layer), score);
   o_extra = vec4(contrast, angle < 180.0 ? 1.0 : -1.0, n, rms);

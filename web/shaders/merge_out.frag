@@ -2,10 +2,12 @@
 // @include merge.glsl
 // Pass "merge.out": the merged line list. A chain head reports from its own start to its
 // tail's end, with summed score and atoms, length-weighted contrast and the largest rms; the
-// other pieces of a chain write zeros (length 0) and are dropped when the list is read back.
+// other pieces of a chain write zeros (length 0) and are dropped when the list is read back,
+// as are chains whose summed score is below u_minScore.
 uniform isampler2D u_a;
 uniform sampler2D u_b;
 uniform sampler2D u_extra;
+uniform float u_minScore;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -19,6 +21,7 @@ void main() {
   ivec4 a = texelFetch(u_a, t, 0);
   if (a.w == 0) return;
   vec4 b = texelFetch(u_b, t, 0);
+  if (b.x < u_minScore) return;
   vec2 p1 = texelFetch(u_ends, t, 0).xy;
   vec2 p2 = texelFetch(u_ends, listTexel(a.y), 0).zw;
   vec2 e = p2 - p1;

@@ -2,16 +2,18 @@
 // @include merge.glsl
 // Pass "merge.winner": each segment keeps one predecessor among those that chose it — the
 // nearest (ties: lower index) — so merged chains never branch. A predecessor starts in the cone
-// behind this segment's start: only the blocks of that cone are searched.
+// behind this segment's start: only the blocks of that cone are searched, and only by the
+// segments that merge.mark marked as some segment's successor (most have no predecessor).
 // Out: (predecessor or -1, …).
 uniform isampler2D u_links;
+uniform isampler2D u_marks;
 out ivec4 o_winner;
 
 void main() {
   int j = int(gl_FragCoord.y) * u_outWidth + int(gl_FragCoord.x);
   o_winner = ivec4(-1, 0, 0, 0);
   int count = listCount();
-  if (j >= count) return;
+  if (j >= count || texelFetch(u_marks, listTexel(j), 0).x == 0) return;
   vec4 b = texelFetch(u_ends, listTexel(j), 0);
   vec2 vb = unitOf(b);
   float best = 1e30;
