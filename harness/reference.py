@@ -384,8 +384,12 @@ class ScanState:
 
 
 def scan_passes(width: int, height: int) -> int:
-    """Pointer-jumping passes: enough for a run of width + height atoms."""
-    return max(1, math.ceil(math.log2(width + height)))
+    """Pointer-jumping passes: enough for a run of width + height atoms. Each pass jumps twice
+    (see ``scan_step``), so the runs grow threefold: the smallest k with 3^k ≥ width + height."""
+    steps, covered = 1, 3
+    while covered < width + height:
+        steps, covered = steps + 1, covered * 3
+    return steps
 
 
 def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int) -> ScanState:
@@ -416,7 +420,13 @@ def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int
 
 
 def scan_step(state: ScanState, width: int) -> ScanState:
-    """One pointer-jumping pass: each run absorbs the run its pointer reaches, then jumps."""
+    """One pointer-jumping pass: each run absorbs the run its pointer reaches and jumps, twice,
+    both times reading the runs of the state before the pass (as the GPU reads its textures)."""
+    return _absorb(_absorb(state, state, width), state, width)
+
+
+def _absorb(state: ScanState, runs: ScanState, width: int) -> ScanState:
+    """Each run of ``state`` absorbs the run of ``runs`` its pointer reaches, then jumps."""
     nxt = state.nxt
     has = nxt >= 0
     q = np.where(has, nxt, 0)
@@ -425,17 +435,17 @@ def scan_step(state: ScanState, width: int) -> ScanState:
     f32 = np.float32
 
     n_p = state.n
-    n_q = np.where(has, state.n[qy, qx, qs], 0)
+    n_q = np.where(has, runs.n[qy, qx, qs], 0)
     n = n_p + n_q
     np_f, nq_f, n_f = n_p.astype(f32), n_q.astype(f32), np.maximum(n, 1).astype(f32)
-    mq = state.mean[qy, qx, qs]
+    mq = runs.mean[qy, qx, qs]
     mp = state.mean
     dmx = mq[..., 0] - mp[..., 0]
     dmy = mq[..., 1] - mp[..., 1]
     frac = nq_f / n_f
     g = (np_f * nq_f) / n_f
     mean = np.stack([mp[..., 0] + dmx * frac, mp[..., 1] + dmy * frac], axis=-1)
-    cq = state.cov[qy, qx, qs]
+    cq = runs.cov[qy, qx, qs]
     cp = state.cov
     cov = np.stack(
         [
@@ -447,8 +457,8 @@ def scan_step(state: ScanState, width: int) -> ScanState:
     )
     h3 = has[..., None]
     return ScanState(
-        nxt=np.where(has, state.nxt[qy, qx, qs], nxt).astype(np.int32),
-        last=np.where(has, state.last[qy, qx, qs], state.last).astype(np.int32),
+        nxt=np.where(has, runs.nxt[qy, qx, qs], nxt).astype(np.int32),
+        last=np.where(has, runs.last[qy, qx, qs], state.last).astype(np.int32),
         n=np.where(has, n, n_p).astype(np.int32),
         mean=np.where(h3, mean, mp).astype(f32),
         cov=np.where(h3, cov, cp).astype(f32),

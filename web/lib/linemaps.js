@@ -8,7 +8,7 @@
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
 //   gradient.x, gradient.y (computed once) → atoms (line atoms + mask) → pyramid (compaction)
 //   → gather (dense node list) → blocks, rank (pixel → node map) → link (fill-in) → winner →
-//   scan.init → scan.step × ⌈log2(W+H)⌉ (segmented scan) → starts → pyramid (HistoPyramid) →
+//   scan.init → scan.step × ⌈log3(W+H)⌉ (segmented scan) → starts → pyramid (HistoPyramid) →
 //   linelist (one traversal per output segment). Only the compact line list is read back;
 //   after the gather, every pass of the scan runs over atoms only.
 
@@ -165,9 +165,14 @@ const OUT_WIDTH = 256;
 
 const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
 
-/** Pointer-jumping steps that cover any run of up to W + H atoms. */
+/**
+ * Pointer-jumping steps that cover any run of up to W + H atoms: each step jumps twice, so the
+ * runs a node holds grow threefold per step (the smallest k with 3^k ≥ W + H).
+ */
 export function scanSteps(width, height) {
-  return Math.max(1, Math.ceil(Math.log2(width + height)));
+  let steps = 1;
+  for (let covered = 3; covered < width + height; covered *= 3) steps += 1;
+  return steps;
 }
 
 /**

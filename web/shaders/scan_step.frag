@@ -1,7 +1,9 @@
 // @include nodes.glsl
 // Pass "scan.step": one step of the segmented scan by pointer jumping, per node. Each node
 // absorbs the run its pointer reaches (Chan's parallel formula for mean and centred moments)
-// and jumps to that run's pointer; after ceil(log2(W + H)) steps every node holds the count,
+// and jumps to that run's pointer, twice: both runs are read from the previous step's state, so
+// a node's run grows threefold per step (fewer passes than one jump, for about the same texel
+// fetches). After ceil(log3(W + H)) steps every node holds the count,
 // centroid, second moments and last node of the run from it to the end of its segment: the
 // line segment map (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
 uniform isampler2D u_a0;
@@ -49,6 +51,8 @@ void main() {
   ivec4 a1 = texelFetch(u_a1, t, 0);
   ivec4 b1 = texelFetch(u_b1, t, 0);
   absorb(a0, b0);
+  absorb(a0, b0);
+  absorb(a1, b1);
   absorb(a1, b1);
   o_a0 = a0;
   o_b0 = b0;
