@@ -345,6 +345,22 @@ def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) 
 
 
 @browser
+def test_async_primitives_match_when_a_frame_outgrows_the_last(harness: Harness) -> None:
+    # detectAsync bounds the primitives' draws by the last frame's list: a frame with more and
+    # longer segments than the one before must still give exactly what detect() gives.
+    big = photo("left01.jpg")
+    small = np.full(big.shape[:2], 40, np.uint8)
+    small[200:240, 300:340] = 220  # one small square: four short segments
+    for image in (small, big, small, big, big):
+        want = harness.detect_raw(image, primitives=BOTH)
+        got = harness.detect_raw(image, method="detectAsync", primitives=BOTH)
+        np.testing.assert_array_equal(got["segments"], want["segments"])
+        for kind in BOTH:
+            for name, value in vars(want[kind]).items():
+                assert np.array_equal(value, getattr(got[kind], name)), f"async {kind}.{name}"
+
+
+@browser
 def test_capacities_cap_the_compact_lists(harness: Harness) -> None:
     image = photo("left01.jpg")
     full = gpu(harness, image)

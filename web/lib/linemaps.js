@@ -733,11 +733,29 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { kinds: validateKinds(kinds), options: checked };
   }
 
-  /** Queues the primitive passes for the current line list of `count` entries. */
-  function queuePrimitives(request, width, height, count, segments = null) {
-    primitiveStage.run(lineList(), request.kinds, request.options,
-      { width, height, count, segments, stride: SEGMENT_FIELDS.length });
+  /** The longest segment of records `segments` (0 when there are none). */
+  function longestOf(segments) {
+    let longest = 0;
+    for (let k = 4; k < segments.length; k += SEGMENT_FIELDS.length) {
+      longest = Math.max(longest, segments[k]);
+    }
+    return longest;
   }
+
+  /**
+   * Queues the primitive passes for the current line list, drawing at most `count` entries and
+   * `longest` px per segment (bounds: any at or above the true ones give the same result).
+   */
+  function queuePrimitives(request, width, height, count, longest = null) {
+    primitiveStage.run(lineList(), request.kinds, request.options,
+      { width, height, count, longest });
+  }
+
+  // detectAsync queues the primitives before this frame's list is known, so it bounds their
+  // draws by the last frame's list with a margin (video frames change little), and runs them
+  // again, exactly, on the rare frame that exceeds the bound.
+  let primitiveBound = null; // { count, longest } of the last frame, or null
+  const boundOf = (count, longest) => ({ count: Math.ceil(count * 1.25) + 64, longest: longest + 32 });
   // --- end primitives -----------------------------------------------------------------------
 
   const detector = {
@@ -807,7 +825,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t3 = performance.now();
       let found = null; // primitives: see above
       if (request) {
-        queuePrimitives(request, width, height, count, segments);
+        queuePrimitives(request, width, height, count, longestOf(segments));
         found = primitiveStage.read(count);
         timings.primitives = performance.now() - t3;
       }
@@ -838,7 +856,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
       readTotalInto(read, 1);
       readPlanesInto(read);
-      if (request) queuePrimitives(request, width, height, opts.maxSegments); // behind the fence
+      const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
+        ? primitiveBound : { count: maxSegments, longest: null };
+      if (request) queuePrimitives(request, width, height, bound.count, bound.longest); // fenced
       const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
       gl.flush();
       const frameSize = size;
@@ -866,7 +886,15 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       expectAtoms = Math.max(expectAtoms, atomTotal);
       if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, nodeCapacity) };
       const segments = interleave(planes, count);
-      const found = request ? primitiveStage.read(count) : null; // the fence has passed
+      let found = null;
+      if (request) {
+        const longest = longestOf(segments);
+        if (count > bound.count || (bound.longest !== null && longest > bound.longest)) {
+          queuePrimitives(request, width, height, count, longest); // beyond the bound: again
+        }
+        found = primitiveStage.read(count); // the fence has passed (or this waits, once)
+        primitiveBound = { ...boundOf(count, longest), size: `${width}x${height}` };
+      }
       const t1 = performance.now();
       return {
         segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,

@@ -284,12 +284,12 @@ export async function createPrimitiveStage(gl) {
   let lastKinds = [];
 
   /**
-   * Queues the primitive passes for line list `list`; nothing is read back. `segments` (the
-   * records read back, when the caller has them) bounds the points drawn per segment into the
-   * coverage map by the longest one; without them every segment gets max(W, H) + 4.
+   * Queues the primitive passes for line list `list`; nothing is read back. `count` bounds the
+   * entries drawn; `longest` (a bound on the segments' lengths, when the caller knows one)
+   * bounds the points drawn per segment into the coverage map, else max(W, H) + 4. Any bounds
+   * at or above the true ones give the same result.
    */
-  function run(list, kinds, options, { width, height, count = list.capacity, segments = null,
-    stride = 12 }) {
+  function run(list, kinds, options, { width, height, count = list.capacity, longest = null }) {
     opts = validatePrimitiveOptions(options);
     const wanted = validateKinds(kinds);
     ensureSized(width, height);
@@ -316,11 +316,7 @@ export async function createPrimitiveStage(gl) {
     }
     if (wanted.includes('parallel')) {
       let points = Math.max(width, height) + 4;
-      if (segments) {
-        let longest = 0;
-        for (let k = 4; k < segments.length; k += stride) longest = Math.max(longest, segments[k]);
-        points = Math.min(points, Math.ceil(longest) + 2); // t = 0 … ceil(max(|dx|, |dy|))
-      }
+      if (longest !== null) points = Math.min(points, Math.ceil(longest) + 2); // t = 0 … steps
       const blocks = Math.ceil(points / coverBlock); // sprites per segment
       passes.map.run(sized.coverTarget, list, { mode: 1, minLength: opts.minParallelLength,
         steps: blocks }, n * blocks, [null]);
