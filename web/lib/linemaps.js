@@ -17,6 +17,7 @@ import {
   getContext, readTexture, rendererInfo,
 } from './gl.js';
 import { createPyramid, deletePyramid, reducePyramid as reducePyramidLevels } from './histopyramid.js';
+import { validateAgainst } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
 // Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
@@ -66,27 +67,7 @@ export const OPTION_LIMITS = Object.freeze({
 
 /** Validated copy of `options` merged over `base`; unknown keys and bad values throw. */
 export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
-  if (options === null || typeof options !== 'object') {
-    throw new TypeError(`options must be an object, got ${options === null ? 'null' : typeof options}`);
-  }
-  const merged = { ...base };
-  for (const [key, value] of Object.entries(options)) {
-    if (!(key in DEFAULT_OPTIONS)) {
-      throw new RangeError(`unknown option "${key}" (known: ${Object.keys(DEFAULT_OPTIONS).join(', ')})`);
-    }
-    const [low, high, integer] = OPTION_LIMITS[key];
-    if (typeof value !== 'number' || !Number.isFinite(value)) {
-      throw new TypeError(`option "${key}" must be a number, got ${JSON.stringify(value)}`);
-    }
-    if (integer && !Number.isInteger(value)) {
-      throw new RangeError(`option "${key}" must be an integer, got ${value}`);
-    }
-    if (value < low || value > high) {
-      throw new RangeError(`option "${key}" must be in [${low}, ${high}], got ${value}`);
-    }
-    merged[key] = value;
-  }
-  return merged;
+  return validateAgainst(options, base, DEFAULT_OPTIONS, OPTION_LIMITS, 'option');
 }
 
 const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];

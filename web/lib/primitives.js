@@ -10,10 +10,11 @@
 // primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
 
 import {
-  createPass, createProgram, createTarget, createTexture, deleteTarget, deleteTexture,
+  createPass, createTarget, createTexture, deleteTarget, deleteTexture,
   fetchShader,
 } from './gl.js';
 import { createPyramid, deletePyramid, reducePyramid } from './histopyramid.js';
+import { validateAgainst } from './options.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
 
@@ -48,26 +49,8 @@ const PRIMITIVE_LIMITS = {
 
 /** Validated copy of `options` over `base`; unknown keys and bad values throw, naming them. */
 export function validatePrimitiveOptions(options = {}, base = PRIMITIVE_DEFAULTS) {
-  if (options === null || typeof options !== 'object') {
-    throw new TypeError(`primitive options must be an object, got ${options === null ? 'null' : typeof options}`);
-  }
-  const merged = { ...base };
-  for (const [key, value] of Object.entries(options)) {
-    if (!(key in PRIMITIVE_DEFAULTS)) {
-      throw new RangeError(`unknown primitive option "${key}" (known: ${Object.keys(PRIMITIVE_DEFAULTS).join(', ')})`);
-    }
-    const [low, high, integer] = PRIMITIVE_LIMITS[key];
-    if (typeof value !== 'number' || !Number.isFinite(value)) {
-      throw new TypeError(`primitive option "${key}" must be a number, got ${JSON.stringify(value)}`);
-    }
-    if (integer && !Number.isInteger(value)) {
-      throw new RangeError(`primitive option "${key}" must be an integer, got ${value}`);
-    }
-    if (value < low || value > high) {
-      throw new RangeError(`primitive option "${key}" must be in [${low}, ${high}], got ${value}`);
-    }
-    merged[key] = value;
-  }
+  const merged = validateAgainst(options, base, PRIMITIVE_DEFAULTS, PRIMITIVE_LIMITS,
+    'primitive option');
   if (merged.minAngle > merged.maxAngle) {
     throw new RangeError(`primitive option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
   }
@@ -111,49 +94,6 @@ const PASSES = [
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
 
-/** The points program of the two lookup maps: its own vertex shader, no vertex buffer. */
-function createPointsPass(gl, vertex, fragment, defines) {
-  const program = createProgram(gl, 'primitives.map', 'primitives_id.frag', fragment.body,
-    defines, fragment.prelude, { file: 'primitives_points.vert', ...vertex });
-  const loc = (name) => gl.getUniformLocation(program, name);
-  const names = ['u_ends', 'u_shape', 'u_listPyramid'];
-  const samplers = names.map(loc);
-  const u = Object.fromEntries(['u_listLevel', 'u_maxSegments', 'u_outWidth', 'u_mode',
-    'u_quadrant', 'u_steps', 'u_minLength', 'u_size'].map((n) => [n, loc(n)]));
-  return {
-    /** Clears `target` to -1 and draws `count` points once per entry of `draws` (a channel to
-     * write, with u_quadrant set to it, or null for all channels). */
-    run(target, list, uniforms, count, draws) {
-      gl.useProgram(program);
-      gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
-      gl.viewport(0, 0, target.width, target.height);
-      gl.clearBufferiv(gl.COLOR, 0, NO_ID);
-      [list.ends, list.shape, list.pyramid].forEach((tex, unit) => {
-        gl.activeTexture(gl.TEXTURE0 + unit);
-        gl.bindTexture(gl.TEXTURE_2D, tex.texture);
-        gl.uniform1i(samplers[unit], unit);
-      });
-      gl.uniform1i(u.u_listLevel, list.levels - 1);
-      gl.uniform1i(u.u_maxSegments, list.capacity);
-      gl.uniform1i(u.u_outWidth, list.outWidth);
-      gl.uniform2i(u.u_size, target.width, target.height);
-      gl.uniform1f(u.u_minLength, uniforms.minLength);
-      gl.uniform1i(u.u_mode, uniforms.mode);
-      gl.uniform1i(u.u_steps, uniforms.steps || 1);
-      for (const channel of draws) {
-        if (channel !== null) {
-          gl.colorMask(channel === 0, channel === 1, channel === 2, channel === 3);
-          gl.uniform1i(u.u_quadrant, channel);
-        }
-        gl.drawArrays(gl.POINTS, 0, count);
-      }
-      gl.colorMask(true, true, true, true);
-      gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    },
-    dispose() { gl.deleteProgram(program); },
-  };
-}
-
 /** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its own. */
 function buildPyramid(gl, name, width, rows) {
   return { ...createPyramid(gl, name, width, rows),
@@ -181,7 +121,10 @@ export async function createPrimitiveStage(gl) {
   const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
     PASSES.forEach((pass, i) => { passes[pass.name] = createPass(gl, { ...pass, ...sources[i] }); });
-    passes.map = createPointsPass(gl, vertex, idFrag, { COVER_BLOCK: coverBlock });
+    // The two lookup maps: points from primitives_points.vert, no vertex buffer.
+    passes.map = createPass(gl, { name: 'primitives.map', file: 'primitives_id.frag', ...idFrag,
+      vertex: { file: 'primitives_points.vert', ...vertex }, defines: { COVER_BLOCK: coverBlock },
+      inputs: LIST, ints: [...LIST_INTS, 'u_mode', 'u_quadrant', 'u_steps', 'u_size'] });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
     throw error;
@@ -284,6 +227,21 @@ export async function createPrimitiveStage(gl) {
   let lastKinds = [];
 
   /**
+   * Draws lookup map `target`, cleared to -1, as `count` points (primitives_points.vert) once
+   * per entry of `draws`: a channel, written alone with u_quadrant set to it (the clear, under
+   * the same mask, clears only that channel), or null for all channels at once.
+   */
+  function drawMap(target, inputs, uniforms, count, draws) {
+    for (const channel of draws) {
+      if (channel !== null) gl.colorMask(channel === 0, channel === 1, channel === 2, channel === 3);
+      passes.map.run(target, inputs,
+        { ...uniforms, u_size: [target.width, target.height], u_quadrant: channel ?? 0 },
+        { points: count, clear: NO_ID });
+    }
+    gl.colorMask(true, true, true, true);
+  }
+
+  /**
    * Queues the primitive passes for line list `list`; nothing is read back. `count` bounds the
    * entries drawn; `longest` (a bound on the segments' lengths, when the caller knows one)
    * bounds the points drawn per segment into the coverage map, else max(W, H) + 4. Any bounds
@@ -302,8 +260,8 @@ export async function createPrimitiveStage(gl) {
       u_outWidth: list.outWidth };
     const n = Math.min(count, list.capacity);
     if (wanted.includes('quads')) {
-      passes.map.run(sized.startsTarget, list, { mode: 0, minLength: opts.minSide }, n,
-        [0, 1, 2, 3]);
+      drawMap(sized.startsTarget, inputs, { ...ints, u_mode: 0, u_minLength: opts.minSide, u_steps: 1 },
+        n, [0, 1, 2, 3]);
       passes['quads.next'].run(listed.targets.next, { ...inputs, u_starts: sized.starts },
         { ...ints, u_window: opts.window, u_minSide: opts.minSide, u_minAngle: opts.minAngle,
           u_maxAngle: opts.maxAngle });
@@ -318,8 +276,8 @@ export async function createPrimitiveStage(gl) {
       let points = Math.max(width, height) + 4;
       if (longest !== null) points = Math.min(points, Math.ceil(longest) + 2); // t = 0 … steps
       const blocks = Math.ceil(points / coverBlock); // sprites per segment
-      passes.map.run(sized.coverTarget, list, { mode: 1, minLength: opts.minParallelLength,
-        steps: blocks }, n * blocks, [null]);
+      drawMap(sized.coverTarget, inputs, { ...ints, u_mode: 1,
+        u_minLength: opts.minParallelLength, u_steps: blocks }, n * blocks, [null]);
       passes['parallel.partner'].run(listed.targets.partners, { ...inputs, u_cover: sized.cover },
         { ...ints, u_minLength: opts.minParallelLength, u_angle: opts.parallelAngle,
           u_minDistance: opts.minDistance, u_maxDistance: opts.maxDistance,
