@@ -1,8 +1,8 @@
 // The HistoPyramid's storage and reduction, shared by the detector (atoms, segment starts) and
 // the primitive stage (quad and pair lists). Level 0 is a separate r32i bit mask (the base, one
 // or two bits per texel); levels 1..L are the mip levels of one r32i texture of half the
-// power-of-two-padded size. Each reduction renders a level while sampling only the level below
-// (TEXTURE_BASE/MAX_LEVEL, so no feedback loop). The traversal is in ../shaders/histopyramid.glsl.
+// power-of-two-padded size. Each reduction renders a level (the cells over the image only)
+// while sampling only the level below (TEXTURE_BASE/MAX_LEVEL, so no feedback loop). The traversal is in ../shaders/histopyramid.glsl.
 
 /** Allocates levels 1..L of the pyramid over a `width`×`height` base. */
 export function createPyramid(gl, name, width, height) {
@@ -20,8 +20,10 @@ export function createPyramid(gl, name, width, height) {
     const fb = gl.createFramebuffer();
     gl.bindFramebuffer(gl.FRAMEBUFFER, fb);
     gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l - 1);
+    // Only the cells over the image are drawn: the rest of the padded level stays 0 (as
+    // allocated), which is what the traversal reads there (a third to a half of level 1).
     framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb,
-      width: Math.max(1, (pw / 2) >> (l - 1)), height: Math.max(1, (ph / 2) >> (l - 1)) });
+      width: Math.ceil(width / 2 ** l), height: Math.ceil(height / 2 ** l) });
   }
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   return {
