@@ -72,7 +72,8 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 
 const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
-  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', ...MERGE_LOOKUP],
+  blockmax: ['u_base', 'u_pyramid', 'u_shape', ...MERGE_LOOKUP],
+  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', ...MERGE_LOOKUP],
   link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
   mark: ['u_base', 'u_pyramid', 'u_links'],
   winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
@@ -125,9 +126,10 @@ const PASSES = [
       'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
-  ...['absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
+  ...['blockmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
-    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_marks',
+    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_absorbed', 'u_links',
+      'u_marks',
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size'],
@@ -283,7 +285,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const blockLevel = Math.min(BLOCK_LEVEL, p.levels);
     const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, p.paddedWidth >> blockLevel),
       Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
-    return { ...p, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]) };
+    // Per block, the longest segment starting there (merge.blockmax), for merge.absorb.
+    const maxTex = createTexture(gl, 'merge.blockmax', blockTex.width, blockTex.height, 'r32f');
+    return { ...p, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
+      blockMax: createTarget(gl, 'merge.blockmax', [maxTex]) };
   }
 
   // Allocate per size, never per frame.
@@ -362,8 +367,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
     if (pyramid) {
       deletePyramid(gl, pyramid);
-      deleteTexture(gl, pyramid.blocks.textures[0]);
-      deleteTarget(gl, pyramid.blocks);
+      [pyramid.blocks, pyramid.blockMax].forEach((t) => {
+        deleteTexture(gl, t.textures[0]);
+        deleteTarget(gl, t);
+      });
     }
     targets = {};
     textures = {};
@@ -534,7 +541,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_bridge: opts.mergeGap, u_blockLevel: Math.min(BLOCK_LEVEL, pyramid.levels) };
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
       u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
-    passes['merge.absorb'].run(m.absorbedTarget, list, u);
+    passes['merge.blockmax'].run(pyramid.blockMax, list, u);
+    done('merge', pyramid.blockMax);
+    passes['merge.absorb'].run(m.absorbedTarget, { ...list, u_blockMax: pyramid.blockMax.textures[0] },
+      u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);

@@ -3,8 +3,27 @@
 // Pass "merge.absorb": a segment that lies within a longer one (same direction, both ends on
 // its line: a double report of part of the same edge) is absorbed by it; at equal length the
 // earlier one wins. The longer one starts in the cone behind this one's start: only the blocks
-// of that cone are searched. Out: (1 when absorbed, 0, 0, 0).
+// of that cone are searched, and of those only the blocks whose longest segment (u_blockMax)
+// is at least as long as this one and long enough to reach it. Out: (1 when absorbed, 0, 0, 0).
+uniform sampler2D u_blockMax;
 out ivec4 o_absorbed;
+
+// A segment a that absorbs b starts at most la + 1.5 px behind b's start along a's direction,
+// and its start pixel lies within MERGE_SLACK of its start; along b's direction (within 3°)
+// that is at most (la + 1.5) · 1.06 + MERGE_SLACK. So a block whose nearest corner lies u px
+// behind b's start can hold an absorber only if its longest segment reaches
+// (u - MERGE_SLACK) / 1.06 - 1.5 (less 1 px against rounding).
+bool mayHoldAbsorber(Band band, int c, int r, float lb) {
+  ivec2 block = bandXMajor(band) ? ivec2(c, r) : ivec2(r, c);
+  float longest = texelFetch(u_blockMax, block, 0).x;
+  if (longest < lb) return false;  // empty blocks too: one fetch
+  float size = float(1 << u_blockLevel);
+  vec2 o = vec2(block) * size - band.p;
+  float s = size - 1.0;  // start pixels are integers in [o, o + s]
+  float u = min(min(dot(o, band.v), dot(o + vec2(s, 0.0), band.v)),
+                min(dot(o + vec2(0.0, s), band.v), dot(o + vec2(s, s), band.v)));
+  return longest >= (u - MERGE_SLACK) / 1.06 - MERGE_ACROSS - 1.0;
+}
 
 void main() {
   int j = int(gl_FragCoord.y) * u_outWidth + int(gl_FragCoord.x);
@@ -20,6 +39,7 @@ void main() {
   for (int c = columns.x; c <= columns.y; c++) {
     ivec2 rows = bandRows(band, c);
     for (int r = rows.x; r <= rows.y; r++) {
+      if (!mayHoldAbsorber(band, c, r, lb)) continue;
       ivec2 range = bandBlock(band, c, r, count);
       for (int i = range.x; i < range.y; i++) {
         if (i == j) continue;
