@@ -73,7 +73,8 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
   blockmax: ['u_base', 'u_pyramid', 'u_shape', ...MERGE_LOOKUP],
-  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', ...MERGE_LOOKUP],
+  dirmax: ['u_base', 'u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
+  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', ...MERGE_LOOKUP],
   link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
   mark: ['u_base', 'u_pyramid', 'u_links'],
   winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
@@ -126,13 +127,14 @@ const PASSES = [
       'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
-  ...['blockmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
+  ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
-    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_absorbed', 'u_links',
-      'u_marks',
+    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
+      'u_absorbed', 'u_links', 'u_marks',
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size'],
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_stage',
+      'u_rows'],
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
   })),
@@ -147,6 +149,7 @@ export const NODE_WIDTH = 1024;
 const OUT_WIDTH = 256;
 
 const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
+const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (merge.glsl has the same)
 
 /**
  * Pointer-jumping steps that cover any run of up to W + H atoms: each step jumps twice, so the
@@ -240,7 +243,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     if (!output) return;
     output.all.forEach((t) => deleteTexture(gl, t));
     [output.target, output.mergedTarget, output.merge.absorbedTarget, output.merge.linksTarget,
-      output.merge.winnersTarget, output.merge.marksTarget, output.merge.ping, output.merge.pong]
+      output.merge.winnersTarget, output.merge.marksTarget, output.merge.dirRowsTarget,
+      output.merge.dirMaxTarget, output.merge.ping, output.merge.pong]
       .forEach((t) => deleteTarget(gl, t));
     output = null;
   }
@@ -256,11 +260,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       absorbed: t('merge.absorbed', 'rgba32i'),
       links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
       marks: t('merge.marks', 'r32i'),
+      dirRows: createTexture(gl, 'merge.dirmax.rows', DIR_BUCKETS, rows, 'r32f'),
+      dirMax: createTexture(gl, 'merge.dirmax', DIR_BUCKETS, 1, 'r32f'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
-    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, m.marks, ...m.a,
-      ...m.b];
+    const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, m.marks, m.dirRows,
+      m.dirMax, ...m.a, ...m.b];
     output = {
       textures: texs, starts, merged, rows, capacity: opts.maxSegments, all,
       target: createTarget(gl, 'linelist', [...texs, starts]),
@@ -271,6 +277,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         linksTarget: createTarget(gl, 'merge.links', [m.links]),
         winnersTarget: createTarget(gl, 'merge.winners', [m.winners]),
         marksTarget: createTarget(gl, 'merge.marks', [m.marks]),
+        dirRowsTarget: createTarget(gl, 'merge.dirmax.rows', [m.dirRows]),
+        dirMaxTarget: createTarget(gl, 'merge.dirmax', [m.dirMax]),
         ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
         pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
       },
@@ -543,8 +551,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
     passes['merge.blockmax'].run(pyramid.blockMax, list, u);
     done('merge', pyramid.blockMax);
-    passes['merge.absorb'].run(m.absorbedTarget, { ...list, u_blockMax: pyramid.blockMax.textures[0] },
-      u);
+    passes['merge.dirmax'].run(m.dirRowsTarget, { ...list, u_dirRows: m.dirMax }, { ...u, u_stage: 0 });
+    passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
+      { ...u, u_stage: 1, u_rows: output.rows });
+    done('merge', m.dirMaxTarget);
+    passes['merge.absorb'].run(m.absorbedTarget, { ...list, u_blockMax: pyramid.blockMax.textures[0],
+      u_dirMax: m.dirMax }, u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);

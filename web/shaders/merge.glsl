@@ -80,6 +80,12 @@ uniform sampler2D u_starts;  // (start pixel x, y, flag, 0) per segment
 const float MERGE_SLACK = 8.0;
 const float MERGE_CONE = 0.06;  // > tan 3°: how fast a cone around a line widens, px per px
 
+// Direction buckets of merge.dirmax (angle in degrees, [0, 360)).
+const int DIR_BUCKETS = 64;
+int dirBucket(float angle) {
+  return clamp(int(floor(angle * (float(DIR_BUCKETS) / 360.0))), 0, DIR_BUCKETS - 1);
+}
+
 bool nearStart(int i) {
   return texelFetch(u_starts, listTexel(i), 0).z > 0.5;
 }

@@ -6,6 +6,7 @@
 // of that cone are searched, and of those only the blocks whose longest segment (u_blockMax)
 // is at least as long as this one and long enough to reach it. Out: (1 when absorbed, 0, 0, 0).
 uniform sampler2D u_blockMax;
+uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.dirmax)
 out ivec4 o_absorbed;
 
 // A segment a that absorbs b starts at most la + 1.5 px behind b's start along a's direction,
@@ -35,6 +36,15 @@ void main() {
   vec4 shapeB = texelFetch(u_shape, listTexel(j), 0);
   float lb = shapeB.x;
   Band band = coneBehind(b, vb);
+  // An absorber points the same way within 3.25° (roughlyParallel), so it lies in this
+  // segment's direction bucket or a neighbour (buckets are 5.6° wide); its start pixel lies at
+  // most its length + 9.6 px behind this start (see mayHoldAbsorber): the cone ends there.
+  int k = dirBucket(shapeB.y);
+  float longest = max(texelFetch(u_dirMax, ivec2(k, 0), 0).x,
+                      max(texelFetch(u_dirMax, ivec2((k + 1) % DIR_BUCKETS, 0), 0).x,
+                          texelFetch(u_dirMax, ivec2((k + DIR_BUCKETS - 1) % DIR_BUCKETS, 0), 0).x));
+  if (longest < lb) return;
+  band.u1 = min(band.u1, longest * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
   ivec2 columns = bandColumns(band);
   for (int c = columns.x; c <= columns.y; c++) {
     ivec2 rows = bandRows(band, c);
