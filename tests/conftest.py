@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import subprocess
+import sys
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -21,6 +24,19 @@ def harness() -> Iterator[Harness]:
     """One browser for the whole session: launching one per test would dominate the run time."""
     with Harness() as h:
         yield h
+
+
+def run_cli(*args: str, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    """``python -m harness ARGS`` from the repository root, output captured, never raising."""
+    return subprocess.run(
+        [sys.executable, "-m", "harness", *args],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=240,
+        env={**os.environ, **(env or {})},
+        check=False,
+    )
 
 
 def photo(name: str) -> np.ndarray:

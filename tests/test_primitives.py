@@ -4,8 +4,6 @@ NumPy reference (harness/primitives.py), which must make the same choices on the
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +15,7 @@ from harness import primitives as prim
 from harness import reference as ref
 from harness.bench_primitives import align, score_scene
 
-from .conftest import PHOTOS, ROOT, photo
+from .conftest import PHOTOS, photo, run_cli
 
 browser = pytest.mark.browser
 BOTH = ["quads", "parallel"]
@@ -324,14 +322,19 @@ def test_markers_are_found_with_accurate_corners(harness: Harness) -> None:
     assert float(np.median(errors)) <= 0.5
 
 
+def assert_same_primitives(got: dict, want: dict, label: str) -> None:
+    """Every array of both primitive lists of two detect_raw results is equal."""
+    for kind in BOTH:
+        for name, value in vars(want[kind]).items():
+            assert np.array_equal(value, getattr(got[kind], name)), f"{label} {kind}.{name}"
+
+
 @browser
 def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) -> None:
     image = photo("left01.jpg")
     a = harness.detect_raw(image, primitives=BOTH)
     b = harness.detect_raw(image, primitives=BOTH)
-    for kind in BOTH:
-        for name, value in vars(a[kind]).items():
-            assert np.array_equal(value, getattr(b[kind], name)), f"{kind}.{name}"
+    assert_same_primitives(b, a, "again")
     plain = harness.detect_raw(image)
     assert "quads" not in plain
     assert "parallel" not in plain
@@ -339,9 +342,7 @@ def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) 
     np.testing.assert_array_equal(plain["segments"], a["segments"])
     # the asynchronous read-back gives the same primitives
     c = harness.detect_raw(image, method="detectAsync", primitives=BOTH)
-    for kind in BOTH:
-        for name, value in vars(a[kind]).items():
-            assert np.array_equal(value, getattr(c[kind], name)), f"async {kind}.{name}"
+    assert_same_primitives(c, a, "async")
 
 
 @browser
@@ -355,9 +356,7 @@ def test_async_primitives_match_when_a_frame_outgrows_the_last(harness: Harness)
         want = harness.detect_raw(image, primitives=BOTH)
         got = harness.detect_raw(image, method="detectAsync", primitives=BOTH)
         np.testing.assert_array_equal(got["segments"], want["segments"])
-        for kind in BOTH:
-            for name, value in vars(want[kind]).items():
-                assert np.array_equal(value, getattr(got[kind], name)), f"async {kind}.{name}"
+        assert_same_primitives(got, want, "async")
 
 
 @browser
@@ -386,17 +385,6 @@ def test_bad_primitive_options_are_named(harness: Harness) -> None:
 
 
 # ------------------------------------------------------------------ the CLI
-
-
-def run_cli(*args: str) -> subprocess.CompletedProcess[str]:
-    return subprocess.run(
-        [sys.executable, "-m", "harness", *args],
-        capture_output=True,
-        text=True,
-        cwd=ROOT,
-        timeout=240,
-        check=False,
-    )
 
 
 @browser

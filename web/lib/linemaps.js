@@ -295,7 +295,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
     // Per block, the longest segment starting there (merge.blockmax), for merge.absorb.
     const maxTex = createTexture(gl, 'merge.blockmax', blockTex.width, blockTex.height, 'r32f');
-    return { ...p, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
+    return { ...p, blockLevel, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
       blockMax: createTarget(gl, 'merge.blockmax', [maxTex]) };
   }
 
@@ -477,7 +477,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes.gather.run(nodeRows(nt.gather, atomCount), { ...pyramidInputs, u_atoms: tex.atoms },
       { u_levels: pyramid.levels });
     done('gather', nt.gather);
-    const blockLevel = Math.min(BLOCK_LEVEL, pyramid.levels);
+    const { blockLevel } = pyramid;
     passes.blocks.run(pyramid.blocks, pyramidInputs,
       { u_levels: pyramid.levels, u_blockLevel: blockLevel });
     done('blocks', pyramid.blocks);
@@ -546,11 +546,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_bridge: opts.mergeGap, u_blockLevel: Math.min(BLOCK_LEVEL, pyramid.levels) };
+      u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel };
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
       u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
     passes['merge.blockmax'].run(pyramid.blockMax, list, u);
     done('merge', pyramid.blockMax);
+    // Two stages of one pass: per list row, then over the rows (stage 0 does not read u_dirRows;
+    // it is bound to the other texture only because every input must be).
     passes['merge.dirmax'].run(m.dirRowsTarget, { ...list, u_dirRows: m.dirMax }, { ...u, u_stage: 0 });
     passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
       { ...u, u_stage: 1, u_rows: output.rows });

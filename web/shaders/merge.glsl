@@ -147,9 +147,14 @@ ivec2 bandRows(Band b, int c) {
   return ivec2(max(lo, 0), min(hi, (xm ? grid.y : grid.x) - 1));
 }
 
+// The block (image-space block coordinates) at column c, row r of band b's walk.
+ivec2 bandBlockAt(Band b, int c, int r) {
+  return bandXMajor(b) ? ivec2(c, r) : ivec2(r, c);
+}
+
 // The list indices [first, end) of the segments that start in block (c, r) of band b.
 ivec2 bandBlock(Band b, int c, int r, int count) {
-  ivec2 block = bandXMajor(b) ? ivec2(c, r) : ivec2(r, c);
+  ivec2 block = bandBlockAt(b, c, r);
   int n = pyramidCell(block, u_blockLevel);
   if (n == 0) return ivec2(0);  // most blocks: one fetch
   int first = texelFetch(u_blockPrefix, block, 0).r;

@@ -15,7 +15,7 @@ out ivec4 o_absorbed;
 // behind b's start can hold an absorber only if its longest segment reaches
 // (u - MERGE_SLACK) / 1.06 - 1.5 (less 1 px against rounding).
 bool mayHoldAbsorber(Band band, int c, int r, float lb) {
-  ivec2 block = bandXMajor(band) ? ivec2(c, r) : ivec2(r, c);
+  ivec2 block = bandBlockAt(band, c, r);
   float longest = texelFetch(u_blockMax, block, 0).x;
   if (longest < lb) return false;  // empty blocks too: one fetch
   float size = float(1 << u_blockLevel);
