@@ -267,18 +267,39 @@ def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
 
 
 ORIENTATION_RADIUS = 2  # the angle bin comes from the gradient summed over 5×5 pixels
-ORIENTATION_SHIFT = 5  # … scaled back by 1/32 so the exact integer bin tests fit in int32
+ORIENTATION_ROW_SHIFT = 2  # … each row's sum of 5 rounded by 1/4 (16 bits, see gradient_y.frag)
+ORIENTATION_SHIFT = 3  # … and the column's sum of 5 by 1/8 (1/32 in all): the exact integer
+#                        bin tests then fit in int32
+
+
+def _sum_window(a: np.ndarray, axis: int, r: int) -> np.ndarray:
+    """Sum over a[k - r .. k + r] along ``axis``, where values outside the image count 0."""
+    pad = [(0, 0)] * a.ndim
+    pad[axis] = (r, r)
+    c = np.cumsum(np.pad(a.astype(np.int64), pad), axis=axis)
+    c = np.concatenate([np.zeros_like(np.take(c, [0], axis=axis)), c], axis=axis)
+    n = a.shape[axis]
+    hi = np.take(c, np.arange(2 * r + 1, n + 2 * r + 1), axis=axis)
+    lo = np.take(c, np.arange(0, n), axis=axis)
+    return hi - lo
+
+
+def orientation_rows(g: np.ndarray) -> np.ndarray:
+    """gradient.y's second output: g summed over the row from x-2 to x+2, rounded by 1/4."""
+    half = 1 << (ORIENTATION_ROW_SHIFT - 1)
+    rows = _sum_window(g, 1, ORIENTATION_RADIUS)
+    return ((rows + half) >> ORIENTATION_ROW_SHIFT).astype(np.int32)
 
 
 def orientation_gradient(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """The gradient summed over a (2r+1)² window, rounded down by a shift: its direction is the
+    """The gradient summed over a (2r+1)² window (pixels outside the image count 0), rounded
+    down by shifts (the rows' sums by 1/4, their column's sum by 1/8): its direction is the
     edge's, with the noise of one pixel's gradient averaged out, so the atoms of a noisy edge
     keep to their layer. Where the sum rounds to zero, the pixel's own gradient is used."""
     r = ORIENTATION_RADIUS
     half = 1 << (ORIENTATION_SHIFT - 1)
-    window = [(dx, dy) for dy in range(-r, r + 1) for dx in range(-r, r + 1)]
-    sx = (sum(_shift(gx, dx, dy) for dx, dy in window) + half) >> ORIENTATION_SHIFT
-    sy = (sum(_shift(gy, dx, dy) for dx, dy in window) + half) >> ORIENTATION_SHIFT
+    sx = (_sum_window(orientation_rows(gx), 0, r) + half) >> ORIENTATION_SHIFT
+    sy = (_sum_window(orientation_rows(gy), 0, r) + half) >> ORIENTATION_SHIFT
     zero = (sx == 0) & (sy == 0)
     return np.where(zero, gx, sx).astype(np.int32), np.where(zero, gy, sy).astype(np.int32)
 

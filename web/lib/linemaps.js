@@ -88,8 +88,11 @@ const MERGE_INPUTS = {
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
   { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
-  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half', 'u_frame'] },
-  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_bins'], ints: ['u_threshold2'] },
+  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'], ints: ['u_width'] },
+  {
+    name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_orientation', 'u_bins'],
+    ints: ['u_threshold2', 'u_width'],
+  },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
     name: 'gather', file: 'gather.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
@@ -124,7 +127,7 @@ const PASSES = [
   {
     name: 'linelist', file: 'linelist.frag',
     inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a0',
-      'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_gradient'],
+      'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
   ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
@@ -311,11 +314,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     releaseSized();
     const t = (name, format) => createTexture(gl, name, width, height, format);
+    // Four pixels per texel (see packed.glsl).
+    const quarter = (name) => createTexture(gl, name, Math.ceil(width / 4), height, 'rgba32i');
     textures = {
       frame: t('frame', 'rgba8'),
       luminance: t('luminance', 'r32f'),
-      half: createTexture(gl, 'gradient.half', Math.ceil(width / 4), height, 'rgba32i'),
-      gradient: t('gradient', 'rgba32i'),
+      half: quarter('gradient.half'),
+      gradient: quarter('gradient'),
+      orientation: quarter('orientation'),
       atoms: t('atoms', 'rgba32f'),
       base: t('pyramid.base', 'r32i'),
       index: t('index', 'rgba32i'),
@@ -323,7 +329,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     targets = {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
       half: createTarget(gl, 'gradient.half', [textures.half]),
-      gradient: createTarget(gl, 'gradient', [textures.gradient]),
+      gradient: createTarget(gl, 'gradient', [textures.gradient, textures.orientation]),
       atoms: createTarget(gl, 'atoms', [textures.atoms, textures.base]),
       base: createTarget(gl, 'pyramid.base', [textures.base]),
       index: createTarget(gl, 'index', [textures.index]),
@@ -454,10 +460,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // 1–2. The gradient, once; the line atoms and their mask (the HistoPyramid base).
     passes['gradient.x'].run(targets.half, { u_frame: tex.frame });
     done('gradient.x', targets.half);
-    passes['gradient.y'].run(targets.gradient, { u_half: tex.half, u_frame: tex.frame });
+    passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, { u_width: width });
     done('gradient.y', targets.gradient);
-    passes.atoms.run(targets.atoms, { u_gradient: tex.gradient, ...common },
-      { u_threshold2: Math.ceil((16 * opts.threshold) ** 2) });
+    passes.atoms.run(targets.atoms,
+      { u_gradient: tex.gradient, u_orientation: tex.orientation, ...common },
+      { u_threshold2: Math.ceil((16 * opts.threshold) ** 2), u_width: width });
     done('atoms', targets.atoms);
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
@@ -523,7 +530,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes.linelist.run(output.target, {
       ...pyramidInputs, u_index: tex.index, u_nodes: nodes.tex.nodes,
       u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners, ...scan, ...common,
-      u_gradient: tex.gradient,
+      u_frame: tex.frame,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
@@ -692,6 +699,27 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
 
   /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
+  // A four-pixels-per-texel stage (packed.glsl) in image space: (high, low, high² + low² for the
+  // gradient or 0, 0).
+  function unpackPairs(name) {
+    const { width, height } = size;
+    const tex = textures[name];
+    const packed = readTexture(gl, tex);
+    const out = new Int32Array(width * height * 4);
+    for (let y = 0; y < height; y++) {
+      for (let x = 0; x < width; x++) {
+        const v = packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)];
+        const high = v >> 16;
+        const low = (v << 16) >> 16;
+        const o = (y * width + x) * 4;
+        out[o] = high;
+        out[o + 1] = low;
+        out[o + 2] = name === 'gradient' ? high * high + low * low : 0;
+      }
+    }
+    return out;
+  }
+
   function imageSpace(name) {
     const { width, height } = size;
     const n = last.atomCount;
@@ -911,15 +939,17 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     },
 
     /**
-     * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient',
-     * 'atoms', 'index', 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes
-     * (y·W + x)·2 + slot, as harness/reference.py has them).
+     * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
+     * (gx, gy, |g|², 0), 'orientation' (its row sums ÷ 4, x and y, 0, 0), 'atoms', 'index',
+     * 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
+     * as harness/reference.py has them).
      */
     readStage(name) {
       if (!last) throw new Error('readStage: run detect() first');
       if (name === 'links' || name === 'winners' || name.startsWith('scan.')) {
         return imageSpace(name);
       }
+      if (name === 'gradient' || name === 'orientation') return unpackPairs(name);
       if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
       return readTexture(gl, textures[name]);
     },

@@ -2,26 +2,23 @@
 // half of the separable gradient: (S·L, D·L) along the row, S smoothing and D derivative.
 // Integer taps, so the GPU and the NumPy reference agree bit for bit. Four pixels per fragment
 // (the target is ⌈W/4⌉ wide): 4 + 2r luma fetches serve four outputs instead of 4·(1 + 2r).
-// Component c holds pixel 4x + c as S·L << 16 | (D·L & 0xffff): 0 ≤ S·L ≤ 64·255 and
+// Component c holds pixel 4x + c as the pair (S·L, D·L) (packed.glsl): 0 ≤ S·L ≤ 64·255 and
 // |D·L| ≤ 10·255 fit 16 bits each. The kernel of the `blur` option is compiled in (BLUR, see
 // kernels.glsl), so everything unrolls into registers.
 // @include kernels.glsl
+// @include luma.glsl
+// @include packed.glsl
 uniform sampler2D u_frame;
 out ivec4 o_half;
 
 int luma(int x, int y, int x1) {
-  uvec3 c = uvec3(round(texelFetch(u_frame, ivec2(clamp(x, 0, x1), y), 0).rgb * 255.0));
-  return int((77u * c.r + 150u * c.g + 29u * c.b + 128u) >> 8u);
+  return lumaAt(u_frame, ivec2(clamp(x, 0, x1), y));
 }
 
 // Tap i (0..6) of the kernels, row sample k = c + i.
 #define TAPS(S, D, L) \
   S = KS0 * L[0] + KS1 * L[1] + KS2 * L[2] + KS3 * L[3] + KS4 * L[4] + KS5 * L[5] + KS6 * L[6]; \
   D = KD0 * L[0] + KD1 * L[1] + KD2 * L[2] + KD4 * L[4] + KD5 * L[5] + KD6 * L[6];
-
-int pack2(int s, int d) {
-  return int((uint(s) << 16) | (uint(d) & 0xffffu));
-}
 
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);

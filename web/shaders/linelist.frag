@@ -1,6 +1,7 @@
 // @include nodes.glsl
 // @include fit.glsl
 // @include histopyramid.glsl
+// @include luma.glsl
 // Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
 // traversal, then fits the segment from the run's moments: the endpoints are the first and
 // last atoms projected on the least-squares line, then refined to where the contrast across
@@ -19,7 +20,7 @@ uniform isampler2D u_b0;
 uniform isampler2D u_a1;
 uniform isampler2D u_b1;
 uniform sampler2D u_bins;
-uniform isampler2D u_gradient;  // .w: luma, for the contrast across the line
+uniform sampler2D u_frame;  // its luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -33,7 +34,7 @@ const float END_SEARCH_STEP = 0.25;
 const int END_SEARCH_STEPS = 29;
 
 float luma(ivec2 p, ivec2 hi) {
-  return float(texelFetch(u_gradient, clamp(p, ivec2(0), hi), 0).w);
+  return float(lumaAt(u_frame, clamp(p, ivec2(0), hi)));
 }
 
 float bilinear(vec2 s, ivec2 hi) {
@@ -83,7 +84,7 @@ void main() {
   vec3 cov = intBitsToFloat(b.yzw);
   vec2 v = fittedDirection(cov, texelFetch(u_bins, ivec2(layer, 1), 0).xy);
 
-  ivec2 hi = textureSize(u_gradient, 0) - 1;
+  ivec2 hi = textureSize(u_frame, 0) - 1;
   vec2 c = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
   vec2 s = vec2(p) + texelFetch(u_geometry, t, 0).xy;
   ivec2 lt = nodeTexel(a.y >> 1);
