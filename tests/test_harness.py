@@ -64,8 +64,8 @@ def test_broken_shader_reports_pass_file_and_line(tmp_path: Path) -> None:
     root = _web_copy(tmp_path)
     shader = root / "shaders" / "luminance.frag"
     lines = shader.read_text().splitlines()
-    index = next(i for i, line in enumerate(lines) if "uint y =" in line)
-    lines[index] = "  uint y = undefined_thing + 1u;"
+    index = next(i for i, line in enumerate(lines) if "o_luma =" in line)
+    lines[index] = "  o_luma = vec4(undefined_thing);"
     shader.write_text("\n".join(lines) + "\n")
     with pytest.raises(HarnessError) as caught, Harness(root=root, ready_timeout=30):
         pass

@@ -1,7 +1,8 @@
 // The HistoPyramid's storage and reduction, shared by the detector (atoms, segment starts) and
 // the primitive stage (quad and pair lists). Level 0 is a separate r32i bit mask (the base, one
-// or two bits per texel); levels 1..L are the mip levels of one r32i texture of half the
-// power-of-two-padded size. Each reduction renders a level (the cells over the image only)
+// or two bits per texel); levels 1..L are the mip levels of one rgba32i texture of half the
+// power-of-two-padded size, each texel the counts of its four children (see pyramid.frag), so
+// a walk reads one texel per level. Each reduction renders a level (the cells over the image only)
 // while sampling only the level below (TEXTURE_BASE/MAX_LEVEL, so no feedback loop). The traversal is in ../shaders/histopyramid.glsl.
 
 /** Allocates levels 1..L of the pyramid over a `width`×`height` base. */
@@ -11,7 +12,7 @@ export function createPyramid(gl, name, width, height) {
   const levels = Math.max(Math.log2(pw), Math.log2(ph));
   const texture = gl.createTexture();
   gl.bindTexture(gl.TEXTURE_2D, texture);
-  gl.texStorage2D(gl.TEXTURE_2D, levels, gl.R32I, pw / 2, ph / 2);
+  gl.texStorage2D(gl.TEXTURE_2D, levels, gl.RGBA32I, pw / 2, ph / 2);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
   gl.bindTexture(gl.TEXTURE_2D, null);
@@ -27,8 +28,8 @@ export function createPyramid(gl, name, width, height) {
   }
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   return {
-    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'r32i',
-      spec: ['R32I', 'RED_INTEGER', 'INT'] },
+    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'rgba32i',
+      spec: ['RGBA32I', 'RGBA_INTEGER', 'INT'] },
     framebuffers, levels, paddedWidth: pw, paddedHeight: ph,
   };
 }
@@ -57,4 +58,9 @@ export function reducePyramid(gl, pyramid, pass, base, done = null) {
     if (done) done(pyramid.framebuffers[l]);
   }
   setLevelRange(gl, pyramid, 0, pyramid.levels - 1);
+}
+
+/** The count a pyramid's top texel holds (read back as RGBA: the sum of its four children). */
+export function topCount(rgba, offset = 0) {
+  return rgba[offset] + rgba[offset + 1] + rgba[offset + 2] + rgba[offset + 3];
 }

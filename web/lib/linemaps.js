@@ -16,7 +16,9 @@ import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
   getContext, readTexture, rendererInfo,
 } from './gl.js';
-import { createPyramid, deletePyramid, reducePyramid as reducePyramidLevels } from './histopyramid.js';
+import {
+  createPyramid, deletePyramid, reducePyramid as reducePyramidLevels, topCount,
+} from './histopyramid.js';
 import { validateAgainst } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
@@ -423,7 +425,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
     gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    return syncPixel[0];
+    return topCount(syncPixel);
   }
 
   function reducePyramid(done) {
@@ -905,7 +907,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const header = new Int32Array(8);
       gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
       gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
-      const [atomTotal, , , , total] = header;
+      const atomTotal = topCount(header, 0);
+      const total = topCount(header, 4);
       const count = Math.min(total, maxSegments);
       const planes = [0, 1, 2].map((p) => {
         const plane = new Float32Array(count * 4);

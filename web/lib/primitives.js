@@ -13,7 +13,7 @@ import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture,
   fetchShader,
 } from './gl.js';
-import { createPyramid, deletePyramid, reducePyramid } from './histopyramid.js';
+import { createPyramid, deletePyramid, reducePyramid, topCount } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
@@ -207,7 +207,7 @@ export async function createPrimitiveStage(gl) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
     gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, pixel);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-    return pixel[0];
+    return topCount(pixel);
   }
 
   function readRows(target, attachment, rows, integer) {

@@ -9,9 +9,7 @@ void main() {
   ivec2 cell = ivec2(gl_FragCoord.xy);
   int prefix = 0;
   for (int level = u_blockLevel; level < u_levels; level++) {
-    ivec2 first = (cell >> 1) << 1;
-    int self = (cell.x & 1) + 2 * (cell.y & 1);
-    for (int c = 0; c < self; c++) prefix += pyramidCell(first + ivec2(c & 1, c >> 1), level);
+    prefix += siblingsBefore(cell, level);
     cell >>= 1;
   }
   o_prefix = ivec4(prefix, 0, 0, 0);

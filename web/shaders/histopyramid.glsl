@@ -1,50 +1,73 @@
 // Shared HistoPyramid traversal (prepended by the loader: see "@include" in gl.js).
-// Level 0 is u_base (a W×H bit mask); level l ≥ 1 is mip l-1 of u_pyramid; u_levels is the
-// top (1×1). One walk per output element: no atomics, so the order is fixed (Morton order of
-// the base pixels, then slot).
+// Level 0 is u_base (a W×H bit mask); level l ≥ 1 is mip l-1 of u_pyramid, whose texel c
+// holds the counts of cell c's four children at level l-1 (x, y, z, w: Morton order; see
+// pyramid.frag), so one fetch serves a step of a walk; u_levels is the top (1×1). One walk
+// per output element: no atomics, so the order is fixed (Morton order of the base pixels,
+// then slot).
 uniform isampler2D u_base;
 uniform isampler2D u_pyramid;
 uniform int u_levels;
 
+int total4(ivec4 v) {
+  return v.x + v.y + v.z + v.w;
+}
+
+// Counts of base pixel c (its set bits) and of cell c of level ≥ 1; 0 outside the level. No
+// branches: out-of-range coordinates are clamped for the fetch and the count multiplied away
+// (branches and selects cost as much as several fetches on SwiftShader).
+int baseCell(ivec2 c) {
+  ivec2 size = textureSize(u_base, 0);
+  int v = texelFetch(u_base, min(c, size - 1), 0).r;
+  return ((v & 1) + (v >> 1)) * int(all(lessThan(c, size)));
+}
+
+int levelCell(ivec2 c, int level) {
+  ivec2 size = textureSize(u_pyramid, level - 1);
+  return total4(texelFetch(u_pyramid, min(c, size - 1), level - 1)) *
+         int(all(lessThan(c, size)));
+}
+
 int pyramidCell(ivec2 c, int level) {
-  ivec2 size = level == 0 ? textureSize(u_base, 0) : textureSize(u_pyramid, level - 1);
-  if (c.x >= size.x || c.y >= size.y) return 0;
-  if (level == 0) {
-    int v = texelFetch(u_base, c, 0).r;
-    return (v & 1) + (v >> 1);
-  }
-  return texelFetch(u_pyramid, c, level - 1).r;
+  return level == 0 ? baseCell(c) : levelCell(c, level);
 }
 
 int pyramidTotal() {
-  return texelFetch(u_pyramid, ivec2(0), u_levels - 1).r;
+  return total4(texelFetch(u_pyramid, ivec2(0), u_levels - 1));
 }
 
-// The base pixel holding element `index`; `rest` is its rank among that pixel's set bits.
-// The four children are tested one after the other, unrolled (loops over them are slow on
-// SwiftShader); the last needs no test for a valid index.
+// The counts of the cells before cell c (of `level`) among its siblings: their parent's
+// texel, the components before c's (Morton order).
+int siblingsBefore(ivec2 c, int level) {
+  ivec4 v = texelFetch(u_pyramid, c >> 1, level);
+  int self = (c.x & 1) + 2 * (c.y & 1);
+  return v.x * int(self > 0) + v.y * int(self > 1) + v.z * int(self > 2);
+}
+
+// One step down: of the children (counts v.x, v.y, v.z and the rest) of the cell `node`, the
+// one holding element r, and r's rank inside it — without branches.
+void descend(inout ivec2 node, inout int r, ivec4 v) {
+  int s2 = v.x + v.y;
+  int b1 = int(r >= v.x), b2 = int(r >= s2), b3 = int(r >= s2 + v.z);
+  r -= b1 * v.x + b2 * v.y + b3 * v.z;
+  int c = b1 + b2 + b3;
+  node = node * 2 + ivec2(c & 1, c >> 1);
+}
+
+// The step from a cell of level LEVEL + 1 to its child, unrolled: loops are slow on
+// SwiftShader, and the guard is the same for every fragment (u_levels ≤ 15: a base of at most
+// 32768 pixels a side).
+#define PYRAMID_DOWN(LEVEL) \
+  if (LEVEL < u_levels) descend(node, r, texelFetch(u_pyramid, node, LEVEL));
+
+// The base pixel holding element `index` (< pyramidTotal()); `rest` is its rank among that
+// pixel's set bits.
 ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
-  for (int level = u_levels - 1; level >= 0; level--) {
-    node *= 2;
-    int v = pyramidCell(node, level);
-    if (r < v) continue;
-    r -= v;
-    v = pyramidCell(node + ivec2(1, 0), level);
-    if (r < v) {
-      node.x += 1;
-      continue;
-    }
-    r -= v;
-    v = pyramidCell(node + ivec2(0, 1), level);
-    if (r < v) {
-      node.y += 1;
-      continue;
-    }
-    r -= v;
-    node += 1;
-  }
+  PYRAMID_DOWN(14) PYRAMID_DOWN(13) PYRAMID_DOWN(12) PYRAMID_DOWN(11) PYRAMID_DOWN(10)
+  PYRAMID_DOWN(9) PYRAMID_DOWN(8) PYRAMID_DOWN(7) PYRAMID_DOWN(6) PYRAMID_DOWN(5)
+  PYRAMID_DOWN(4) PYRAMID_DOWN(3) PYRAMID_DOWN(2) PYRAMID_DOWN(1)
+  descend(node, r, texelFetch(u_pyramid, node, 0));
   rest = r;
   return node;
 }

@@ -11,7 +11,8 @@ uniform int u_maxSegments;
 uniform int u_outWidth;
 
 int listCount() {
-  return min(texelFetch(u_listPyramid, ivec2(0), u_listLevel).r, u_maxSegments);
+  ivec4 top = texelFetch(u_listPyramid, ivec2(0), u_listLevel);  // its children's counts
+  return min(top.x + top.y + top.z + top.w, u_maxSegments);
 }
 
 ivec2 listTexel(int i) {

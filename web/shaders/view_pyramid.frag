@@ -17,7 +17,8 @@ void main() {
     int v = texelFetch(u_base, p, 0).r;
     count = (v & 1) + (v >> 1);
   } else {
-    count = texelFetch(u_pyramid, c, u_level - 1).r;
+    ivec4 v = texelFetch(u_pyramid, c, u_level - 1);  // the counts of its four children
+    count = v.x + v.y + v.z + v.w;
   }
   vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
   if (count > 0) {
