@@ -21,7 +21,7 @@ import {
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
-import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
+import { binVectors, layerOffsets, sectorBoundaries, unpackPair } from './tables.js';
 // Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 
@@ -710,9 +710,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const out = new Int32Array(width * height * 4);
     for (let y = 0; y < height; y++) {
       for (let x = 0; x < width; x++) {
-        const v = packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)];
-        const high = v >> 16;
-        const low = (v << 16) >> 16;
+        const [high, low] = unpackPair(packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)]);
         const o = (y * width + x) * 4;
         out[o] = high;
         out[o + 1] = low;

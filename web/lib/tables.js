@@ -27,6 +27,11 @@ function roundTo9(x) {
 /** Padding offset: always outside the image, so it never links. */
 export const FAR = 1 << 15;
 
+/** The halves of a packed pair, sign-extended (unpack2 in packed.glsl). */
+export function unpackPair(v) {
+  return [v >> 16, (v << 16) >> 16];
+}
+
 /**
  * Per layer k (bins k and k+1, direction (k + 1)·Δ): the forward offsets in order of
  * preference. Ring 1: every neighbour less than 90° off the direction, axis steps first;

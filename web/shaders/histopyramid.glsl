@@ -53,21 +53,14 @@ void descend(inout ivec2 node, inout int r, ivec4 v) {
   node = node * 2 + ivec2(c & 1, c >> 1);
 }
 
-// The step from a cell of level LEVEL + 1 to its child, unrolled: loops are slow on
-// SwiftShader, and the guard is the same for every fragment (u_levels ≤ 15: a base of at most
-// 32768 pixels a side).
-#define PYRAMID_DOWN(LEVEL) \
-  if (LEVEL < u_levels) descend(node, r, texelFetch(u_pyramid, node, LEVEL));
-
 // The base pixel holding element `index` (< pyramidTotal()); `rest` is its rank among that
-// pixel's set bits.
+// pixel's set bits. One fetch a level: the children's counts of the cell the walk is in.
 ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
-  PYRAMID_DOWN(14) PYRAMID_DOWN(13) PYRAMID_DOWN(12) PYRAMID_DOWN(11) PYRAMID_DOWN(10)
-  PYRAMID_DOWN(9) PYRAMID_DOWN(8) PYRAMID_DOWN(7) PYRAMID_DOWN(6) PYRAMID_DOWN(5)
-  PYRAMID_DOWN(4) PYRAMID_DOWN(3) PYRAMID_DOWN(2) PYRAMID_DOWN(1)
-  descend(node, r, texelFetch(u_pyramid, node, 0));
+  for (int level = u_levels - 1; level >= 0; level--) {
+    descend(node, r, texelFetch(u_pyramid, node, level));
+  }
   rest = r;
   return node;
 }
