@@ -3,6 +3,8 @@ NumPy reference (harness/primitives.py), which must make the same choices on the
 
 from __future__ import annotations
 
+import asyncio
+
 import json
 from pathlib import Path
 
@@ -357,6 +359,54 @@ def test_async_primitives_match_when_a_frame_outgrows_the_last(harness: Harness)
         got = harness.detect_raw(image, method="detectAsync", primitives=BOTH)
         np.testing.assert_array_equal(got["segments"], want["segments"])
         assert_same_primitives(got, want, "async")
+
+
+@browser
+def test_concurrent_async_calls_with_primitives_each_get_their_own_frame(
+    harness: Harness,
+) -> None:
+    # A page may start the next frame before the last one resolves. The primitive stage's
+    # textures and the line list are shared, so the detector must not let a later call
+    # overwrite what an earlier one still reads: every result is that of its own frame.
+    images = [photo("left01.jpg"), photo("sudoku.png"), photo("left01.jpg")[::-1].copy()]
+    want = [harness.detect_raw(image, primitives=BOTH) for image in images]
+
+    async def all_at_once() -> list[dict]:
+        calls = [
+            harness._async.detect_raw(image, method="detectAsync", primitives=BOTH)
+            for image in images
+        ]
+        calls.append(harness._async.detect_raw(images[1], method="detectAsync"))
+        return await asyncio.gather(*calls)
+
+    got = harness._run(all_at_once())
+    for i, (g, w) in enumerate(zip(got, want + [want[1]], strict=True)):
+        np.testing.assert_array_equal(g["segments"], w["segments"], err_msg=f"call {i}")
+        if i < len(images):
+            assert_same_primitives(g, w, f"call {i}")
+    assert len(want[0]["quads"]) != len(want[1]["quads"])  # frames that can be told apart
+
+
+@browser
+def test_detect_refuses_while_async_primitives_are_in_flight(harness: Harness) -> None:
+    # detect() cannot wait, so it says why it will not run rather than overwrite the textures
+    # an unfinished detectAsync() call with primitives is about to read; afterwards it runs.
+    out = harness.evaluate(
+        """async () => {
+            const { createLineDetector } = await import('./lib/linemaps.js');
+            const detector = await createLineDetector(document.createElement('canvas'));
+            const frame = { data: new Uint8Array(64 * 64 * 4).fill(200), width: 64, height: 64 };
+            const pending = detector.detectAsync(frame, { primitives: ['quads'] });
+            let refused = null;
+            try { detector.detect(frame); } catch (error) { refused = error.message; }
+            const first = await pending;
+            const after = detector.detect(frame).count;
+            detector.dispose();
+            return { refused, first: first.count, after };
+        }"""
+    )
+    assert "detectAsync() call with primitives is still in flight" in out["refused"]
+    assert out["first"] == out["after"] == 0
 
 
 @browser

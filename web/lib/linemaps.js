@@ -788,8 +788,73 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // draws by the last frame's list with a margin (video frames change little), and runs them
   // again, exactly, on the rare frame that exceeds the bound.
   let primitiveBound = null; // { count, longest } of the last frame, or null
+  // A detectAsync() call with primitives reads the shared line list and primitive textures
+  // after its fence. Until it has, later calls wait (detectAsync) or refuse (detect), so that
+  // none overwrites them: its promise while it is in flight, else null.
+  let primitivesInFlight = null;
   const boundOf = (count, longest) => ({ count: Math.ceil(count * 1.25) + 64, longest: longest + 32 });
   // --- end primitives -----------------------------------------------------------------------
+
+  // detectAsync's body: queue the frame (and its primitives), fence, wait, read back.
+  async function queueAndRead(source, request, timeout) {
+    prepare();
+    const t0 = performance.now();
+    const { width, height } = upload(source);
+    const read = takeBuffer();
+    const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
+    const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
+    const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
+    readTotalInto(read, 1);
+    readPlanesInto(read);
+    const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
+      ? primitiveBound : { count: maxSegments, longest: null };
+    if (request) queuePrimitives(request, width, height, bound.count, bound.longest); // fenced
+    const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
+    gl.flush();
+    const frameSize = size;
+    const nodeCapacity = nodes.rows * NODE_WIDTH;
+    const queued = performance.now();
+    try {
+      await whenDone(sync, timeout);
+    } finally {
+      gl.deleteSync(sync);
+    }
+    const header = new Int32Array(8);
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
+    const atomTotal = topCount(header, 0);
+    const total = topCount(header, 4);
+    const count = Math.min(total, maxSegments);
+    const planes = [0, 1, 2].map((p) => {
+      const plane = new Float32Array(count * 4);
+      if (count) {
+        gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, HEADER_BYTES + p * read.planeBytes, plane);
+      }
+      return plane;
+    });
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    if (read.bytes === bufferBytes) freeBuffers.push(read.buffer); else gl.deleteBuffer(read.buffer);
+    expectAtoms = Math.max(expectAtoms, atomTotal);
+    if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, nodeCapacity) };
+    const segments = interleave(planes, count);
+    let found = null;
+    if (request) {
+      const longest = longestOf(segments);
+      if (count > bound.count || (bound.longest !== null && longest > bound.longest)) {
+        queuePrimitives(request, width, height, count, longest); // beyond the bound: again
+      }
+      found = primitiveStage.read(count); // the fence has passed (or this waits, once)
+      primitiveBound = { ...boundOf(count, longest), size: `${width}x${height}` };
+    }
+    const t1 = performance.now();
+    return {
+      segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
+      count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
+      ...found,
+      truncated: atomTotal > nodeCapacity,
+      timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
+    };
+  }
 
   const detector = {
     gl,
@@ -845,6 +910,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      */
     detect(source, { profile = false, primitives = null, primitiveOptions = {} } = {}) {
       const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
+      if (primitivesInFlight) {
+        throw new Error('detect(): a detectAsync() call with primitives is still in flight; ' +
+          'await it first (its line list and primitive textures are shared)');
+      }
       prepare();
       const t0 = performance.now();
       const { width, height } = upload(source);
@@ -880,63 +949,16 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      */
     async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
       const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
-      prepare();
-      const t0 = performance.now();
-      const { width, height } = upload(source);
-      const read = takeBuffer();
-      const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
-      const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
-      const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
-      readTotalInto(read, 1);
-      readPlanesInto(read);
-      const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
-        ? primitiveBound : { count: maxSegments, longest: null };
-      if (request) queuePrimitives(request, width, height, bound.count, bound.longest); // fenced
-      const sync = gl.fenceSync(gl.SYNC_GPU_COMMANDS_COMPLETE, 0);
-      gl.flush();
-      const frameSize = size;
-      const nodeCapacity = nodes.rows * NODE_WIDTH;
-      const queued = performance.now();
+      while (primitivesInFlight) await primitivesInFlight;
+      if (!request) return queueAndRead(source, null, timeout);
+      let finished;
+      primitivesInFlight = new Promise((resolve) => { finished = resolve; });
       try {
-        await whenDone(sync, timeout);
+        return await queueAndRead(source, request, timeout);
       } finally {
-        gl.deleteSync(sync);
+        primitivesInFlight = null;
+        finished();
       }
-      const header = new Int32Array(8);
-      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-      gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
-      const atomTotal = topCount(header, 0);
-      const total = topCount(header, 4);
-      const count = Math.min(total, maxSegments);
-      const planes = [0, 1, 2].map((p) => {
-        const plane = new Float32Array(count * 4);
-        if (count) {
-          gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, HEADER_BYTES + p * read.planeBytes, plane);
-        }
-        return plane;
-      });
-      gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
-      if (read.bytes === bufferBytes) freeBuffers.push(read.buffer); else gl.deleteBuffer(read.buffer);
-      expectAtoms = Math.max(expectAtoms, atomTotal);
-      if (frameSize === size) last = { scan, atomCount: Math.min(atomTotal, nodeCapacity) };
-      const segments = interleave(planes, count);
-      let found = null;
-      if (request) {
-        const longest = longestOf(segments);
-        if (count > bound.count || (bound.longest !== null && longest > bound.longest)) {
-          queuePrimitives(request, width, height, count, longest); // beyond the bound: again
-        }
-        found = primitiveStage.read(count); // the fence has passed (or this waits, once)
-        primitiveBound = { ...boundOf(count, longest), size: `${width}x${height}` };
-      }
-      const t1 = performance.now();
-      return {
-        segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
-        count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
-        ...found,
-        truncated: atomTotal > nodeCapacity,
-        timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
-      };
     },
 
     /**
