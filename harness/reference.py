@@ -80,6 +80,11 @@ def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
     return validate_against(options, DEFAULT_OPTIONS, OPTION_LIMITS, "option")
 
 
+def _as_js(x: float) -> str:
+    """A limit as JavaScript prints it (web/lib/options.js), so both sides' messages agree."""
+    return str(int(x)) if float(x).is_integer() else repr(float(x))
+
+
 def validate_against(
     options: dict[str, Any] | None,
     defaults: dict[str, Any],
@@ -99,7 +104,8 @@ def validate_against(
         if kind is int and int(value) != value:
             raise ValueError(f'{what} "{key}" must be an integer, got {value!r}')
         if not low <= value <= high:
-            raise ValueError(f'{what} "{key}" must be in [{low:g}, {high:g}], got {value!r}')
+            span = f"[{_as_js(low)}, {_as_js(high)}]"
+            raise ValueError(f'{what} "{key}" must be in {span}, got {value!r}')
         merged[key] = kind(value)
     return merged
 

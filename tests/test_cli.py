@@ -5,8 +5,12 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from PIL import Image
+
+from harness import Harness, HarnessError
+from harness import reference as ref
 
 from .conftest import PHOTOS, run_cli
 
@@ -96,3 +100,13 @@ def test_bad_option_value_is_named_and_nothing_runs() -> None:
     assert proc.returncode == 2
     assert 'option "gap" must be in [0, 3], got 9' in proc.stderr
     assert proc.stdout == ""
+
+
+def test_the_reference_names_a_bad_option_as_the_browser_does(harness: Harness) -> None:
+    # Both backends validate the same table; their messages are the same words and numbers.
+    for options in ({"minScore": -1}, {"threshold": 0.5}, {"gap": 9}):
+        with pytest.raises(ValueError, match=next(iter(options))) as cpu:
+            ref.detect(np.zeros((8, 8), np.uint8), options)
+        with pytest.raises(HarnessError) as gpu:
+            harness.detect(np.zeros((8, 8), np.uint8), options)
+        assert str(cpu.value) in str(gpu.value), (str(cpu.value), str(gpu.value))

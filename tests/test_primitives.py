@@ -4,7 +4,6 @@ NumPy reference (harness/primitives.py), which must make the same choices on the
 from __future__ import annotations
 
 import asyncio
-
 import json
 from pathlib import Path
 
@@ -380,7 +379,7 @@ def test_concurrent_async_calls_with_primitives_each_get_their_own_frame(
         return await asyncio.gather(*calls)
 
     got = harness._run(all_at_once())
-    for i, (g, w) in enumerate(zip(got, want + [want[1]], strict=True)):
+    for i, (g, w) in enumerate(zip(got, [*want, want[1]], strict=True)):
         np.testing.assert_array_equal(g["segments"], w["segments"], err_msg=f"call {i}")
         if i < len(images):
             assert_same_primitives(g, w, f"call {i}")
