@@ -122,10 +122,10 @@ const PASSES = [
   },
   { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a0', 'u_b0', 'u_a1', 'u_b1'] },
   {
-    name: 'starts', file: 'starts.frag',
-    inputs: ['u_index', 'u_nodes', 'u_winners', 'u_a0', 'u_a1', 'u_bins'],
-    ints: ['u_minLength2'],
+    name: 'starts.flags', file: 'start_flags.frag',
+    inputs: ['u_nodes', 'u_winners', 'u_a0', 'u_a1', 'u_bins'], ints: ['u_minLength2'],
   },
+  { name: 'starts', file: 'starts.frag', inputs: ['u_index', 'u_flags'] },
   {
     name: 'linelist', file: 'linelist.frag',
     inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a0',
@@ -354,6 +354,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       geometry: t('nodes.geometry', 'rgba32f'),
       links: t('links', 'rgba32i'),
       winners: t('winners', 'rgba32i'),
+      startFlags: t('starts.flags', 'r32i'),
     };
     const scanSet = (tag) => ['a0', 'b0', 'a1', 'b1'].map((n) => t(`scan.${tag}.${n}`, 'rgba32i'));
     const ping = scanSet('ping');
@@ -364,6 +365,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         gather: createTarget(gl, 'gather', [tex.nodes, tex.geometry]),
         links: createTarget(gl, 'links', [tex.links]),
         winners: createTarget(gl, 'winners', [tex.winners]),
+        startFlags: createTarget(gl, 'starts.flags', [tex.startFlags]),
         ping: createTarget(gl, 'scan.ping', ping),
         pong: createTarget(gl, 'scan.pong', pong),
       },
@@ -523,10 +525,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const scan = { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 };
 
     // 5. The line list: segment starts, their HistoPyramid, one traversal per segment.
-    passes.starts.run(targets.base, {
-      u_index: tex.index, u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan,
-      ...common,
+    passes['starts.flags'].run(nodeRows(nt.startFlags, atomCount), {
+      u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan, ...common,
     }, { u_minLength2: (opts.minLength - 1) ** 2 });
+    done('starts', nt.startFlags);
+    passes.starts.run(targets.base, { u_index: tex.index, u_flags: nodes.tex.startFlags });
     done('starts', targets.base);
     reducePyramid(done);
     passes.linelist.run(output.target, {

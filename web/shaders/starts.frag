@@ -1,35 +1,14 @@
 // @include nodes.glsl
-// Pass "starts": the base level of the line list's HistoPyramid, per pixel. A node starts a
-// segment when it has no predecessor, its run is at least minLength long, and its start-to-end
-// direction lies in the central half of its layer (between the centres of the layer's two
-// bins, an exact integer test) — so a run that two layers share is reported by one only.
+// Pass "starts": the base level of the line list's HistoPyramid, per pixel: the start flags
+// "starts.flags" computed for the pixel's node (the pyramid orders the line list by pixel).
 // Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
 uniform isampler2D u_index;
-uniform isampler2D u_nodes;
-uniform isampler2D u_winners;
-uniform isampler2D u_a0;
-uniform isampler2D u_a1;
-uniform sampler2D u_bins;   // row 0: (B_j, fixed-point centre of bin j)
-uniform int u_minLength2;   // (minLength - 1)²
+uniform isampler2D u_flags;
 out ivec4 o_mask;
 
-bool isStart(ivec2 p, int layer, ivec4 a) {
-  ivec2 e = texelFetch(u_nodes, nodeTexel(a.y >> 1), 0).xy - p;
-  if (e.x * e.x + e.y * e.y < u_minLength2) return false;
-  ivec2 c0 = ivec2(texelFetch(u_bins, ivec2(layer, 0), 0).zw);
-  ivec2 c1 = ivec2(texelFetch(u_bins, ivec2((layer + 1) % ANGLE_BINS, 0), 0).zw);
-  return c0.x * e.y - c0.y * e.x >= 0 && c1.x * e.y - c1.y * e.x < 0;
-}
-
 void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
-  ivec4 m = texelFetch(u_index, p, 0);
+  ivec4 m = texelFetch(u_index, ivec2(gl_FragCoord.xy), 0);
   o_mask = ivec4(0);
   if (m.x < 0) return;  // no atom: one fetch and out
-  ivec2 t = nodeTexel(m.x);
-  ivec4 w = texelFetch(u_winners, t, 0);
-  int mask = 0;
-  if (w.x == 0 && isStart(p, slotLayer(w.z, 0), texelFetch(u_a0, t, 0))) mask |= 1;
-  if (w.y == 0 && isStart(p, slotLayer(w.z, 1), texelFetch(u_a1, t, 0))) mask |= 2;
-  o_mask = ivec4(mask, 0, 0, 0);
+  o_mask = ivec4(texelFetch(u_flags, nodeTexel(m.x), 0).r, 0, 0, 0);
 }
