@@ -92,20 +92,21 @@ const PASSES = [
   { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
   { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'], ints: ['u_width'] },
   {
-    name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_orientation', 'u_bins'],
+    name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_orientation'],
     ints: ['u_threshold2', 'u_width'],
   },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
-    name: 'gather', file: 'gather.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms'],
-    ints: ['u_levels'],
+    name: 'gather', file: 'gather.frag',
+    inputs: ['u_base', 'u_pyramid', 'u_gradient', 'u_orientation', 'u_bins'],
+    ints: ['u_levels', 'u_width'],
   },
   {
     name: 'blocks', file: 'blocks.frag', inputs: ['u_base', 'u_pyramid'],
     ints: ['u_levels', 'u_blockLevel'],
   },
   {
-    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_atoms', 'u_blockPrefix'],
+    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_nodes', 'u_blockPrefix'],
     ints: ['u_levels', 'u_capacity', 'u_blockLevel'],
   },
   {
@@ -324,7 +325,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       half: quarter('gradient.half'),
       gradient: quarter('gradient'),
       orientation: quarter('orientation'),
-      atoms: t('atoms', 'rgba32f'),
       base: t('pyramid.base', 'r32i'),
       index: t('index', 'rgba32i'),
     };
@@ -332,7 +332,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
       half: createTarget(gl, 'gradient.half', [textures.half]),
       gradient: createTarget(gl, 'gradient', [textures.gradient, textures.orientation]),
-      atoms: createTarget(gl, 'atoms', [textures.atoms, textures.base]),
+      atoms: createTarget(gl, 'atoms', [textures.base]),
       base: createTarget(gl, 'pyramid.base', [textures.base]),
       index: createTarget(gl, 'index', [textures.index]),
     };
@@ -466,8 +466,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('gradient.x', targets.half);
     passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, { u_width: width });
     done('gradient.y', targets.gradient);
-    passes.atoms.run(targets.atoms,
-      { u_gradient: tex.gradient, u_orientation: tex.orientation, ...common },
+    const gradientInputs = { u_gradient: tex.gradient, u_orientation: tex.orientation };
+    passes.atoms.run(targets.atoms, gradientInputs,
       { u_threshold2: Math.ceil((16 * opts.threshold) ** 2), u_width: width });
     done('atoms', targets.atoms);
 
@@ -485,14 +485,15 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const capacity = nodes.rows * NODE_WIDTH;
     const nt = nodes.targets;
     const pyramidInputs = { u_base: tex.base, u_pyramid: pyramid.tex };
-    passes.gather.run(nodeRows(nt.gather, atomCount), { ...pyramidInputs, u_atoms: tex.atoms },
-      { u_levels: pyramid.levels });
+    passes.gather.run(nodeRows(nt.gather, atomCount),
+      { ...pyramidInputs, ...gradientInputs, ...common },
+      { u_levels: pyramid.levels, u_width: width });
     done('gather', nt.gather);
     const { blockLevel } = pyramid;
     passes.blocks.run(pyramid.blocks, pyramidInputs,
       { u_levels: pyramid.levels, u_blockLevel: blockLevel });
     done('blocks', pyramid.blocks);
-    passes.rank.run(targets.index, { ...pyramidInputs, u_atoms: tex.atoms,
+    passes.rank.run(targets.index, { ...pyramidInputs, u_nodes: nodes.tex.nodes,
       u_blockPrefix: pyramid.blocks.textures[0] },
     { u_levels: pyramid.levels, u_capacity: capacity, u_blockLevel: blockLevel });
     done('rank', targets.index);
@@ -719,6 +720,22 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         out[o + 1] = low;
         out[o + 2] = name === 'gradient' ? high * high + low * low : 0;
       }
+    }
+    return out;
+  }
+
+  // The atoms as (sub-pixel offset x, y, bin or -1, |g|) per pixel, from the node list.
+  function atomsImage() {
+    const { width, height } = size;
+    const n = last.atomCount;
+    const rows = Math.max(1, Math.ceil(n / NODE_WIDTH));
+    const node = readTexture(gl, nodes.tex.nodes, 0, 0, NODE_WIDTH, rows);
+    const geometry = readTexture(gl, nodes.tex.geometry, 0, 0, NODE_WIDTH, rows);
+    const out = new Float32Array(width * height * 4);
+    for (let i = 0; i < width * height; i++) out[i * 4 + 2] = -1;
+    for (let i = 0; i < n; i++) {
+      const o = (node[i * 4 + 1] * width + node[i * 4]) * 4;
+      out.set([geometry[i * 4], geometry[i * 4 + 1], node[i * 4 + 2], geometry[i * 4 + 2]], o);
     }
     return out;
   }
@@ -975,6 +992,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       if (name === 'links' || name === 'winners' || name.startsWith('scan.')) {
         return imageSpace(name);
       }
+      if (name === 'atoms') return atomsImage();
       if (name === 'gradient' || name === 'orientation') return unpackPairs(name);
       if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
       return readTexture(gl, textures[name]);

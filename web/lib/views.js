@@ -17,7 +17,7 @@ import { NODE_WIDTH } from './linemaps.js';
 export const VIEWS = Object.freeze({
   frame: { file: 'view_frame.frag', label: 'Frame', needs: ['frame'] },
   luminance: { file: 'view_luminance.frag', label: 'Luminance', needs: ['frame'] },
-  atoms: { file: 'view_atoms.frag', label: 'Line atoms', needs: ['frame', 'atoms'] },
+  atoms: { file: 'view_atoms.frag', label: 'Line atoms', needs: ['frame', 'index', 'geometry'] },
   lineSegmentMap: {
     file: 'view_segment_map.frag', label: 'Line segment map (one layer)',
     needs: ['frame', 'index', 'lineSegmentMap'],
@@ -28,7 +28,7 @@ export const VIEWS = Object.freeze({
 const INPUTS = {
   frame: ['u_frame'],
   luminance: ['u_frame'],
-  atoms: ['u_frame', 'u_atoms'],
+  atoms: ['u_frame', 'u_index', 'u_geometry'],
   lineSegmentMap: ['u_frame', 'u_index', 'u_a0', 'u_a1'],
   pyramid: ['u_frame', 'u_base', 'u_pyramid'],
 };
@@ -58,7 +58,7 @@ export async function createStageViews(detector) {
     }
     const map = textures.lineSegmentMap || {};
     return {
-      u_frame: textures.frame, u_atoms: textures.atoms, u_index: textures.index,
+      u_frame: textures.frame, u_index: textures.index, u_geometry: textures.geometry,
       u_a0: map.a0, u_a1: map.a1, u_base: textures.base, u_pyramid: textures.pyramid,
     };
   }

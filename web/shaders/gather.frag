@@ -1,12 +1,27 @@
 // @include histopyramid.glsl
+// @include packed.glsl
+// @include atom.glsl
 // Pass "gather": stream compaction of the line atoms. Node i of the dense node list (row-major
-// in a CW-wide texture) finds its atom by a HistoPyramid traversal. Every later pass of the
-// segmented scan runs over these nodes only, so pixels without an atom cost nothing there.
+// in a CW-wide texture) finds its atom by a HistoPyramid traversal, then works out what only
+// an atom needs (atom.glsl), once per atom: its angle bin — the edge direction t = (-gy, gx)
+// (bright side on the left: polarity kept, 360° of bins) of the gradient summed over 5×5
+// pixels, binned by exact integer sector tests — and its sub-pixel offset across the edge (a
+// parabola through the three magnitudes of the non-maximum suppression). Every later pass of
+// the segmented scan runs over these nodes only, so pixels without an atom cost nothing there.
 // Out: (x, y, bin, 0) and (sub-pixel offset x, y, |g|, 0); x = -1 past the last node. The
 // node list is drawn only as far as it is allocated: atoms beyond it are left out (see rank).
-uniform sampler2D u_atoms;
+uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
 layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
+
+ivec2 boundary(int j) {
+  return ivec2(texelFetch(u_bins, ivec2((j + ANGLE_BINS) % ANGLE_BINS, 0), 0).xy);
+}
+
+int crossB(int j, ivec2 t) {
+  ivec2 b = boundary(j);
+  return b.x * t.y - b.y * t.x;
+}
 
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
@@ -16,7 +31,36 @@ void main() {
   if (index >= pyramidTotal()) return;
   int rest;
   ivec2 p = pyramidFind(index, rest);
-  vec4 atom = texelFetch(u_atoms, p, 0);
-  o_node = ivec4(p, int(atom.z), 0);
-  o_geometry = vec4(atom.xy, atom.w, 0.0);
+
+  ivec3 g = magnitude(p);
+  ivec2 d = acrossEdge(g);
+  ivec2 hi = imageMax();
+  float m0 = sqrt(float(g.z));
+  float mp = sqrt(float(magnitude(clamp(p + d, ivec2(0), hi)).z));
+  float mm = sqrt(float(magnitude(clamp(p - d, ivec2(0), hi)).z));
+  float denom = mm - 2.0 * m0 + mp;
+  float delta = denom < 0.0 ? 0.5 * (mm - mp) / denom : 0.0;
+  delta = clamp(delta, -0.5, 0.5);
+
+  // The bin's direction: the gradient summed over 5×5 pixels (pixels outside the image count 0;
+  // rounded by 1/32 to keep the exact tests inside int32), which averages a noisy edge's angle
+  // so its atoms keep to their layer. gradient.y summed the rows; here five of them are added.
+  ivec2 sum = ivec2(0);
+  for (int dy = -ORIENTATION_RADIUS; dy <= ORIENTATION_RADIUS; dy++) {
+    int y = p.y + dy;
+    if (y >= 0 && y <= hi.y) sum += pixelPair(u_orientation, ivec2(p.x, y));
+  }
+  sum = (sum + (1 << (ORIENTATION_SHIFT - 1))) >> ORIENTATION_SHIFT;
+  if (sum == ivec2(0)) sum = g.xy;
+  ivec2 t = ivec2(-sum.y, sum.x);
+  float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
+  int j = int(floor(phi / (360.0 / float(ANGLE_BINS)))) % ANGLE_BINS;
+  if (crossB(j, t) < 0) {
+    j -= 1;
+  } else if (crossB(j + 1, t) >= 0) {
+    j += 1;
+  }
+  j = (j + ANGLE_BINS) % ANGLE_BINS;
+  o_node = ivec4(p, j, 0);
+  o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }

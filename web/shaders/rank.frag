@@ -1,10 +1,11 @@
+// @include nodes.glsl
 // @include histopyramid.glsl
 // Pass "rank": the node index map, pixel → (node index, bin). A pixel's node index is its
 // rank in the HistoPyramid order: the counts of the cells before it among its siblings, summed
 // up the pyramid (one fetch a level: the parent's texel) — inside its block, plus the block's
 // prefix from "blocks". The inverse of "gather", without a scatter.
 // Out: (node, bin, 0, 0), or (-1, -1) where there is no atom.
-uniform sampler2D u_atoms;
+uniform isampler2D u_nodes;  // gather's node list: (x, y, bin, 0)
 uniform isampler2D u_blockPrefix;
 uniform int u_blockLevel;
 uniform int u_capacity;  // nodes the node list can hold; atoms beyond it are left out
@@ -21,5 +22,5 @@ void main() {
   if (u_blockLevel > 2) rank += siblingsBefore(p >> 2, 2);
   if (u_blockLevel > 3) rank += siblingsBefore(p >> 3, 3);
   rank += texelFetch(u_blockPrefix, p >> u_blockLevel, 0).r;
-  if (rank < u_capacity) o_index = ivec4(rank, int(texelFetch(u_atoms, p, 0).z), 0, 0);
+  if (rank < u_capacity) o_index = ivec4(rank, texelFetch(u_nodes, nodeTexel(rank), 0).z, 0, 0);
 }

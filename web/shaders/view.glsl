@@ -8,6 +8,11 @@ ivec2 imagePixel() {
   return ivec2(p.x, u_size.y - 1 - p.y);
 }
 
+// Node i of the detector's dense node list lives at texel (i % NODE_WIDTH, i / NODE_WIDTH).
+ivec2 nodeTexel(int index) {
+  return ivec2(index % int(NODE_WIDTH), index / int(NODE_WIDTH));
+}
+
 // Luma as the detector computes it (BT.601 in 8-bit fixed point), 0..1.
 float frameLuma(sampler2D frame, ivec2 p) {
   uvec3 c = uvec3(round(texelFetch(frame, p, 0).rgb * 255.0));

@@ -14,10 +14,6 @@ uniform int u_layer;
 uniform float u_scale;  // run length shown at full brightness
 out vec4 o_colour;
 
-ivec2 nodeTexel(int index) {
-  return ivec2(index % int(NODE_WIDTH), index / int(NODE_WIDTH));
-}
-
 void main() {
   ivec2 p = imagePixel();
   vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
