@@ -121,16 +121,16 @@ const PASSES = [
     name: 'scan.init', file: 'scan_init.frag',
     inputs: ['u_nodes', 'u_geometry', 'u_links', 'u_winners'],
   },
-  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a0', 'u_b0', 'u_a1', 'u_b1'] },
+  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'] },
   {
     name: 'starts.flags', file: 'start_flags.frag',
-    inputs: ['u_nodes', 'u_winners', 'u_a0', 'u_a1', 'u_bins'], ints: ['u_minLength2'],
+    inputs: ['u_nodes', 'u_winners', 'u_a', 'u_bins'], ints: ['u_minLength2'],
   },
   { name: 'starts', file: 'starts.frag', inputs: ['u_index', 'u_flags'] },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a0',
-      'u_b0', 'u_a1', 'u_b1', 'u_bins', 'u_frame'],
+    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a',
+      'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
   ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
@@ -356,7 +356,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       winners: t('winners', 'rgba32i'),
       startFlags: t('starts.flags', 'r32i'),
     };
-    const scanSet = (tag) => ['a0', 'b0', 'a1', 'b1'].map((n) => t(`scan.${tag}.${n}`, 'rgba32i'));
+    // The scan's state, one texel per node and slot (codeTexel in nodes.glsl): two rows per
+    // row of nodes.
+    const scanSet = (tag) => ['a', 'b'].map((n) => createTexture(gl, `scan.${tag}.${n}`,
+      NODE_WIDTH, 2 * capacity, 'rgba32i'));
     const ping = scanSet('ping');
     const pong = scanSet('pong');
     nodes = {
@@ -441,6 +444,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { ...target, height: Math.max(1, Math.ceil(count / NODE_WIDTH)) };
   }
 
+  // The scan's targets hold two rows (the two slots) per row of nodes: codeTexel in nodes.glsl.
+  function codeRows(target, count) {
+    return { ...target, height: 2 * Math.max(1, Math.ceil(count / NODE_WIDTH)) };
+  }
+
   /**
    * Runs every pass; with `profile`, waits after each and returns per-pass milliseconds.
    * Synchronous mode reads the atom count back (one pixel) to size the node list exactly;
@@ -508,7 +516,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('winner', nt.winners);
 
     // 4. The segmented scan, by pointer jumping.
-    passes['scan.init'].run(nodeRows(nt.ping, atomCount), {
+    passes['scan.init'].run(codeRows(nt.ping, atomCount), {
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_links: nodes.tex.links,
       u_winners: nodes.tex.winners,
     });
@@ -517,13 +525,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     let write = nt.pong;
     const steps = scanSteps(width, height);
     for (let i = 0; i < steps; i++) {
-      const [a0, b0, a1, b1] = read.textures;
-      passes['scan.step'].run(nodeRows(write, atomCount), { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 });
+      const [a, b] = read.textures;
+      passes['scan.step'].run(codeRows(write, atomCount), { u_a: a, u_b: b });
       [read, write] = [write, read];
       done('scan.step', read);
     }
-    const [a0, b0, a1, b1] = read.textures;
-    const scan = { u_a0: a0, u_b0: b0, u_a1: a1, u_b1: b1 };
+    const scan = { u_a: read.textures[0], u_b: read.textures[1] };
 
     // 5. The line list: segment starts, their HistoPyramid, one traversal per segment.
     passes['starts.flags'].run(nodeRows(nt.startFlags, atomCount), {
@@ -749,8 +756,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const pixelCode = (c) => (c < 0 ? -1
       : (node[(c >> 1) * 4 + 1] * width + node[(c >> 1) * 4]) * 2 + (c & 1));
     const isA = name === 'scan.a0' || name === 'scan.a1';
+    // The scan's state: slot s of row r of nodes is row 2r + s (codeTexel in nodes.glsl).
+    const slotRows = (tex, slot) => {
+      const both = readTexture(gl, tex, 0, 0, NODE_WIDTH, 2 * rows);
+      const out = new Int32Array(NODE_WIDTH * rows * 4);
+      const row = NODE_WIDTH * 4;
+      for (let r = 0; r < rows; r++) {
+        out.set(both.subarray((2 * r + slot) * row, (2 * r + slot + 1) * row), r * row);
+      }
+      return out;
+    };
     const source = name.startsWith('scan.')
-      ? read(last.scan.textures[['a0', 'b0', 'a1', 'b1'].indexOf(name.slice(5))])
+      ? slotRows(last.scan.textures[name[5] === 'a' ? 0 : 1], Number(name[6]))
       : read(nodes.tex[name]);
     const out = new Int32Array(width * height * 4);
     const empty = { links: [0, 0, -1, 0], winners: [0, 0, -1, 0], a: [-1, -1, 0, 0] };
@@ -895,17 +912,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * Named GPU textures of the last frame, for debug views and the primitives stage.
      * The line segment map lives on the dense node list (`nodes`: (x, y, bin) per atom, node i
      * at texel (i % NODE_WIDTH, i / NODE_WIDTH); `index` maps each pixel to (node, bin), -1
-     * where there is no atom). `lineSegmentMap` is the segmented scan's result, four RGBA32I
-     * textures per node: (a0, b0) for slot 0 (layer = bin) and (a1, b1) for slot 1 (layer =
-     * bin - 1), a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y,
-     * cxx, cxy, cyy), node code = node·2 + slot: the run from each atom to the end of its
-     * segment. `pyramid` is the HistoPyramid (levels 1.. as mip levels; `base` is level 0).
+     * where there is no atom). `lineSegmentMap` is the segmented scan's result, two RGBA32I
+     * textures `a` and `b` with one texel per node code c = node·2 + slot (slot 0: layer =
+     * bin; slot 1: layer = bin - 1) at (node % NODE_WIDTH, 2·⌊node / NODE_WIDTH⌋ + slot):
+     * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy,
+     * cyy), the run from each atom to the end of its segment. `pyramid` is the HistoPyramid
+     * (levels 1.. as mip levels, each texel the counts of its four children; `base` is level
+     * 0).
      */
     get textures() {
       const out = { ...textures };
       if (last) {
-        out.lineSegmentMap = Object.fromEntries(['a0', 'b0', 'a1', 'b1'].map((n, i) =>
-          [n, last.scan.textures[i]]));
+        out.lineSegmentMap = { a: last.scan.textures[0], b: last.scan.textures[1] };
         Object.assign(out, nodes.tex);
       }
       if (pyramid) out.pyramid = { ...pyramid.tex, levels: pyramid.levels };

@@ -29,7 +29,7 @@ const INPUTS = {
   frame: ['u_frame'],
   luminance: ['u_frame'],
   atoms: ['u_frame', 'u_index', 'u_geometry'],
-  lineSegmentMap: ['u_frame', 'u_index', 'u_a0', 'u_a1'],
+  lineSegmentMap: ['u_frame', 'u_index', 'u_a'],
   pyramid: ['u_frame', 'u_base', 'u_pyramid'],
 };
 
@@ -59,7 +59,7 @@ export async function createStageViews(detector) {
     const map = textures.lineSegmentMap || {};
     return {
       u_frame: textures.frame, u_index: textures.index, u_geometry: textures.geometry,
-      u_a0: map.a0, u_a1: map.a1, u_base: textures.base, u_pyramid: textures.pyramid,
+      u_a: map.a, u_base: textures.base, u_pyramid: textures.pyramid,
     };
   }
 

@@ -15,10 +15,8 @@ uniform isampler2D u_index;
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_winners;
-uniform isampler2D u_a0;
-uniform isampler2D u_b0;
-uniform isampler2D u_a1;
-uniform isampler2D u_b1;
+uniform isampler2D u_a;  // the scan's state per node code (codeTexel)
+uniform isampler2D u_b;
 uniform sampler2D u_bins;
 uniform sampler2D u_frame;  // its luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
@@ -77,9 +75,10 @@ void main() {
   ivec2 p = pyramidFind(index, rest);
   int mask = texelFetch(u_base, p, 0).r;
   int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
-  ivec2 t = nodeTexel(texelFetch(u_index, p, 0).x);
-  ivec4 a = slot == 0 ? texelFetch(u_a0, t, 0) : texelFetch(u_a1, t, 0);
-  ivec4 b = slot == 0 ? texelFetch(u_b0, t, 0) : texelFetch(u_b1, t, 0);
+  int node = texelFetch(u_index, p, 0).x;
+  ivec2 t = nodeTexel(node);
+  ivec4 a = texelFetch(u_a, codeTexel(node * 2 + slot), 0);
+  ivec4 b = texelFetch(u_b, codeTexel(node * 2 + slot), 0);
   int layer = slotLayer(texelFetch(u_winners, t, 0).z, slot);
   vec3 cov = intBitsToFloat(b.yzw);
   vec2 v = fittedDirection(cov, texelFetch(u_bins, ivec2(layer, 1), 0).xy);

@@ -4,6 +4,14 @@ ivec2 nodeTexel(int index) {
   return ivec2(index % int(NODE_WIDTH), index / int(NODE_WIDTH));
 }
 
+// The segmented scan's state (the line segment map) has one texel per node and slot: node code
+// c = i·2 + slot lives at (i % NODE_WIDTH, 2·(i / NODE_WIDTH) + slot), the slots' rows
+// interleaved, so a lookup needs no choice between textures.
+ivec2 codeTexel(int code) {
+  int index = code >> 1;
+  return ivec2(index % int(NODE_WIDTH), (index / int(NODE_WIDTH)) * 2 + (code & 1));
+}
+
 // Layer k of the line segment map holds the atoms of bins k and k+1.
 bool inLayer(int bin, int layer) {
   return bin >= 0 && ((bin - layer + ANGLE_BINS) % ANGLE_BINS) <= 1;

@@ -1,31 +1,22 @@
 // @include nodes.glsl
-// Pass "scan.step": one step of the segmented scan by pointer jumping, per node. Each node
+// Pass "scan.step": one step of the segmented scan by pointer jumping, one fragment per node
+// and slot (codeTexel in nodes.glsl: no branch chooses a slot's texture). Each node
 // absorbs the run its pointer reaches (Chan's parallel formula for mean and centred moments)
 // and jumps to that run's pointer, twice: both runs are read from the previous step's state, so
 // a node's run grows threefold per step (fewer passes than one jump, for about the same texel
 // fetches). After ceil(log3(W + H)) steps every node holds the count,
 // centroid, second moments and last node of the run from it to the end of its segment: the
 // line segment map (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
-uniform isampler2D u_a0;
-uniform isampler2D u_b0;
-uniform isampler2D u_a1;
-uniform isampler2D u_b1;
-layout(location = 0) out ivec4 o_a0;
-layout(location = 1) out ivec4 o_b0;
-layout(location = 2) out ivec4 o_a1;
-layout(location = 3) out ivec4 o_b1;
+uniform isampler2D u_a;
+uniform isampler2D u_b;
+layout(location = 0) out ivec4 o_a;
+layout(location = 1) out ivec4 o_b;
 
 void absorb(inout ivec4 a, inout ivec4 b) {
   if (a.x < 0) return;
-  ivec2 q = nodeTexel(a.x >> 1);
-  ivec4 aq, bq;
-  if ((a.x & 1) == 0) {
-    aq = texelFetch(u_a0, q, 0);
-    bq = texelFetch(u_b0, q, 0);
-  } else {
-    aq = texelFetch(u_a1, q, 0);
-    bq = texelFetch(u_b1, q, 0);
-  }
+  ivec2 q = codeTexel(a.x);
+  ivec4 aq = texelFetch(u_a, q, 0);
+  ivec4 bq = texelFetch(u_b, q, 0);
   int n = a.z + aq.z;
   float npf = float(a.z), nqf = float(aq.z), nf = float(max(n, 1));
   vec2 mp = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
@@ -46,16 +37,10 @@ void absorb(inout ivec4 a, inout ivec4 b) {
 
 void main() {
   ivec2 t = ivec2(gl_FragCoord.xy);
-  ivec4 a0 = texelFetch(u_a0, t, 0);
-  ivec4 b0 = texelFetch(u_b0, t, 0);
-  ivec4 a1 = texelFetch(u_a1, t, 0);
-  ivec4 b1 = texelFetch(u_b1, t, 0);
-  absorb(a0, b0);
-  absorb(a0, b0);
-  absorb(a1, b1);
-  absorb(a1, b1);
-  o_a0 = a0;
-  o_b0 = b0;
-  o_a1 = a1;
-  o_b1 = b1;
+  ivec4 a = texelFetch(u_a, t, 0);
+  ivec4 b = texelFetch(u_b, t, 0);
+  absorb(a, b);
+  absorb(a, b);
+  o_a = a;
+  o_b = b;
 }

@@ -7,8 +7,7 @@
 // Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
 uniform isampler2D u_nodes;
 uniform isampler2D u_winners;
-uniform isampler2D u_a0;
-uniform isampler2D u_a1;
+uniform isampler2D u_a;       // the scan's state A per node code (codeTexel)
 uniform sampler2D u_bins;   // row 0: (B_j, fixed-point centre of bin j)
 uniform int u_minLength2;   // (minLength - 1)²
 out ivec4 o_flags;
@@ -27,8 +26,13 @@ void main() {
   o_flags = ivec4(0);
   if (node.x < 0) return;  // past the last node
   ivec4 w = texelFetch(u_winners, t, 0);
+  int code = (t.y * int(NODE_WIDTH) + t.x) * 2;
   int mask = 0;
-  if (w.x == 0 && isStart(node.xy, slotLayer(w.z, 0), texelFetch(u_a0, t, 0))) mask |= 1;
-  if (w.y == 0 && isStart(node.xy, slotLayer(w.z, 1), texelFetch(u_a1, t, 0))) mask |= 2;
+  if (w.x == 0 && isStart(node.xy, slotLayer(w.z, 0), texelFetch(u_a, codeTexel(code), 0))) {
+    mask |= 1;
+  }
+  if (w.y == 0 && isStart(node.xy, slotLayer(w.z, 1), texelFetch(u_a, codeTexel(code + 1), 0))) {
+    mask |= 2;
+  }
   o_flags = ivec4(mask, 0, 0, 0);
 }
