@@ -67,7 +67,6 @@ def test_gpu_matches_reference_on_twenty_images(harness: Harness) -> None:
 
 STAGES = [
     "gradient",
-    "orientation",
     "atoms",
     "links",
     "winners",
@@ -89,8 +88,6 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
     g = gpu["gradient"]
     np.testing.assert_array_equal(g[..., 0], st.gx)
     np.testing.assert_array_equal(g[..., 1], st.gy)
-    np.testing.assert_array_equal(gpu["orientation"][..., 0], ref.orientation_rows(st.gx))
-    np.testing.assert_array_equal(gpu["orientation"][..., 1], ref.orientation_rows(st.gy))
     a = gpu["atoms"]
     np.testing.assert_array_equal(a[..., 2].astype(np.int32), st.atoms.bin)
     np.testing.assert_allclose(a[..., :2], st.atoms.offset, atol=1e-6)
@@ -111,26 +108,26 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
 
 @pytest.mark.parametrize("blur", [0, 1, 2])
 def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur: int) -> None:
-    # Widths that are not multiples of 4: the gradient passes pack four pixels per texel, clamp
-    # the row at the border and leave pixels outside the image out of the row sums; a
-    # 1-pixel-wide image has three empty lanes. Full-contrast noise drives the row sums to their
-    # largest values, which must still fit their 16 bits.
+    # Widths that are not multiples of 4: the gradient passes pack four pixels per texel and
+    # clamp the row at the border; a 1-pixel-wide image has three empty lanes. Full-contrast
+    # noise drives the gradient to its largest values, which must still fit their 16 bits.
     rng = np.random.default_rng(blur)
     for width, height in ((83, 61), (1, 9), (6, 5), (4, 3), (9, 7)):
         image = rng.integers(0, 256, (height, width, 3), dtype=np.uint8)
         image[:, : width // 2] //= 3  # an edge, so there are atoms and segments too
         if width == 9:
             image = np.where(rng.random((height, width)) < 0.5, 0, 255).astype(np.uint8)
-        out = harness.stages(image, ["gradient", "orientation"], {"blur": blur})
-        gpu, rows = out["gradient"], out["orientation"]
+        out = harness.stages(image, ["gradient", "atoms"], {"blur": blur})
+        gpu = out["gradient"]
         luma = ref.luminance(image)
         gx, gy = ref.gradient(luma, blur)
         size = f"{width}x{height}"
         np.testing.assert_array_equal(gpu[..., 0], gx, err_msg=f"{size} gx")
         np.testing.assert_array_equal(gpu[..., 1], gy, err_msg=f"{size} gy")
         np.testing.assert_array_equal(gpu[..., 2], gx * gx + gy * gy)
-        np.testing.assert_array_equal(rows[..., 0], ref.orientation_rows(gx), err_msg=size)
-        np.testing.assert_array_equal(rows[..., 1], ref.orientation_rows(gy), err_msg=size)
+        # The bins come from 5×5 sums that reach past the border and across texels.
+        bins = ref.run(image, {"blur": blur}).atoms.bin
+        np.testing.assert_array_equal(out["atoms"][..., 2].astype(np.int32), bins, err_msg=size)
     photo_image = photo("building.jpg")
     options = {"blur": blur}
     assert_same_segments(

@@ -90,15 +90,12 @@ const MERGE_INPUTS = {
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
   { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
-  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'], ints: ['u_width'] },
-  {
-    name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient', 'u_orientation'],
-    ints: ['u_threshold2', 'u_width'],
-  },
+  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'] },
+  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient'], ints: ['u_threshold2', 'u_width'] },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
     name: 'gather', file: 'gather.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_gradient', 'u_orientation', 'u_bins'],
+    inputs: ['u_base', 'u_pyramid', 'u_gradient', 'u_bins'],
     ints: ['u_levels', 'u_width'],
   },
   {
@@ -324,14 +321,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       luminance: t('luminance', 'r32f'),
       half: quarter('gradient.half'),
       gradient: quarter('gradient'),
-      orientation: quarter('orientation'),
       base: t('pyramid.base', 'r32i'),
       index: t('index', 'rgba32i'),
     };
     targets = {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
       half: createTarget(gl, 'gradient.half', [textures.half]),
-      gradient: createTarget(gl, 'gradient', [textures.gradient, textures.orientation]),
+      gradient: createTarget(gl, 'gradient', [textures.gradient]),
       atoms: createTarget(gl, 'atoms', [textures.base]),
       base: createTarget(gl, 'pyramid.base', [textures.base]),
       index: createTarget(gl, 'index', [textures.index]),
@@ -472,9 +468,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // 1–2. The gradient, once; the line atoms and their mask (the HistoPyramid base).
     passes['gradient.x'].run(targets.half, { u_frame: tex.frame });
     done('gradient.x', targets.half);
-    passes['gradient.y'].run(targets.gradient, { u_half: tex.half }, { u_width: width });
+    passes['gradient.y'].run(targets.gradient, { u_half: tex.half });
     done('gradient.y', targets.gradient);
-    const gradientInputs = { u_gradient: tex.gradient, u_orientation: tex.orientation };
+    const gradientInputs = { u_gradient: tex.gradient };
     passes.atoms.run(targets.atoms, gradientInputs,
       { u_threshold2: Math.ceil((16 * opts.threshold) ** 2), u_width: width });
     done('atoms', targets.atoms);
@@ -711,12 +707,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let last = null; // { scan target, atomCount } of the last frame
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
 
-  /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
-  // A four-pixels-per-texel stage (packed.glsl) in image space: (high, low, high² + low² for the
-  // gradient or 0, 0).
-  function unpackPairs(name) {
+  // The gradient (four pixels per texel, packed.glsl) in image space: (gx, gy, |g|², 0).
+  function gradientImage() {
     const { width, height } = size;
-    const tex = textures[name];
+    const tex = textures.gradient;
     const packed = readTexture(gl, tex);
     const out = new Int32Array(width * height * 4);
     for (let y = 0; y < height; y++) {
@@ -725,7 +719,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         const o = (y * width + x) * 4;
         out[o] = high;
         out[o + 1] = low;
-        out[o + 2] = name === 'gradient' ? high * high + low * low : 0;
+        out[o + 2] = high * high + low * low;
       }
     }
     return out;
@@ -747,6 +741,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return out;
   }
 
+  /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
   function imageSpace(name) {
     const { width, height } = size;
     const n = last.atomCount;
@@ -1001,7 +996,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     /**
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
-     * (gx, gy, |g|², 0), 'orientation' (its row sums ÷ 4, x and y, 0, 0), 'atoms', 'index',
+     * (gx, gy, |g|², 0), 'atoms', 'index',
      * 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
      * as harness/reference.py has them).
      */
@@ -1011,7 +1006,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         return imageSpace(name);
       }
       if (name === 'atoms') return atomsImage();
-      if (name === 'gradient' || name === 'orientation') return unpackPairs(name);
+      if (name === 'gradient') return gradientImage();
       if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
       return readTexture(gl, textures[name]);
     },

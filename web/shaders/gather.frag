@@ -44,13 +44,8 @@ void main() {
 
   // The bin's direction: the gradient summed over 5×5 pixels (pixels outside the image count 0;
   // rounded by 1/32 to keep the exact tests inside int32), which averages a noisy edge's angle
-  // so its atoms keep to their layer. gradient.y summed the rows; here five of them are added.
-  ivec2 sum = ivec2(0);
-  for (int dy = -ORIENTATION_RADIUS; dy <= ORIENTATION_RADIUS; dy++) {
-    int y = p.y + dy;
-    if (y >= 0 && y <= hi.y) sum += pixelPair(u_orientation, ivec2(p.x, y));
-  }
-  sum = (sum + (1 << (ORIENTATION_SHIFT - 1))) >> ORIENTATION_SHIFT;
+  // so its atoms keep to their layer (atom.glsl).
+  ivec2 sum = orientationSum(p);
   if (sum == ivec2(0)) sum = g.xy;
   ivec2 t = ivec2(-sum.y, sum.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
