@@ -48,10 +48,11 @@ function setLevelRange(gl, pyramid, base, max) {
 
 /**
  * Reduces `base` (the level-0 mask texture) up the pyramid with `pass` (pyramid.frag);
- * `done(framebuffer)` is called after each level (the detector's per-pass profiling).
+ * `done(framebuffer)` is called after each level (the detector's per-pass profiling). From
+ * `first` = 2, level 1 has been drawn already (by a pass that counts without a base mask).
  */
-export function reducePyramid(gl, pyramid, pass, base, done = null) {
-  for (let l = 1; l <= pyramid.levels; l++) {
+export function reducePyramid(gl, pyramid, pass, base, done = null, first = 1) {
+  for (let l = first; l <= pyramid.levels; l++) {
     if (l > 1) setLevelRange(gl, pyramid, l - 2, l - 2);
     pass.run(pyramid.framebuffers[l], { u_below: l === 1 ? base : pyramid.tex },
       { u_fromMask: l === 1 ? 1 : 0 });

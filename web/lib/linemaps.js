@@ -126,8 +126,8 @@ const PASSES = [
   { name: 'starts', file: 'starts.frag', inputs: ['u_index', 'u_flags'] },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_nodes', 'u_geometry', 'u_winners', 'u_a',
-      'u_b', 'u_bins', 'u_frame'],
+    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
+      'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
   ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
@@ -429,9 +429,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return topCount(syncPixel);
   }
 
-  function reducePyramid(done) {
+  function reducePyramid(done, first = 1) {
     reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base,
-      (target) => done('pyramid', target));
+      (target) => done('pyramid', target), first);
   }
 
 
@@ -533,13 +533,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan, ...common,
     }, { u_minLength2: (opts.minLength - 1) ** 2 });
     done('starts', nt.startFlags);
-    passes.starts.run(targets.base, { u_index: tex.index, u_flags: nodes.tex.startFlags });
-    done('starts', targets.base);
-    reducePyramid(done);
+    passes.starts.run(pyramid.framebuffers[1], { u_index: tex.index, u_flags: nodes.tex.startFlags });
+    done('starts', pyramid.framebuffers[1]);
+    reducePyramid(done, 2); // level 1 is drawn from the flags: no base mask
     passes.linelist.run(output.target, {
-      ...pyramidInputs, u_index: tex.index, u_nodes: nodes.tex.nodes,
-      u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners, ...scan, ...common,
-      u_frame: tex.frame,
+      ...pyramidInputs, u_index: tex.index, u_flags: nodes.tex.startFlags,
+      u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners,
+      ...scan, ...common, u_frame: tex.frame,
     }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);

@@ -22,7 +22,7 @@ export const VIEWS = Object.freeze({
     file: 'view_segment_map.frag', label: 'Line segment map (one layer)',
     needs: ['frame', 'index', 'lineSegmentMap'],
   },
-  pyramid: { file: 'view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'base', 'pyramid'] },
+  pyramid: { file: 'view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'pyramid'] },
 });
 
 const INPUTS = {
@@ -30,7 +30,7 @@ const INPUTS = {
   luminance: ['u_frame'],
   atoms: ['u_frame', 'u_index', 'u_geometry'],
   lineSegmentMap: ['u_frame', 'u_index', 'u_a'],
-  pyramid: ['u_frame', 'u_base', 'u_pyramid'],
+  pyramid: ['u_frame', 'u_pyramid'],
 };
 
 /**
@@ -59,7 +59,7 @@ export async function createStageViews(detector) {
     const map = textures.lineSegmentMap || {};
     return {
       u_frame: textures.frame, u_index: textures.index, u_geometry: textures.geometry,
-      u_a: map.a, u_base: textures.base, u_pyramid: textures.pyramid,
+      u_a: map.a, u_pyramid: textures.pyramid,
     };
   }
 

@@ -15,6 +15,7 @@ uniform isampler2D u_index;
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_winners;
+uniform isampler2D u_flags;  // per node: bit s = slot s starts a segment (starts.flags)
 uniform isampler2D u_a;  // the scan's state per node code (codeTexel)
 uniform isampler2D u_b;
 uniform sampler2D u_bins;
@@ -73,9 +74,9 @@ void main() {
 
   int rest;
   ivec2 p = pyramidFind(index, rest);
-  int mask = texelFetch(u_base, p, 0).r;
-  int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
   int node = texelFetch(u_index, p, 0).x;
+  int mask = texelFetch(u_flags, nodeTexel(node), 0).r;  // the node's start flags
+  int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
   ivec2 t = nodeTexel(node);
   ivec4 a = texelFetch(u_a, codeTexel(node * 2 + slot), 0);
   ivec4 b = texelFetch(u_b, codeTexel(node * 2 + slot), 0);
