@@ -413,8 +413,13 @@ class ScanState:
 def scan_passes(width: int, height: int) -> int:
     """Pointer-jumping passes: enough for a run of width + height atoms. Each pass jumps twice
     (see ``scan_step``), so the runs grow threefold: the smallest k with 3^k ≥ width + height."""
+    return jump_passes(width + height)
+
+
+def jump_passes(length: int) -> int:
+    """Passes of two jumps each (3^k coverage) for chains of ``length``: the smallest such k."""
     steps, covered = 1, 3
-    while covered < width + height:
+    while covered < length:
         steps, covered = steps + 1, covered * 3
     return steps
 
@@ -742,16 +747,27 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     weighted = (seg[:, fields["contrast"]] * seg[:, fields["length"]]).astype(f32)
     length = seg[:, fields["length"]].astype(f32)
     rms = seg[:, fields["rms"]].astype(f32)
-    for _ in range(max(1, math.ceil(math.log2(n + 1)))):
-        has = nxt >= 0
-        q = np.maximum(nxt, 0)
-        atoms = np.where(has, atoms + atoms[q], atoms)
-        score = np.where(has, score + score[q], score)
-        weighted = np.where(has, weighted + weighted[q], weighted)
-        length = np.where(has, length + length[q], length)
-        rms = np.where(has, np.maximum(rms, rms[q]), rms)
-        last = np.where(has, last[q], last)
-        nxt = np.where(has, nxt[q], nxt)
+    # Pointer jumping as merge_step.frag: two jumps a pass, both read from the pass's start.
+    for _ in range(jump_passes(n + 1)):
+        a_atoms, a_score, a_weighted, a_length, a_rms, a_last, a_nxt = (
+            atoms,
+            score,
+            weighted,
+            length,
+            rms,
+            last,
+            nxt,
+        )
+        for _jump in range(2):
+            has = nxt >= 0
+            q = np.maximum(nxt, 0)
+            atoms = np.where(has, atoms + a_atoms[q], atoms)
+            score = np.where(has, score + a_score[q], score)
+            weighted = np.where(has, weighted + a_weighted[q], weighted)
+            length = np.where(has, length + a_length[q], length)
+            rms = np.where(has, np.maximum(rms, a_rms[q]), rms)
+            last = np.where(has, a_last[q], last)
+            nxt = np.where(has, a_nxt[q], nxt)
     head = (pred < 0) & alive
     out = seg.copy()
     out[:, 2:4] = seg[last, 2:4]

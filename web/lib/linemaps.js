@@ -159,8 +159,13 @@ const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (merge.glsl has the
  * runs a node holds grow threefold per step (the smallest k with 3^k ≥ W + H).
  */
 export function scanSteps(width, height) {
+  return jumpSteps(width + height);
+}
+
+/** Pointer-jumping passes of two jumps each for chains of `length`: the smallest k, 3^k ≥ it. */
+export function jumpSteps(length) {
   let steps = 1;
-  for (let covered = 3; covered < width + height; covered *= 3) steps += 1;
+  for (let covered = 3; covered < length; covered *= 3) steps += 1;
   return steps;
 }
 
@@ -587,7 +592,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    for (let i = 0; i < Math.ceil(Math.log2(opts.maxSegments + 1)); i++) {
+    for (let i = 0; i < jumpSteps(opts.maxSegments + 1); i++) {
       passes['merge.step'].run(write, { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];
     }
