@@ -6,11 +6,12 @@
 //   const { segments, stride, count } = detector.detect(videoElement);
 //
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
-//   gradient.x, gradient.y (computed once) → atoms (line atoms + mask) → pyramid (compaction)
-//   → gather (dense node list) → blocks, rank (pixel → node map) → link (fill-in) → winner →
-//   scan.init → scan.step × ⌈log3(W+H)⌉ (segmented scan) → starts → pyramid (HistoPyramid) →
-//   linelist (one traversal per output segment). Only the compact line list is read back;
-//   after the gather, every pass of the scan runs over atoms only.
+//   gradient.x, gradient.y (computed once) → atoms (the atom mask) → pyramid (compaction) →
+//   gather (dense node list; each atom's bin and sub-pixel offset) → blocks, rank (pixel →
+//   node map) → link (fill-in) → winner → scan.init → scan.step × ⌈log3(W+H)⌉ (segmented
+//   scan) → starts.flags (per node), starts → pyramid (HistoPyramid) → linelist (one traversal
+//   per output segment) → merge. Only the compact line list is read back; after the gather,
+//   every pass of the scan runs over atoms only.
 
 import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
