@@ -156,6 +156,7 @@ export const FORMATS = {
   rg32f: ['RG32F', 'RG', 'FLOAT'],
   rgba32f: ['RGBA32F', 'RGBA', 'FLOAT'],
   r32i: ['R32I', 'RED_INTEGER', 'INT'],
+  rg32i: ['RG32I', 'RG_INTEGER', 'INT'],
   rgba32i: ['RGBA32I', 'RGBA_INTEGER', 'INT'],
   r32ui: ['R32UI', 'RED_INTEGER', 'UNSIGNED_INT'],
   rgba32ui: ['RGBA32UI', 'RGBA_INTEGER', 'UNSIGNED_INT'],

@@ -328,7 +328,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       half: quarter('gradient.half'),
       gradient: quarter('gradient'),
       base: t('pyramid.base', 'r32i'),
-      index: t('index', 'rgba32i'),
+      index: t('index', 'rg32i'), // (node, bin) per pixel
     };
     targets = {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
