@@ -12,23 +12,13 @@ int total4(ivec4 v) {
   return v.x + v.y + v.z + v.w;
 }
 
-// Counts of base pixel c (its set bits) and of cell c of level ≥ 1; 0 outside the level. No
-// branches: out-of-range coordinates are clamped for the fetch and the count multiplied away
-// (branches and selects cost as much as several fetches on SwiftShader).
-int baseCell(ivec2 c) {
-  ivec2 size = textureSize(u_base, 0);
-  int v = texelFetch(u_base, min(c, size - 1), 0).r;
-  return ((v & 1) + (v >> 1)) * int(all(lessThan(c, size)));
-}
-
-int levelCell(ivec2 c, int level) {
+// The count of cell c of level ≥ 1 (a pixel's own count, level 0, is a component of mip 0);
+// 0 outside the level. No branches: out-of-range coordinates are clamped for the fetch and the
+// count multiplied away (branches and selects cost as much as several fetches on SwiftShader).
+int pyramidCell(ivec2 c, int level) {
   ivec2 size = textureSize(u_pyramid, level - 1);
   return total4(texelFetch(u_pyramid, min(c, size - 1), level - 1)) *
          int(all(lessThan(c, size)));
-}
-
-int pyramidCell(ivec2 c, int level) {
-  return level == 0 ? baseCell(c) : levelCell(c, level);
 }
 
 int pyramidTotal() {
