@@ -335,7 +335,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       half: createTarget(gl, 'gradient.half', [textures.half]),
       gradient: createTarget(gl, 'gradient', [textures.gradient]),
       atoms: createTarget(gl, 'atoms', [textures.base]),
-      base: createTarget(gl, 'pyramid.base', [textures.base]),
       index: createTarget(gl, 'index', [textures.index]),
     };
     pyramid = buildPyramid(width, height);
@@ -731,23 +730,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return out;
   }
 
-  // The atoms as (sub-pixel offset x, y, bin or -1, |g|) per pixel, from the node list.
-  function atomsImage() {
-    const { width, height } = size;
-    const n = last.atomCount;
-    const rows = Math.max(1, Math.ceil(n / NODE_WIDTH));
-    const node = readTexture(gl, nodes.tex.nodes, 0, 0, NODE_WIDTH, rows);
-    const geometry = readTexture(gl, nodes.tex.geometry, 0, 0, NODE_WIDTH, rows);
-    const out = new Float32Array(width * height * 4);
-    for (let i = 0; i < width * height; i++) out[i * 4 + 2] = -1;
-    for (let i = 0; i < n; i++) {
-      const o = (node[i * 4 + 1] * width + node[i * 4]) * 4;
-      out.set([geometry[i * 4], geometry[i * 4 + 1], node[i * 4 + 2], geometry[i * 4 + 2]], o);
-    }
-    return out;
-  }
-
-  /** Node-list textures of the last frame mapped back to image space (tests, debug views). */
+  /**
+   * Node-list textures of the last frame mapped back to image space (tests, debug views);
+   * 'atoms' is (sub-pixel offset x, y, bin or -1, |g|) per pixel, from the node geometry.
+   */
   function imageSpace(name) {
     const { width, height } = size;
     const n = last.atomCount;
@@ -767,17 +753,23 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       }
       return out;
     };
-    const source = name.startsWith('scan.')
-      ? slotRows(last.scan.textures[name[5] === 'a' ? 0 : 1], Number(name[6]))
-      : read(nodes.tex[name]);
-    const out = new Int32Array(width * height * 4);
-    const empty = { links: [0, 0, -1, 0], winners: [0, 0, -1, 0], a: [-1, -1, 0, 0] };
-    const fill = name === 'links' || name === 'winners' ? empty[name] : isA ? empty.a : null;
+    let source;
+    if (name.startsWith('scan.')) {
+      source = slotRows(last.scan.textures[name[5] === 'a' ? 0 : 1], Number(name[6]));
+    } else {
+      source = read(name === 'atoms' ? nodes.tex.geometry : nodes.tex[name]);
+    }
+    const out = name === 'atoms' ? new Float32Array(width * height * 4)
+      : new Int32Array(width * height * 4);
+    const empty = { links: [0, 0, -1, 0], winners: [0, 0, -1, 0], a: [-1, -1, 0, 0],
+      atoms: [0, 0, -1, 0] };
+    const fill = isA ? empty.a : empty[name];
     if (fill) for (let i = 0; i < width * height; i++) out.set(fill, i * 4);
     for (let i = 0; i < n; i++) {
       const o = (node[i * 4 + 1] * width + node[i * 4]) * 4;
       const v = source.subarray(i * 4, i * 4 + 4);
       if (name === 'links') out.set([v[0], v[1], node[i * 4 + 2], 0], o);
+      else if (name === 'atoms') out.set([v[0], v[1], node[i * 4 + 2], v[2]], o);
       else if (isA) out.set([pixelCode(v[0]), pixelCode(v[1]), v[2], v[3]], o);
       else out.set(v, o);
     }
@@ -1008,10 +1000,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      */
     readStage(name) {
       if (!last) throw new Error('readStage: run detect() first');
-      if (name === 'links' || name === 'winners' || name.startsWith('scan.')) {
+      if (['links', 'winners', 'atoms'].includes(name) || name.startsWith('scan.')) {
         return imageSpace(name);
       }
-      if (name === 'atoms') return atomsImage();
       if (name === 'gradient') return gradientImage();
       if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
       return readTexture(gl, textures[name]);

@@ -1,8 +1,10 @@
 // @include view.glsl
+// @include packed.glsl
 // View "pyramid": one level of the HistoPyramid (stage 5). Level l ≥ 1 is mip l-1 of the
 // count texture, whose texels hold their four children's counts; level 0 (each pixel's count)
-// is a component of mip 0; each cell of level l covers 2^l × 2^l pixels. After a frame the pyramid holds the segment starts (its
-// second use: the first compacts the atoms). Counts on a log scale, 0 shows the dimmed luma.
+// is a component of mip 0; each cell of level l covers 2^l × 2^l pixels. After a frame the
+// pyramid holds the segment starts (its second use: the first compacts the atoms). Counts on
+// a log scale, 0 shows the dimmed luma.
 uniform sampler2D u_frame;
 uniform isampler2D u_pyramid;
 uniform int u_level;
@@ -13,9 +15,8 @@ void main() {
   ivec2 c = p >> u_level;
   int count;
   if (u_level == 0) {
-    ivec4 v = texelFetch(u_pyramid, p >> 1, 0);  // the pixel and its three siblings
-    int lane = (p.x & 1) + 2 * (p.y & 1);
-    count = lane < 2 ? (lane == 0 ? v.x : v.y) : (lane == 2 ? v.z : v.w);
+    // The pixel and its three siblings.
+    count = laneOf(texelFetch(u_pyramid, p >> 1, 0), (p.x & 1) + 2 * (p.y & 1));
   } else {
     ivec4 v = texelFetch(u_pyramid, c, u_level - 1);  // the counts of its four children
     count = v.x + v.y + v.z + v.w;
