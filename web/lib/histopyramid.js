@@ -2,8 +2,9 @@
 // the primitive stage (quad and pair lists). Level 0 is a separate r32i bit mask (the base, one
 // or two bits per texel); levels 1..L are the mip levels of one rgba32i texture of half the
 // power-of-two-padded size, each texel the counts of its four children (see pyramid.frag), so
-// a walk reads one texel per level. Each reduction renders a level (the cells over the image only)
-// while sampling only the level below (TEXTURE_BASE/MAX_LEVEL, so no feedback loop). The traversal is in ../shaders/histopyramid.glsl.
+// a walk reads one texel per level. Each reduction renders a level (the cells over the image
+// only) while sampling only the level below (TEXTURE_BASE/MAX_LEVEL, so no feedback loop).
+// The traversal is in ../shaders/histopyramid.glsl.
 
 /** Allocates levels 1..L of the pyramid over a `width`×`height` base. */
 export function createPyramid(gl, name, width, height) {
