@@ -68,6 +68,7 @@ def test_gpu_matches_reference_on_twenty_images(harness: Harness) -> None:
 STAGES = [
     "gradient",
     "atoms",
+    "index",
     "links",
     "winners",
     "scan.a0",
@@ -95,6 +96,15 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
     np.testing.assert_array_equal(gpu["winners"][..., :2], st.pred)
     atom = st.atoms.bin >= 0
     assert atom.sum() > 1000
+    # The index map (four pixels per texel on the GPU): each atom's rank in HistoPyramid (Morton)
+    # order and its bin; -1 elsewhere.
+    index = gpu["index"]
+    ys, xs = np.nonzero(atom)
+    rank = np.empty(len(xs), np.int64)
+    rank[np.argsort(ref.morton_order(xs, ys), kind="stable")] = np.arange(len(xs))
+    np.testing.assert_array_equal(index[ys, xs, 0], rank)
+    np.testing.assert_array_equal(index[..., 1], st.atoms.bin)
+    assert (index[..., 0][~atom] == -1).all()
     for slot in (0, 1):
         sa, sb = gpu[f"scan.a{slot}"], gpu[f"scan.b{slot}"]
         np.testing.assert_array_equal(sa[..., 0][atom], st.scan.nxt[..., slot][atom])

@@ -51,12 +51,13 @@ function setLevelRange(gl, pyramid, base, max) {
  * Reduces `base` (the level-0 mask texture) up the pyramid with `pass` (pyramid.frag);
  * `done(framebuffer)` is called after each level (the detector's per-pass profiling). From
  * `first` = 2, level 1 has been drawn already (by a pass that counts without a base mask).
+ * A `packed` base holds four pixels per texel, one bit each (the atoms' mask, atoms.frag).
  */
-export function reducePyramid(gl, pyramid, pass, base, done = null, first = 1) {
+export function reducePyramid(gl, pyramid, pass, base, done = null, first = 1, packed = false) {
   for (let l = first; l <= pyramid.levels; l++) {
     if (l > 1) setLevelRange(gl, pyramid, l - 2, l - 2);
     pass.run(pyramid.framebuffers[l], { u_below: l === 1 ? base : pyramid.tex },
-      { u_fromMask: l === 1 ? 1 : 0 });
+      { u_fromMask: l === 1 ? (packed ? 2 : 1) : 0 });
     if (done) done(pyramid.framebuffers[l]);
   }
   setLevelRange(gl, pyramid, 0, pyramid.levels - 1);

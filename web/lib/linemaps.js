@@ -75,16 +75,16 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 
 const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
 const MERGE_INPUTS = {
-  blockmax: ['u_base', 'u_pyramid', 'u_shape', ...MERGE_LOOKUP],
-  dirmax: ['u_base', 'u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
-  absorb: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', ...MERGE_LOOKUP],
-  link: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
-  mark: ['u_base', 'u_pyramid', 'u_links'],
-  winner: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
-  init: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
+  blockmax: ['u_pyramid', 'u_shape', ...MERGE_LOOKUP],
+  dirmax: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
+  absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', ...MERGE_LOOKUP],
+  link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
+  mark: ['u_pyramid', 'u_links'],
+  winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
+  init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
-  step: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
-  out: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b', 'u_extra'],
+  step: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
+  out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b', 'u_extra'],
 };
 
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
@@ -96,15 +96,15 @@ const PASSES = [
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
   {
     name: 'gather', file: 'gather.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_gradient', 'u_bins'],
+    inputs: ['u_pyramid', 'u_gradient', 'u_bins'],
     ints: ['u_levels', 'u_width'],
   },
   {
-    name: 'blocks', file: 'blocks.frag', inputs: ['u_base', 'u_pyramid'],
+    name: 'blocks', file: 'blocks.frag', inputs: ['u_pyramid'],
     ints: ['u_levels', 'u_blockLevel'],
   },
   {
-    name: 'rank', file: 'rank.frag', inputs: ['u_base', 'u_pyramid', 'u_nodes', 'u_blockPrefix'],
+    name: 'rank', file: 'rank.frag', inputs: ['u_pyramid', 'u_nodes', 'u_blockPrefix'],
     ints: ['u_levels', 'u_capacity', 'u_blockLevel'],
   },
   {
@@ -127,18 +127,18 @@ const PASSES = [
   { name: 'starts', file: 'starts.frag', inputs: ['u_index', 'u_flags'] },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_index', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
+    inputs: ['u_pyramid', 'u_index', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
       'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
   ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
-    inputs: ['u_base', 'u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
+    inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
       'u_absorbed', 'u_links', 'u_marks',
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_stage',
-      'u_rows'],
+      'u_rows', 'u_imageSize'],
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
   })),
@@ -149,6 +149,8 @@ const BLOCK_LEVEL = 4;
 
 /** Width of the dense node list texture (node i at (i % NODE_WIDTH, i / NODE_WIDTH)). */
 export const NODE_WIDTH = 1024;
+// The index map's entries are node << INDEX_BIN_BITS | bin (see packed.glsl).
+const INDEX_BIN_BITS = 7;
 
 const OUT_WIDTH = 256;
 
@@ -294,8 +296,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     };
   }
 
-  // The HistoPyramid (histopyramid.js) over the W×H base mask `textures.base`. It serves twice
-  // per frame: to compact the atoms, then to compact the segment starts.
+  // The HistoPyramid (histopyramid.js) over the atom mask `textures.base` (four pixels per
+  // texel, atoms.frag). It serves twice per frame: to compact the atoms, then to compact the
+  // segment starts.
   function buildPyramid(width, height) {
     const p = createPyramid(gl, 'pyramid', width, height);
     // Per 16×16 block, the atoms before it (see blocks.frag); one texel per block-level cell.
@@ -327,8 +330,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       luminance: t('luminance', 'r32f'),
       half: quarter('gradient.half'),
       gradient: quarter('gradient'),
-      base: t('pyramid.base', 'r32i'),
-      index: t('index', 'rg32i'), // (node, bin) per pixel
+      base: createTexture(gl, 'pyramid.base', Math.ceil(width / 4), height, 'r32i'), // atoms.frag
+      index: quarter('index'), // (node, bin) per pixel, four pixels per texel (rank.frag)
     };
     targets = {
       luminance: createTarget(gl, 'luminance', [textures.luminance]),
@@ -436,7 +439,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   function reducePyramid(done, first = 1) {
     reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base,
-      (target) => done('pyramid', target), first);
+      (target) => done('pyramid', target), first, true);
   }
 
 
@@ -493,7 +496,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     const capacity = nodes.rows * NODE_WIDTH;
     const nt = nodes.targets;
-    const pyramidInputs = { u_base: tex.base, u_pyramid: pyramid.tex };
+    const pyramidInputs = { u_pyramid: pyramid.tex };
     passes.gather.run(nodeRows(nt.gather, atomCount),
       { ...pyramidInputs, ...gradientInputs, ...common },
       { u_levels: pyramid.levels, u_width: width });
@@ -567,7 +570,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel };
+      u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
+      u_imageSize: [size.width, size.height] };
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
       u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
     passes['merge.blockmax'].run(pyramid.blockMax, list, u);
@@ -713,6 +717,23 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
 
   // The gradient (four pixels per texel, packed.glsl) in image space: (gx, gy, |g|², 0).
+  /** The index map unpacked: (node, bin, 0, 0) per pixel, (-1, -1) where there is no atom. */
+  function indexImage() {
+    const { width, height } = size;
+    const tex = textures.index;
+    const packed = readTexture(gl, tex);
+    const out = new Int32Array(width * height * 4);
+    for (let y = 0; y < height; y++) {
+      for (let x = 0; x < width; x++) {
+        const v = packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)];
+        const o = (y * width + x) * 4;
+        out[o] = v >> INDEX_BIN_BITS;
+        out[o + 1] = (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS);
+      }
+    }
+    return out;
+  }
+
   function gradientImage() {
     const { width, height } = size;
     const tex = textures.gradient;
@@ -904,8 +925,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     /**
      * Named GPU textures of the last frame, for debug views and the primitives stage.
      * The line segment map lives on the dense node list (`nodes`: (x, y, bin) per atom, node i
-     * at texel (i % NODE_WIDTH, i / NODE_WIDTH); `index` maps each pixel to (node, bin), -1
-     * where there is no atom). `lineSegmentMap` is the segmented scan's result, two RGBA32I
+     * at texel (i % NODE_WIDTH, i / NODE_WIDTH); `index` maps each pixel to (node, bin), four
+     * pixels per RGBA32I texel: component c of texel (x, y) is pixel (4x + c, y)'s
+     * node << 7 | bin, -1 where there is no atom; `readStage('index')` unpacks it). `lineSegmentMap` is the segmented scan's result, two RGBA32I
      * textures `a` and `b` with one texel per node code c = node·2 + slot (slot 0: layer =
      * bin; slot 1: layer = bin - 1) at (node % NODE_WIDTH, 2·⌊node / NODE_WIDTH⌋ + slot):
      * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy,
@@ -994,7 +1016,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     /**
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
-     * (gx, gy, |g|², 0), 'atoms', 'index',
+     * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
      * 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
      * as harness/reference.py has them).
      */
@@ -1004,6 +1026,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         return imageSpace(name);
       }
       if (name === 'gradient') return gradientImage();
+      if (name === 'index') return indexImage();
       if (!textures[name]) throw new RangeError(`no stage texture "${name}"`);
       return readTexture(gl, textures[name]);
     },

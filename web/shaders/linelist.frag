@@ -2,6 +2,7 @@
 // @include fit.glsl
 // @include histopyramid.glsl
 // @include luma.glsl
+// @include packed.glsl
 // Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
 // traversal, then fits the segment from the run's moments: the endpoints are the first and
 // last atoms projected on the least-squares line, then refined to where the contrast across
@@ -74,7 +75,7 @@ void main() {
 
   int rest;
   ivec2 p = pyramidFind(index, rest);
-  int node = texelFetch(u_index, p, 0).x;
+  int node = indexAt(u_index, p).x;
   int mask = texelFetch(u_flags, nodeTexel(node), 0).r;  // the node's start flags
   int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
   ivec2 t = nodeTexel(node);

@@ -1,4 +1,5 @@
 // @include nodes.glsl
+// @include packed.glsl
 // Pass "link" — fill-in and successor, one fragment per node. Every atom sits in two layers
 // (slot 0: layer = its bin, slot 1: bin - 1). Per slot, the successor is the first atom of the
 // same layer among the layer's forward offsets, in their fixed order of preference; offsets
@@ -6,7 +7,7 @@
 // Out: (successor offset code slot 0, slot 1, successor node slot 0, slot 1);
 // code 0 = none, i+1 = offset i of the layer's list.
 uniform isampler2D u_nodes;
-uniform isampler2D u_index;    // pixel -> (node, bin), -1 where there is no atom
+uniform isampler2D u_index;    // pixel -> (node, bin), -1 where there is no atom (indexAt)
 uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
 uniform int u_offsetCount;
 out ivec4 o_link;
@@ -15,7 +16,7 @@ ivec2 successor(ivec2 p, int layer, ivec2 size) {
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 q = p + texelFetch(u_offsets, ivec2(i, layer), 0).xy;
     if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
-    ivec4 m = texelFetch(u_index, q, 0);
+    ivec2 m = indexAt(u_index, q);
     if (inLayer(m.y, layer)) return ivec2(i + 1, m.x);
   }
   return ivec2(0, -1);
@@ -27,7 +28,7 @@ void main() {
     o_link = ivec4(0, 0, -1, -1);
     return;
   }
-  ivec2 size = textureSize(u_index, 0);
+  ivec2 size = textureSize(u_index, 0) * ivec2(4, 1);  // its pixels past the image hold -1
   ivec2 s0 = successor(node.xy, slotLayer(node.z, 0), size);
   ivec2 s1 = successor(node.xy, slotLayer(node.z, 1), size);
   o_link = ivec4(s0.x, s1.x, s0.y, s1.y);

@@ -5,6 +5,7 @@ uniform sampler2D u_ends;
 uniform int u_maxSegments;
 uniform int u_outWidth;
 uniform float u_bridge;
+uniform ivec2 u_imageSize;  // the frame, pixels
 
 const float MERGE_COS = 0.99863;   // cos 3°
 const float MERGE_ACROSS = 1.5;    // px
@@ -111,7 +112,7 @@ bool bandXMajor(Band b) {
 
 // The blocks that hold image pixels (the pyramid is padded to powers of two).
 ivec2 blockGrid() {
-  return ((textureSize(u_base, 0) - 1) >> u_blockLevel) + 1;
+  return ((u_imageSize - 1) >> u_blockLevel) + 1;
 }
 
 // (first, last) column of blocks along the major axis.
@@ -164,7 +165,7 @@ ivec2 bandBlock(Band b, int c, int r, int count) {
 // Where a longer segment that absorbs b, or one that b follows, can start: behind b's start,
 // within a cone (the two point the same way within 3° and b's start lies on the other's line).
 Band coneBehind(vec4 b, vec2 vb) {
-  float reach = float(textureSize(u_base, 0).x + textureSize(u_base, 0).y);
+  float reach = float(u_imageSize.x + u_imageSize.y);
   return Band(b.xy, -vb, -MERGE_ACROSS - MERGE_SLACK - 1.0, reach,
               MERGE_ACROSS + MERGE_SLACK + 0.5, MERGE_CONE);
 }

@@ -33,3 +33,23 @@ int laneOf(ivec4 t, int lane) {
 ivec2 pixelPair(isampler2D tex, ivec2 p) {
   return unpack2(laneOf(texelFetch(tex, ivec2(p.x >> 2, p.y), 0), p.x & 3));
 }
+
+// The node index map ("rank") keeps four pixels per texel too: lane c of texel (x, y) is pixel
+// (4x + c, y)'s node << 7 | bin (node < 2^24, bin < 64), or -1 where there is no atom. Both
+// fields decode by shifts alone: the node is v >> 7, the bin the sign-extended low 7 bits, so -1
+// decodes as (-1, -1) with no select.
+const int INDEX_BIN_BITS = 7;
+
+int indexEntryOf(int node, int bin) {
+  return node << INDEX_BIN_BITS | bin;
+}
+
+// (node, bin) of an index map entry; (-1, -1) for none.
+ivec2 indexEntry(int v) {
+  return ivec2(v >> INDEX_BIN_BITS, (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS));
+}
+
+// (node, bin) of pixel p, which must lie inside the index map's texels.
+ivec2 indexAt(isampler2D index, ivec2 p) {
+  return indexEntry(laneOf(texelFetch(index, ivec2(p.x >> 2, p.y), 0), p.x & 3));
+}

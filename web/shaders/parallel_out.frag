@@ -3,6 +3,7 @@
 // Pass "parallel.out": the compact list of parallel pairs, one fragment per pair, found by a
 // HistoPyramid traversal of parallel.mutual's mask.
 // Out: (i, j, opposite, side), (distance, overlap, deviation°, 0), measured along i's line.
+uniform isampler2D u_base;  // the list's HistoPyramid base: one or two bits per pixel
 uniform isampler2D u_partners;
 uniform int u_maxParallel;
 layout(location = 0) out ivec4 o_ids;

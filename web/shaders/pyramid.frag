@@ -1,9 +1,9 @@
 // Pass "pyramid": one HistoPyramid reduction level. Each texel holds the counts of its 2×2
 // children (x, y, z, w = the children (0,0), (1,0), (0,1), (1,1): Morton order), so a walk
 // down the pyramid reads one texel per level, and the texel's own count is their sum.
-// Level 1 reads the base level, a W×H bit mask (atoms: bit 0; starts: bits 0 and 1 for the two
-// slots of a pixel), and counts bits; higher levels read the mip level below in the same
-// texture, restricted to it with TEXTURE_BASE/MAX_LEVEL.
+// Level 1 reads the base level, a W×H bit mask (bits 0 and 1: the primitive stage's lists), or
+// the atoms' mask of four pixels per texel (u_fromMask 2), and counts bits; higher levels read
+// the mip level below in the same texture, restricted to it with TEXTURE_BASE/MAX_LEVEL.
 uniform isampler2D u_below;
 uniform int u_fromMask;
 out ivec4 o_count;
@@ -14,9 +14,25 @@ int count(ivec2 c, ivec2 size) {
   return n * int(all(lessThan(c, size)));
 }
 
+// Level 1 over a base of four pixels per texel (u_fromMask 2: bit c of texel (x, y) is pixel
+// (4x + c, y), see atoms.frag): the cell's two rows are two fetches.
+ivec4 packedCounts(ivec2 cell, ivec2 size) {
+  ivec2 t = ivec2(cell.x >> 1, cell.y * 2);
+  int shift = (cell.x & 1) * 2;
+  int top = texelFetch(u_below, t, 0).x >> shift;
+  int bottom = (texelFetch(u_below, min(t + ivec2(0, 1), size - 1), 0).x >> shift) *
+               int(t.y + 1 < size.y);
+  return ivec4(top, top >> 1, bottom, bottom >> 1) & 1;
+}
+
 void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy) * 2;
+  ivec2 cell = ivec2(gl_FragCoord.xy);
+  ivec2 p = cell * 2;
   ivec2 size = textureSize(u_below, 0);
+  if (u_fromMask == 2) {
+    o_count = packedCounts(cell, size);
+    return;
+  }
   o_count = ivec4(count(p, size), count(p + ivec2(1, 0), size), count(p + ivec2(0, 1), size),
                   count(p + ivec2(1, 1), size));
 }

@@ -5,6 +5,7 @@
 // fitted lines (side m ∩ side m+1), clockwise on screen from the top-left-most (smallest
 // x + y; the first on ties). Out: (x0, y0, x1, y1), (x2, y2, x3, y3), the four side indices
 // in chain order from the lowest, (summed score, sense, 0, 0).
+uniform isampler2D u_base;  // the list's HistoPyramid base: one or two bits per pixel
 uniform isampler2D u_cw;
 uniform isampler2D u_ccw;
 uniform int u_maxQuads;

@@ -1,26 +1,48 @@
 // @include nodes.glsl
 // @include histopyramid.glsl
-// Pass "rank": the node index map, pixel → (node index, bin). A pixel's node index is its
-// rank in the HistoPyramid order: the counts of the cells before it among its siblings, summed
-// up the pyramid (one fetch a level: the parent's texel) — inside its block, plus the block's
-// prefix from "blocks". The inverse of "gather", without a scatter.
-// Out: (node, bin, 0, 0), or (-1, -1) where there is no atom.
+// @include packed.glsl
+// Pass "rank": the node index map, pixel → (node index, bin), four pixels per fragment (the
+// target is ⌈W/4⌉ wide; lane c holds pixel 4x + c as node << 7 | bin, see indexEntry in
+// packed.glsl). A pixel's node index is its rank in the HistoPyramid order: the counts of the
+// cells before it among its siblings, summed up the pyramid (one fetch a level: the parent's
+// texel) — inside its block, plus the block's prefix from "blocks". The fragment's four pixels
+// lie in two sibling cells of level 1, so one walk serves all four: the inverse of "gather",
+// without a scatter.
+// Out: per lane node << 7 | bin, or -1 where there is no atom (or it is beyond the node list).
 uniform isampler2D u_nodes;  // gather's node list: (x, y, bin, 0)
 uniform isampler2D u_blockPrefix;
 uniform int u_blockLevel;
 uniform int u_capacity;  // nodes the node list can hold; atoms beyond it are left out
 out ivec4 o_index;
 
+// Lane c's entry for the atom of rank r (mask 1), or -1 (mask 0, or beyond the node list).
+int entry(int mask, int r) {
+  int bin = texelFetch(u_nodes, nodeTexel(min(r, u_capacity - 1)), 0).z;
+  return mask != 0 && r < u_capacity ? indexEntryOf(r, bin) : -1;
+}
+
 void main() {
-  ivec2 p = ivec2(gl_FragCoord.xy);
-  o_index = ivec4(-1, -1, 0, 0);
-  if (texelFetch(u_base, p, 0).r == 0) return;  // no atom: one fetch and out
-  // A block is 16×16 pixels (u_blockLevel 4; less on an image smaller than that, see
-  // pyramid.blockLevel): at most four steps, unrolled.
-  int rank = siblingsBefore(p, 0);
-  if (u_blockLevel > 1) rank += siblingsBefore(p >> 1, 1);
-  if (u_blockLevel > 2) rank += siblingsBefore(p >> 2, 2);
-  if (u_blockLevel > 3) rank += siblingsBefore(p >> 3, 3);
-  rank += texelFetch(u_blockPrefix, p >> u_blockLevel, 0).r;
-  if (rank < u_capacity) o_index = ivec4(rank, texelFetch(u_nodes, nodeTexel(rank), 0).z, 0, 0);
+  ivec2 o = ivec2(gl_FragCoord.xy);
+  // The level-1 cells of pixels 4x, 4x+1 (c) and 4x+2, 4x+3 (c + (1, 0)): their texels of mip
+  // 0 hold the four pixels' own masks (Morton order: the row's pair is x, y or z, w).
+  ivec2 c = ivec2(2 * o.x, o.y >> 1);
+  ivec2 size = textureSize(u_pyramid, 0);
+  ivec4 k0 = texelFetch(u_pyramid, min(c, size - 1), 0);
+  ivec4 k1 = texelFetch(u_pyramid, min(c + ivec2(1, 0), size - 1), 0) * int(c.x + 1 < size.x);
+  bool odd = (o.y & 1) == 1;
+  ivec4 mask = odd ? ivec4(k0.zw, k1.zw) : ivec4(k0.xy, k1.xy);
+  o_index = ivec4(-1);
+  if (all(equal(mask, ivec4(0)))) return;  // no atom among the four: two fetches and out
+  // Rank of cell c: its siblings before it at levels 1 .. blockLevel-1 (at most three steps),
+  // then its block's prefix. Cell c + (1, 0) is c's next sibling: it follows c's count.
+  int rank = 0;
+  if (u_blockLevel > 1) rank += siblingsBefore(c, 1);
+  if (u_blockLevel > 2) rank += siblingsBefore(c >> 1, 2);
+  if (u_blockLevel > 3) rank += siblingsBefore(c >> 2, 3);
+  rank += texelFetch(u_blockPrefix, c >> (u_blockLevel - 1), 0).r;
+  int rank1 = rank + total4(k0);
+  // Within a cell, the pixels before one: on an odd row, the whole even row of the cell first.
+  ivec2 before = odd ? ivec2(k0.x + k0.y, k1.x + k1.y) : ivec2(0);
+  o_index = ivec4(entry(mask.x, rank + before.x), entry(mask.y, rank + before.x + mask.x),
+                  entry(mask.z, rank1 + before.y), entry(mask.w, rank1 + before.y + mask.z));
 }

@@ -1,4 +1,5 @@
 // @include view.glsl
+// @include packed.glsl
 // View "atoms": the line atoms (stage 2), coloured by angle bin like the segments, brighter for
 // a stronger edge, over the dimmed luma. u_index maps a pixel to (node, bin), -1 where there is
 // no atom; the node's geometry holds (dx, dy, |g|).
@@ -10,7 +11,7 @@ out vec4 o_colour;
 
 void main() {
   ivec2 p = imagePixel();
-  ivec4 m = texelFetch(u_index, p, 0);
+  ivec2 m = indexAt(u_index, p);
   vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
   if (m.x >= 0) {
     float magnitude = texelFetch(u_geometry, nodeTexel(m.x), 0).z;

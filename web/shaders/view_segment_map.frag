@@ -1,4 +1,5 @@
 // @include view.glsl
+// @include packed.glsl
 // View "lineSegmentMap": one layer of the line segment map (stage 4). Every atom of the layer
 // (bins k and k+1) shows the length of the run from it to its segment's end — the segmented
 // scan's "… 0 5 4 3 2 1 0 …" — bright at a segment's start, dark at its end. The map lives on
@@ -16,7 +17,7 @@ out vec4 o_colour;
 void main() {
   ivec2 p = imagePixel();
   vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
-  ivec4 m = texelFetch(u_index, p, 0);
+  ivec2 m = indexAt(u_index, p);
   if (m.x >= 0) {
     int slot = m.y == u_layer ? 0 : (m.y == (u_layer + 1) % u_bins ? 1 : -1);
     if (slot < 0) {

@@ -1,4 +1,5 @@
 // @include nodes.glsl
+// @include packed.glsl
 // Pass "winner": one predecessor per node and layer — the first atom, in the layer's order of
 // offsets, whose successor this node is. Runs therefore never branch or merge.
 // Out: (predecessor code slot 0, slot 1, bin, 0); code 0 = none (a run starts here).
@@ -13,7 +14,7 @@ int predecessor(ivec2 p, int layer, ivec2 size) {
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 r = p - texelFetch(u_offsets, ivec2(i, layer), 0).xy;
     if (any(lessThan(r, ivec2(0))) || any(greaterThanEqual(r, size))) continue;
-    ivec4 m = texelFetch(u_index, r, 0);
+    ivec2 m = indexAt(u_index, r);
     if (!inLayer(m.y, layer)) continue;
     ivec4 l = texelFetch(u_links, nodeTexel(m.x), 0);
     if ((m.y == layer ? l.x : l.y) == i + 1) return i + 1;
@@ -27,7 +28,7 @@ void main() {
     o_winner = ivec4(0, 0, -1, 0);
     return;
   }
-  ivec2 size = textureSize(u_index, 0);
+  ivec2 size = textureSize(u_index, 0) * ivec2(4, 1);  // its pixels past the image hold -1
   o_winner = ivec4(predecessor(node.xy, slotLayer(node.z, 0), size),
                    predecessor(node.xy, slotLayer(node.z, 1), size), node.z, 0);
 }
