@@ -9,9 +9,9 @@
 //   gradient.x, gradient.y (computed once) → atoms (the atom mask) → pyramid (compaction) →
 //   gather (dense node list; each atom's bin and sub-pixel offset) → blocks, rank (pixel →
 //   node map) → link (fill-in) → winner → scan.init → scan.step × ⌈log3(W+H)⌉ (segmented
-//   scan) → starts.flags (per node), starts → pyramid (HistoPyramid) → linelist (one traversal
-//   per output segment) → merge. Only the compact line list is read back; after the gather,
-//   every pass of the scan runs over atoms only.
+//   scan) → starts.flags (per node), starts → pyramid (the starts' HistoPyramid, over the node
+//   list) → linelist (one traversal per output segment) → merge. Only the compact line list is
+//   read back; after the gather, every pass of the scan runs over atoms only.
 
 import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
@@ -73,13 +73,14 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
   return validateAgainst(options, base, DEFAULT_OPTIONS, OPTION_LIMITS, 'option');
 }
 
-const MERGE_LOOKUP = ['u_blockPrefix', 'u_starts'];
+const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
 const MERGE_INPUTS = {
   blockmax: ['u_pyramid', 'u_shape', ...MERGE_LOOKUP],
   dirmax: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
   absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', ...MERGE_LOOKUP],
   link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
   mark: ['u_pyramid', 'u_links'],
+  blocks: ['u_pyramid', 'u_starts'],
   winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
   init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
@@ -124,14 +125,15 @@ const PASSES = [
     name: 'starts.flags', file: 'start_flags.frag',
     inputs: ['u_nodes', 'u_winners', 'u_a', 'u_bins'], ints: ['u_minLength2'],
   },
-  { name: 'starts', file: 'starts.frag', inputs: ['u_index', 'u_flags'] },
+  { name: 'starts', file: 'starts.frag', inputs: ['u_flags'], ints: ['u_nodeCount'] },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_pyramid', 'u_index', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
+    inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
       'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
   },
-  ...['blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out'].map((step) => ({
+  ...['blocks', 'blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out']
+    .map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
     inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
       'u_absorbed', 'u_links', 'u_marks',
@@ -297,8 +299,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   // The HistoPyramid (histopyramid.js) over the atom mask `textures.base` (four pixels per
-  // texel, atoms.frag). It serves twice per frame: to compact the atoms, then to compact the
-  // segment starts.
+  // texel, atoms.frag): it compacts the atoms into the node list (the segment starts have their
+  // own pyramid over the node list, nodes.pyramid).
   function buildPyramid(width, height) {
     const p = createPyramid(gl, 'pyramid', width, height);
     // Per 16×16 block, the atoms before it (see blocks.frag); one texel per block-level cell.
@@ -307,7 +309,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
     // Per block, the longest segment starting there (merge.blockmax), for merge.absorb.
     const maxTex = createTexture(gl, 'merge.blockmax', blockTex.width, blockTex.height, 'r32f');
+    // Per block, the range of the line list that starts there (merge.blocks), for the merge.
+    const listTex = createTexture(gl, 'merge.blocks', blockTex.width, blockTex.height, 'rg32i');
     return { ...p, blockLevel, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
+      listBlocks: createTarget(gl, 'merge.blocks', [listTex]),
       blockMax: createTarget(gl, 'merge.blockmax', [maxTex]) };
   }
 
@@ -366,8 +371,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       NODE_WIDTH, 2 * capacity, 'rgba32i'));
     const ping = scanSet('ping');
     const pong = scanSet('pong');
+    // The line list's HistoPyramid runs over the node list in node order (the order of the
+    // atoms' pyramid: Morton order of their pixels): its base texel (x, y) is node
+    // mortonIndex(x, y) (nodes.glsl), on a square base of at least the node capacity. Its
+    // level 1 is drawn from the start flags ("starts"); there is no base texture.
+    const side = 2 ** Math.ceil(Math.log2(NODE_WIDTH * capacity) / 2);
     nodes = {
-      rows: capacity, tex, ping, pong,
+      rows: capacity, tex, ping, pong, pyramid: createPyramid(gl, 'starts.pyramid', side, side),
       targets: {
         gather: createTarget(gl, 'gather', [tex.nodes, tex.geometry]),
         links: createTarget(gl, 'links', [tex.links]),
@@ -384,6 +394,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     Object.values(nodes.targets).forEach((t) => deleteTarget(gl, t));
     Object.values(nodes.tex).forEach((t) => deleteTexture(gl, t));
     nodes.ping.concat(nodes.pong).forEach((t) => deleteTexture(gl, t));
+    deletePyramid(gl, nodes.pyramid);
     nodes = null;
   }
 
@@ -392,7 +403,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
     if (pyramid) {
       deletePyramid(gl, pyramid);
-      [pyramid.blocks, pyramid.blockMax].forEach((t) => {
+      [pyramid.blocks, pyramid.blockMax, pyramid.listBlocks].forEach((t) => {
         deleteTexture(gl, t.textures[0]);
         deleteTarget(gl, t);
       });
@@ -420,7 +431,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const syncFloat = new Float32Array(4);
   function sync(target) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
-    const tex = target.textures ? target.textures[0] : pyramid.tex;
+    const tex = target.textures ? target.textures[0] : target.texture || pyramid.tex;
     if (tex.spec[1].endsWith('_INTEGER')) {
       gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
     } else {
@@ -429,9 +440,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
-  /** The count at the top of the HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
-  function readTotal() {
-    gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
+  /** The count at the top of a HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
+  function readTotal(p = pyramid) {
+    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
     gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     return topCount(syncPixel);
@@ -541,23 +552,22 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan, ...common,
     }, { u_minLength2: (opts.minLength - 1) ** 2 });
     done('starts', nt.startFlags);
-    passes.starts.run(pyramid.framebuffers[1], { u_index: tex.index, u_flags: nodes.tex.startFlags });
-    done('starts', pyramid.framebuffers[1]);
-    reducePyramid(done, 2); // level 1 is drawn from the flags: no base mask
+    const list = nodes.pyramid;
+    passes.starts.run(list.framebuffers[1], { u_flags: nodes.tex.startFlags },
+      { u_nodeCount: atomCount });
+    done('starts', { ...list.framebuffers[1], texture: list.tex });
+    // Level 1 is drawn from the flags: no base mask.
+    reducePyramidLevels(gl, list, passes.pyramid, null,
+      (target) => done('pyramid', { ...target, texture: list.tex }), 2);
+    const listInputs = { u_pyramid: list.tex };
     passes.linelist.run(output.target, {
-      ...pyramidInputs, u_index: tex.index, u_flags: nodes.tex.startFlags,
+      ...listInputs, u_flags: nodes.tex.startFlags,
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners,
       ...scan, ...common, u_frame: tex.frame,
-    }, { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
+    }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) {
-      // Block prefixes of the starts' pyramid: the merge's spatial lookup (see merge.glsl).
-      passes.blocks.run(pyramid.blocks, pyramidInputs,
-        { u_levels: pyramid.levels, u_blockLevel: blockLevel });
-      done('merge', pyramid.blocks);
-      runMerge(pyramidInputs, done);
-    }
+    if (opts.mergeGap >= 0) runMerge(listInputs, done);
     return { timings, scan: read, atomCount };
   }
 
@@ -569,11 +579,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   function runMerge(pyramidInputs, done) {
     const m = output.merge;
     const [ends, shape, extra] = output.textures;
-    const u = { u_levels: pyramid.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
+    const u = { u_levels: nodes.pyramid.levels, u_maxSegments: opts.maxSegments,
+      u_outWidth: OUT_WIDTH, u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
       u_imageSize: [size.width, size.height] };
+    // Per block of pixels, the range of the line list starting there: the spatial lookup.
+    passes['merge.blocks'].run(pyramid.listBlocks, { ...pyramidInputs, u_starts: output.starts }, u);
+    done('merge', pyramid.listBlocks);
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
-      u_blockPrefix: pyramid.blocks.textures[0], u_starts: output.starts };
+      u_blocks: pyramid.listBlocks.textures[0], u_starts: output.starts };
     passes['merge.blockmax'].run(pyramid.blockMax, list, u);
     done('merge', pyramid.blockMax);
     // Two stages of one pass: per list row, then over the rows (stage 0 does not read u_dirRows;
@@ -621,7 +634,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   function readCount() {
-    const total = readTotal();
+    const total = readTotal(nodes.pyramid);
     return { total, count: Math.min(total, opts.maxSegments) };
   }
 
@@ -650,9 +663,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { buffer, bytes, planeBytes };
   }
 
-  function readTotalInto(read, slot) {
+  function readTotalInto(read, slot, p = pyramid) {
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
     gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, slot * 16);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
@@ -855,7 +868,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
     const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
-    readTotalInto(read, 1);
+    readTotalInto(read, 1, nodes.pyramid);
     readPlanesInto(read);
     const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
       ? primitiveBound : { count: maxSegments, longest: null };
@@ -931,9 +944,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * textures `a` and `b` with one texel per node code c = node·2 + slot (slot 0: layer =
      * bin; slot 1: layer = bin - 1) at (node % NODE_WIDTH, 2·⌊node / NODE_WIDTH⌋ + slot):
      * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy,
-     * cyy), the run from each atom to the end of its segment. `pyramid` is the HistoPyramid
-     * (levels 1.. as mip levels, each texel the counts of its four children; `base` is level
-     * 0).
+     * cyy), the run from each atom to the end of its segment. `pyramid` is the atoms'
+     * HistoPyramid (levels 1.. as mip levels, each texel the counts of its four children;
+     * `base` is level 0, four pixels per texel, bit c = pixel 4x + c); `startsPyramid` is the
+     * line list's, over the node list (base texel c = node mortonKey(c), see starts.frag).
      */
     get textures() {
       const out = { ...textures };
@@ -942,6 +956,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         Object.assign(out, nodes.tex);
       }
       if (pyramid) out.pyramid = { ...pyramid.tex, levels: pyramid.levels };
+      if (nodes) out.startsPyramid = { ...nodes.pyramid.tex, levels: nodes.pyramid.levels };
       return out;
     },
     info() { return rendererInfo(gl); },

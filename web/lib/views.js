@@ -8,7 +8,7 @@
 //
 // Views: 'frame' (the uploaded frame), 'luminance', 'atoms' (the line atoms, coloured by angle
 // bin), 'lineSegmentMap' (one layer: the run length from each atom to its segment's end),
-// 'pyramid' (a HistoPyramid level; after a frame it counts the segment starts).
+// 'pyramid' (a level of the atoms' HistoPyramid).
 
 import { createPass, fetchShader } from './gl.js';
 import { NODE_WIDTH } from './linemaps.js';

@@ -9,17 +9,20 @@
 uniform isampler2D u_pyramid;
 uniform int u_levels;
 
-int total4(ivec4 v) {
-  return v.x + v.y + v.z + v.w;
+// The traversal order as a number: the bits of c.x and c.y interleaved, x lowest (Morton order,
+// as harness/reference.py's morton_order), c < 2^15. Children (0,0), (1,0), (0,1), (1,1) of a
+// cell are its keys ·4 + 0 .. 3.
+int mortonKey(ivec2 c) {
+  ivec2 v = c;
+  v = (v | (v << 8)) & 0x00ff00ff;
+  v = (v | (v << 4)) & 0x0f0f0f0f;
+  v = (v | (v << 2)) & 0x33333333;
+  v = (v | (v << 1)) & 0x55555555;
+  return v.x | (v.y << 1);
 }
 
-// The count of cell c of level ≥ 1 (a pixel's own count, level 0, is a component of mip 0);
-// 0 outside the level. No branches: out-of-range coordinates are clamped for the fetch and the
-// count multiplied away (branches and selects cost as much as several fetches on SwiftShader).
-int pyramidCell(ivec2 c, int level) {
-  ivec2 size = textureSize(u_pyramid, level - 1);
-  return total4(texelFetch(u_pyramid, min(c, size - 1), level - 1)) *
-         int(all(lessThan(c, size)));
+int total4(ivec4 v) {
+  return v.x + v.y + v.z + v.w;
 }
 
 int pyramidTotal() {

@@ -2,9 +2,8 @@
 // @include fit.glsl
 // @include histopyramid.glsl
 // @include luma.glsl
-// @include packed.glsl
 // Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
-// traversal, then fits the segment from the run's moments: the endpoints are the first and
+// traversal (of the starts' pyramid over the node list, see starts.frag), then fits the segment from the run's moments: the endpoints are the first and
 // last atoms projected on the least-squares line, then refined to where the contrast across
 // the line ends. Only this compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms),
@@ -12,7 +11,6 @@
 uniform int u_maxSegments;
 uniform int u_outWidth;
 uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
-uniform isampler2D u_index;
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_winners;
@@ -74,11 +72,11 @@ void main() {
   if (index >= min(pyramidTotal(), u_maxSegments)) return;
 
   int rest;
-  ivec2 p = pyramidFind(index, rest);
-  int node = indexAt(u_index, p).x;
-  int mask = texelFetch(u_flags, nodeTexel(node), 0).r;  // the node's start flags
-  int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
+  int node = mortonKey(pyramidFind(index, rest));
   ivec2 t = nodeTexel(node);
+  int mask = texelFetch(u_flags, t, 0).r;  // the node's start flags
+  int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
+  ivec2 p = texelFetch(u_nodes, t, 0).xy;
   ivec4 a = texelFetch(u_a, codeTexel(node * 2 + slot), 0);
   ivec4 b = texelFetch(u_b, codeTexel(node * 2 + slot), 0);
   int layer = slotLayer(texelFetch(u_winners, t, 0).z, slot);

@@ -68,13 +68,13 @@ bool roughlyParallel(float angleA, float angleB) {
 
 // --- The spatial lookup: no all-pairs search. ---
 // The line list is in HistoPyramid order of the segments' start pixels (Morton order), so the
-// segments starting in one block of the starts' pyramid (2^u_blockLevel pixels square) are a
-// contiguous range of it: [prefix, prefix + count), the prefix from pass "blocks". A thread walks
+// segments starting in one block of 2^u_blockLevel pixels square are a contiguous range of it:
+// [first, first + count), from pass "merge.blocks" (u_blocks). A thread walks
 // only the blocks that a band around a line can touch. The start pixel of a segment lies within
 // MERGE_SLACK of its p1 when its flag (u_starts.z) is set; only flagged segments can absorb,
 // precede or follow another (harness/reference.py has the same rule), so the bands, widened by
 // MERGE_SLACK, hold every candidate.
-uniform isampler2D u_blockPrefix;
+uniform isampler2D u_blocks;  // per block: (first list index, count) of its segments
 uniform int u_blockLevel;
 uniform sampler2D u_starts;  // (start pixel x, y, flag, 0) per segment
 
@@ -155,11 +155,8 @@ ivec2 bandBlockAt(Band b, int c, int r) {
 
 // The list indices [first, end) of the segments that start in block (c, r) of band b.
 ivec2 bandBlock(Band b, int c, int r, int count) {
-  ivec2 block = bandBlockAt(b, c, r);
-  int n = pyramidCell(block, u_blockLevel);
-  if (n == 0) return ivec2(0);  // most blocks: one fetch
-  int first = texelFetch(u_blockPrefix, block, 0).r;
-  return ivec2(first, min(first + n, count));
+  ivec2 range = texelFetch(u_blocks, bandBlockAt(b, c, r), 0).xy;
+  return ivec2(range.x, min(range.x + range.y, count));
 }
 
 // Where a longer segment that absorbs b, or one that b follows, can start: behind b's start,

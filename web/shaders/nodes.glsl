@@ -21,3 +21,7 @@ bool inLayer(int bin, int layer) {
 int slotLayer(int bin, int slot) {
   return (bin - slot + ANGLE_BINS) % ANGLE_BINS;
 }
+
+// The line list's HistoPyramid runs over the node list in node order: its base texel c is node
+// mortonKey(c) (histopyramid.glsl), so a level-1 cell c holds nodes 4·mortonKey(c) .. +3, and a
+// traversal visits the nodes in index order (see starts.frag).

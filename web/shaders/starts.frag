@@ -1,28 +1,24 @@
 // @include nodes.glsl
-// @include packed.glsl
+// @include histopyramid.glsl
 // Pass "starts": level 1 of the line list's HistoPyramid, drawn straight from the start flags
-// ("starts.flags", per node): each texel holds the counts of its 2×2 pixels' starts (one per
-// set flag bit; x, y, z, w in Morton order, as pyramid.frag writes them). No base mask is
-// drawn: the pixels' own flags are the node's, found through the index map (four pixels per
-// texel: a cell's two rows are two fetches).
-uniform isampler2D u_index;
+// ("starts.flags", per node). That pyramid runs over the node list in node order (mortonKey
+// in histopyramid.glsl): cell c holds nodes 4·mortonKey(c) .. +3, four neighbours in one row
+// of the node list, and counts their starts (one per set flag bit; x, y, z, w in order, as
+// pyramid.frag writes them). Node order is the atoms' HistoPyramid order, so the line list
+// comes out in Morton order of the start pixels, then slot, as from a pyramid over pixels, but
+// with one cell per four atoms rather than per four pixels, and no base texture.
 uniform isampler2D u_flags;
+uniform int u_nodeCount;  // nodes this frame (the rows past them hold an earlier frame's)
 out ivec4 o_count;
 
-// The number of slots of the index map entry v that start a segment (0 off the atoms).
-int starts(int v) {
-  int node = indexEntry(v).x;
-  int flags = texelFetch(u_flags, nodeTexel(max(node, 0)), 0).r;
-  return ((flags & 1) + (flags >> 1)) * int(node >= 0);
-}
-
 void main() {
-  ivec2 cell = ivec2(gl_FragCoord.xy);
-  ivec2 size = textureSize(u_index, 0);
-  int y = cell.y * 2;
-  ivec4 top = texelFetch(u_index, ivec2(cell.x >> 1, y), 0);
-  ivec4 bottom = y + 1 < size.y ? texelFetch(u_index, ivec2(cell.x >> 1, y + 1), 0) : ivec4(-1);
-  bool right = (cell.x & 1) == 1;  // the cell's pixels are lanes z, w of the texel, else x, y
-  ivec4 v = right ? ivec4(top.zw, bottom.zw) : ivec4(top.xy, bottom.xy);
-  o_count = ivec4(starts(v.x), starts(v.y), starts(v.z), starts(v.w));
+  int first = mortonKey(ivec2(gl_FragCoord.xy)) * 4;
+  o_count = ivec4(0);
+  if (first >= u_nodeCount) return;
+  ivec2 t = nodeTexel(first);  // NODE_WIDTH is a multiple of 4: the four share a row
+  ivec4 flags = ivec4(texelFetch(u_flags, t, 0).r, texelFetch(u_flags, t + ivec2(1, 0), 0).r,
+                      texelFetch(u_flags, t + ivec2(2, 0), 0).r,
+                      texelFetch(u_flags, t + ivec2(3, 0), 0).r);
+  ivec4 live = ivec4(lessThan(ivec4(first) + ivec4(0, 1, 2, 3), ivec4(u_nodeCount)));
+  o_count = ((flags & 1) + (flags >> 1)) * live;
 }

@@ -1,0 +1,28 @@
+// @include histopyramid.glsl
+// @include merge.glsl
+// Pass "merge.blocks": per block of the image (2^u_blockLevel pixels square), the range of the
+// line list whose segments start there — the merge's spatial lookup (see merge.glsl). The list
+// is in Morton order of the start pixels (u_starts), and a block's pixels are one range of
+// Morton keys, so two binary searches over the list find its segments.
+// Out: (first list index, count, 0, 0).
+out ivec4 o_range;
+
+// The first list index whose start pixel's key is at least `key` (count when none).
+int lowerBound(int key, int count) {
+  int lo = 0, hi = count;
+  while (lo < hi) {
+    int mid = (lo + hi) >> 1;
+    bool before = mortonKey(ivec2(texelFetch(u_starts, listTexel(mid), 0).xy)) < key;
+    lo = before ? mid + 1 : lo;
+    hi = before ? hi : mid;
+  }
+  return lo;
+}
+
+void main() {
+  int block = mortonKey(ivec2(gl_FragCoord.xy));
+  int count = listCount();
+  int first = lowerBound(block << (2 * u_blockLevel), count);
+  int end = lowerBound((block + 1) << (2 * u_blockLevel), count);
+  o_range = ivec4(first, end - first, 0, 0);
+}
