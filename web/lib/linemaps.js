@@ -567,7 +567,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) runMerge(listInputs, done);
+    if (opts.mergeGap >= 0) {
+      // Synchronous mode reads the list's length back (one pixel), so the merge runs over the
+      // list's rows only, with as many jumps as its chains can need; `async` mode never waits:
+      // it runs over the whole capacity.
+      const listCount = async ? opts.maxSegments : Math.min(readTotal(list), opts.maxSegments);
+      runMerge(listInputs, done, listCount);
+    }
     return { timings, scan: read, atomCount };
   }
 
@@ -576,8 +582,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * searching only the blocks near its line (the line list is in Morton order of the starts, so
    * each block's segments are one range of it), then pointer jumping over the chains.
    */
-  function runMerge(pyramidInputs, done) {
+  function runMerge(pyramidInputs, done, listCount) {
     const m = output.merge;
+    const rows = Math.max(1, Math.ceil(listCount / OUT_WIDTH));
+    const fit = (target) => ({ ...target, height: rows }); // the list's rows only
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: nodes.pyramid.levels, u_maxSegments: opts.maxSegments,
       u_outWidth: OUT_WIDTH, u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
@@ -591,30 +599,31 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('merge', pyramid.blockMax);
     // Two stages of one pass: per list row, then over the rows (stage 0 does not read u_dirRows;
     // it is bound to the other texture only because every input must be).
-    passes['merge.dirmax'].run(m.dirRowsTarget, { ...list, u_dirRows: m.dirMax }, { ...u, u_stage: 0 });
+    passes['merge.dirmax'].run(fit(m.dirRowsTarget), { ...list, u_dirRows: m.dirMax },
+      { ...u, u_stage: 0 });
     passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
-      { ...u, u_stage: 1, u_rows: output.rows });
+      { ...u, u_stage: 1, u_rows: rows });
     done('merge', m.dirMaxTarget);
-    passes['merge.absorb'].run(m.absorbedTarget, { ...list, u_blockMax: pyramid.blockMax.textures[0],
+    passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: pyramid.blockMax.textures[0],
       u_dirMax: m.dirMax }, u);
     done('merge', m.absorbedTarget);
-    passes['merge.link'].run(m.linksTarget, { ...list, u_absorbed: m.absorbed }, u);
+    passes['merge.link'].run(fit(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
-    passes['merge.mark'].run(m.marksTarget, { ...pyramidInputs, u_links: m.links },
-      { ...u, u_size: [OUT_WIDTH, output.rows] }, { points: opts.maxSegments, clear: NO_MARK });
+    passes['merge.mark'].run(fit(m.marksTarget), { ...pyramidInputs, u_links: m.links },
+      { ...u, u_size: [OUT_WIDTH, rows] }, { points: listCount, clear: NO_MARK });
     done('merge', m.marksTarget);
-    passes['merge.winner'].run(m.winnersTarget, { ...list, u_links: m.links, u_marks: m.marks }, u);
+    passes['merge.winner'].run(fit(m.winnersTarget), { ...list, u_links: m.links, u_marks: m.marks }, u);
     done('merge', m.winnersTarget);
-    passes['merge.init'].run(m.ping, { ...list, u_links: m.links, u_winners: m.winners,
+    passes['merge.init'].run(fit(m.ping), { ...list, u_links: m.links, u_winners: m.winners,
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    for (let i = 0; i < jumpSteps(opts.maxSegments + 1); i++) {
-      passes['merge.step'].run(write, { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
+    for (let i = 0; i < jumpSteps(listCount + 1); i++) {
+      passes['merge.step'].run(fit(write), { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];
     }
     done('merge', read);
-    passes['merge.out'].run(output.mergedTarget, { ...list, u_a: read.textures[0],
+    passes['merge.out'].run(fit(output.mergedTarget), { ...list, u_a: read.textures[0],
       u_b: read.textures[1], u_extra: extra }, { ...u, u_minScore: opts.minScore });
     done('merge', output.mergedTarget);
   }
