@@ -459,6 +459,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return { ...target, height: Math.max(1, Math.ceil(count / NODE_WIDTH)) };
   }
 
+  /** A target restricted to the rows of the line list that hold its first `count` entries. */
+  function listRows(target, count) {
+    return { ...target, height: Math.max(1, Math.ceil(count / OUT_WIDTH)) };
+  }
+
   // The scan's targets hold two rows (the two slots) per row of nodes: codeTexel in nodes.glsl.
   function codeRows(target, count) {
     return { ...target, height: 2 * Math.max(1, Math.ceil(count / NODE_WIDTH)) };
@@ -560,20 +565,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     reducePyramidLevels(gl, list, passes.pyramid, null,
       (target) => done('pyramid', { ...target, texture: list.tex }), 2);
     const listInputs = { u_pyramid: list.tex };
-    passes.linelist.run(output.target, {
+    // Synchronous mode reads the list's length back (one pixel), so the line list and the merge
+    // draw only the list's rows, and the merge jumps as often as chains of that length need;
+    // `async` mode never waits: it runs over the whole capacity.
+    const listCount = async ? opts.maxSegments : Math.min(readTotal(list), opts.maxSegments);
+    passes.linelist.run(listRows(output.target, listCount), {
       ...listInputs, u_flags: nodes.tex.startFlags,
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners,
       ...scan, ...common, u_frame: tex.frame,
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) {
-      // Synchronous mode reads the list's length back (one pixel), so the merge runs over the
-      // list's rows only, with as many jumps as its chains can need; `async` mode never waits:
-      // it runs over the whole capacity.
-      const listCount = async ? opts.maxSegments : Math.min(readTotal(list), opts.maxSegments);
-      runMerge(listInputs, done, listCount);
-    }
+    if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount);
     return { timings, scan: read, atomCount };
   }
 
@@ -584,8 +587,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    */
   function runMerge(pyramidInputs, done, listCount) {
     const m = output.merge;
-    const rows = Math.max(1, Math.ceil(listCount / OUT_WIDTH));
-    const fit = (target) => ({ ...target, height: rows }); // the list's rows only
+    const rows = listRows(output.target, listCount).height;
+    const fit = (target) => listRows(target, listCount);
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: nodes.pyramid.levels, u_maxSegments: opts.maxSegments,
       u_outWidth: OUT_WIDTH, u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
