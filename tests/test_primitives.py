@@ -347,6 +347,21 @@ def test_primitives_are_deterministic_and_only_run_when_asked(harness: Harness) 
 
 
 @browser
+def test_primitives_do_not_depend_on_the_frame_before(harness: Harness) -> None:
+    # The line list's textures keep a larger earlier frame's segments past this frame's count
+    # (the passes draw only the rows they need): the primitives must read only this frame's,
+    # in both modes, also when detectAsync bounds its draws by the last frame's larger list.
+    image, larger = photo("left01.jpg"), photo("building.jpg")
+    harness.detect_raw(larger)
+    want = harness.detect_raw(image, primitives=BOTH)
+    for method in ("detectAsync", "detect", "detectAsync"):
+        got = harness.detect_raw(image, method=method, primitives=BOTH)
+        np.testing.assert_array_equal(got["segments"], want["segments"])
+        assert_same_primitives(got, want, f"{method} after a larger frame")
+        harness.detect_raw(larger, method=method, primitives=BOTH)
+
+
+@browser
 def test_async_primitives_match_when_a_frame_outgrows_the_last(harness: Harness) -> None:
     # detectAsync bounds the primitives' draws by the last frame's list: a frame with more and
     # longer segments than the one before must still give exactly what detect() gives.

@@ -831,7 +831,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const planes = opts.mergeGap >= 0 ? output.merged : output.textures;
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
-      outWidth: OUT_WIDTH, rows: output.rows, pyramid: pyramid.tex, levels: pyramid.levels,
+      outWidth: OUT_WIDTH, rows: output.rows, pyramid: nodes.pyramid.tex,
+      levels: nodes.pyramid.levels,
     };
   }
 
