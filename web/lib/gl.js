@@ -29,6 +29,34 @@ void main() {
 }
 `;
 
+// The vertex shader of a `counted` pass: a rectangle (two triangles: one would reach past the
+// rows on one side) over the rows of the viewport that hold
+// the first elements of a list — as many as the top of a HistoPyramid counts, at most
+// u_countCap, u_rowWidth a row, u_rowsPer rows each — so the GPU decides how much is drawn,
+// with no read-back (see `run`'s `target.count`).
+const COUNTED_VERTEX = {
+  file: '(counted vertex)',
+  prelude: '',
+  body: `uniform isampler2D u_countPyramid;
+uniform int u_countLevel;  // its top mip level (1×1)
+uniform int u_countCap;
+uniform int u_rowWidth;
+uniform int u_rowsPer;
+uniform int u_targetRows;  // the viewport's height
+void main() {
+  ivec4 top = texelFetch(u_countPyramid, ivec2(0), u_countLevel);
+  int count = min(top.x + top.y + top.z + top.w, u_countCap);
+  int rows = min(max(1, (count + u_rowWidth - 1) / u_rowWidth) * u_rowsPer, u_targetRows);
+  float h = float(rows) / float(u_targetRows);
+  // Corners (0, 0), (1, 0), (0, 1) and (0, 1), (1, 0), (1, 1) of the unit square.
+  int v = gl_VertexID < 3 ? gl_VertexID : 6 - gl_VertexID;
+  vec2 p = vec2(float(v & 1), float(v >> 1));
+  gl_Position = vec4(p.x * 2.0 - 1.0, p.y * 2.0 * h - 1.0, 0.0, 1.0);
+}
+`,
+};
+const COUNT_INTS = ['u_countLevel', 'u_countCap', 'u_rowWidth', 'u_rowsPer', 'u_targetRows'];
+
 export class ShaderError extends Error {
   constructor(message, details) {
     super(message);
@@ -211,16 +239,22 @@ export function deleteTarget(gl, target) {
  * unless the name is listed in `ints`; arrays of 2–4 numbers → vecN / ivecN; names in `arrays`
  * → int arrays. With a `vertex` shader ({file, body, prelude}), `run(…, {points, clear})`
  * instead clears the target's first buffer to `clear` (an Int32Array) and draws `points`
- * gl.POINTS (a scatter: the vertex shader places each point by gl_VertexID).
+ * gl.POINTS (a scatter: the vertex shader places each point by gl_VertexID). A `counted` pass
+ * draws only the rows of its target that hold the first elements of a list, as counted on the
+ * GPU: its target must carry `count` = {pyramid (a HistoPyramid texture), level (its top mip),
+ * cap, rowWidth, rowsPer} (rows drawn: ⌈min(count, cap) / rowWidth⌉ · rowsPer, at most the
+ * target's height).
  */
 export function createPass(gl, {
   name, file, body, prelude = '', defines = {}, inputs = [], ints = [], arrays = [],
-  vertex = null,
+  vertex = null, counted = false,
 }) {
-  const program = createProgram(gl, name, file, body, defines, prelude, vertex);
+  const program = createProgram(gl, name, file, body, defines, prelude,
+    counted ? COUNTED_VERTEX : vertex);
   const arrayNames = new Set(arrays);
   const samplerLocations = inputs.map((input) => gl.getUniformLocation(program, input));
-  const intNames = new Set(ints);
+  const countSampler = counted ? gl.getUniformLocation(program, 'u_countPyramid') : null;
+  const intNames = new Set(counted ? [...ints, ...COUNT_INTS] : ints);
   const uniformLocations = new Map();
   const location = (uniform) => {
     if (!uniformLocations.has(uniform)) {
@@ -245,6 +279,15 @@ export function createPass(gl, {
         gl.bindTexture(gl.TEXTURE_2D, tex.texture);
         gl.uniform1i(samplerLocations[unit], unit);
       });
+      if (counted) {
+        const c = target && target.count;
+        if (!c) throw new Error(`pass "${name}": a counted pass needs target.count`);
+        gl.activeTexture(gl.TEXTURE0 + inputs.length);
+        gl.bindTexture(gl.TEXTURE_2D, c.pyramid.texture);
+        gl.uniform1i(countSampler, inputs.length);
+        uniforms = { ...uniforms, u_countLevel: c.level, u_countCap: c.cap,
+          u_rowWidth: c.rowWidth, u_rowsPer: c.rowsPer, u_targetRows: height };
+      }
       for (const [uniform, value] of Object.entries(uniforms)) {
         const loc = location(uniform);
         if (loc === null) continue;
@@ -262,7 +305,7 @@ export function createPass(gl, {
         gl.clearBufferiv(gl.COLOR, 0, scatter.clear);
         gl.drawArrays(gl.POINTS, 0, scatter.points);
       } else {
-        gl.drawArrays(gl.TRIANGLES, 0, 3);
+        gl.drawArrays(gl.TRIANGLES, 0, counted ? 6 : 3);
       }
     },
     dispose() {

@@ -98,7 +98,7 @@ const PASSES = [
   {
     name: 'gather', file: 'gather.frag',
     inputs: ['u_pyramid', 'u_gradient', 'u_bins'],
-    ints: ['u_levels', 'u_width'],
+    ints: ['u_levels', 'u_width'], counted: true,
   },
   {
     name: 'blocks', file: 'blocks.frag', inputs: ['u_pyramid'],
@@ -110,27 +110,30 @@ const PASSES = [
   },
   {
     name: 'link', file: 'link.frag', inputs: ['u_nodes', 'u_index', 'u_offsets'],
-    ints: ['u_offsetCount'],
+    ints: ['u_offsetCount'], counted: true,
   },
   {
     name: 'winner', file: 'winner.frag', inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets'],
-    ints: ['u_offsetCount'],
+    ints: ['u_offsetCount'], counted: true,
   },
   {
     name: 'scan.init', file: 'scan_init.frag',
-    inputs: ['u_nodes', 'u_geometry', 'u_links', 'u_winners'],
+    inputs: ['u_nodes', 'u_geometry', 'u_links', 'u_winners'], counted: true,
   },
-  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'] },
+  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true },
   {
     name: 'starts.flags', file: 'start_flags.frag',
-    inputs: ['u_nodes', 'u_winners', 'u_a', 'u_bins'], ints: ['u_minLength2'],
+    inputs: ['u_nodes', 'u_winners', 'u_a', 'u_bins'], ints: ['u_minLength2'], counted: true,
   },
-  { name: 'starts', file: 'starts.frag', inputs: ['u_flags'], ints: ['u_nodeCount'] },
+  {
+    name: 'starts', file: 'starts.frag', inputs: ['u_pyramid', 'u_flags'],
+    ints: ['u_levels', 'u_nodeCount'],
+  },
   {
     name: 'linelist', file: 'linelist.frag',
     inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
       'u_a', 'u_b', 'u_bins', 'u_frame'],
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'],
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
   },
   ...['blocks', 'blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out']
     .map((step) => ({
@@ -140,7 +143,9 @@ const PASSES = [
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_stage',
-      'u_rows', 'u_imageSize'],
+      'u_imageSize'],
+    // Over the line list's rows only, as many as its pyramid counts (see listRows).
+    counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
   })),
@@ -454,19 +459,25 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
 
-  /** A target restricted to the rows of the node list that hold nodes. */
-  function nodeRows(target, count) {
-    return { ...target, height: Math.max(1, Math.ceil(count / NODE_WIDTH)) };
-  }
-
-  /** A target restricted to the rows of the line list that hold its first `count` entries. */
-  function listRows(target, count) {
-    return { ...target, height: Math.max(1, Math.ceil(count / OUT_WIDTH)) };
+  // The targets of the passes over the node list and the line list: restricted to the rows that
+  // hold the first `count` elements, and carrying the pyramid whose top counts them, so that a
+  // `counted` pass (gl.js) draws only as many rows as the GPU counted. Synchronous mode knows
+  // the counts (both agree); `async` mode passes the capacity and lets the GPU decide.
+  function nodeRows(target, count, rowsPer = 1) {
+    return { ...target, height: rowsPer * Math.max(1, Math.ceil(count / NODE_WIDTH)),
+      count: { pyramid: pyramid.tex, level: pyramid.levels - 1, cap: nodes.rows * NODE_WIDTH,
+        rowWidth: NODE_WIDTH, rowsPer } };
   }
 
   // The scan's targets hold two rows (the two slots) per row of nodes: codeTexel in nodes.glsl.
   function codeRows(target, count) {
-    return { ...target, height: 2 * Math.max(1, Math.ceil(count / NODE_WIDTH)) };
+    return nodeRows(target, count, 2);
+  }
+
+  function listRows(target, count) {
+    return { ...target, height: Math.max(1, Math.ceil(count / OUT_WIDTH)),
+      count: { pyramid: nodes.pyramid.tex, level: nodes.pyramid.levels - 1, cap: opts.maxSegments,
+        rowWidth: OUT_WIDTH, rowsPer: 1 } };
   }
 
   /**
@@ -558,8 +569,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }, { u_minLength2: (opts.minLength - 1) ** 2 });
     done('starts', nt.startFlags);
     const list = nodes.pyramid;
-    passes.starts.run(list.framebuffers[1], { u_flags: nodes.tex.startFlags },
-      { u_nodeCount: atomCount });
+    passes.starts.run(list.framebuffers[1], { u_pyramid: pyramid.tex, u_flags: nodes.tex.startFlags },
+      { u_levels: pyramid.levels, u_nodeCount: capacity });
     done('starts', { ...list.framebuffers[1], texture: list.tex });
     // Level 1 is drawn from the flags: no base mask.
     reducePyramidLevels(gl, list, passes.pyramid, null,
@@ -605,7 +616,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes['merge.dirmax'].run(fit(m.dirRowsTarget), { ...list, u_dirRows: m.dirMax },
       { ...u, u_stage: 0 });
     passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
-      { ...u, u_stage: 1, u_rows: rows });
+      { ...u, u_stage: 1 });
     done('merge', m.dirMaxTarget);
     passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: pyramid.blockMax.textures[0],
       u_dirMax: m.dirMax }, u);

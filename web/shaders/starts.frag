@@ -8,17 +8,19 @@
 // comes out in Morton order of the start pixels, then slot, as from a pyramid over pixels, but
 // with one cell per four atoms rather than per four pixels, and no base texture.
 uniform isampler2D u_flags;
-uniform int u_nodeCount;  // nodes this frame (the rows past them hold an earlier frame's)
+uniform int u_nodeCount;  // the node list's capacity (u_pyramid: the atoms' HistoPyramid)
 out ivec4 o_count;
 
 void main() {
   int first = mortonKey(ivec2(gl_FragCoord.xy)) * 4;
+  // The nodes of this frame: the rows past them hold an earlier frame's.
+  int nodes = min(pyramidTotal(), u_nodeCount);
   o_count = ivec4(0);
-  if (first >= u_nodeCount) return;
+  if (first >= nodes) return;
   ivec2 t = nodeTexel(first);  // NODE_WIDTH is a multiple of 4: the four share a row
   ivec4 flags = ivec4(texelFetch(u_flags, t, 0).r, texelFetch(u_flags, t + ivec2(1, 0), 0).r,
                       texelFetch(u_flags, t + ivec2(2, 0), 0).r,
                       texelFetch(u_flags, t + ivec2(3, 0), 0).r);
-  ivec4 live = ivec4(lessThan(ivec4(first) + ivec4(0, 1, 2, 3), ivec4(u_nodeCount)));
+  ivec4 live = ivec4(lessThan(ivec4(first) + ivec4(0, 1, 2, 3), ivec4(nodes)));
   o_count = ((flags & 1) + (flags >> 1)) * live;
 }
