@@ -53,6 +53,7 @@ THRESHOLDS: tuple[float, ...] = (5.0, 10.0)
 CURVE_THRESHOLD = 10.0
 
 OURS = "ours (WebGL)"
+OURS_ASYNC = "ours (WebGL, detectAsync)"
 BASELINE_NAMES = {"opencv_lsd": "LSD", "opencv_fld": "FLD", "opencv_edlines": "EDLines"}
 HOUGH = "OpenCV.js Canny+HoughLinesP"
 
@@ -303,11 +304,12 @@ def time_ours(
     frames: int,
     warmup: int,
     profile: bool,
+    method: str = "detect",
 ) -> list[dict[str, float]]:
     """Timings of ``frames`` runs of our detector on ``rgba`` (after ``warmup`` runs)."""
     if warmup:
-        harness.benchmark(rgba, options, warmup, profile)
-    runs = harness.benchmark(rgba, options, frames, profile)
+        harness.benchmark(rgba, options, warmup, profile, method)
+    runs = harness.benchmark(rgba, options, frames, profile, method)
     return [{k: float(v) for k, v in run.items()} for run in runs]
 
 
@@ -547,7 +549,7 @@ def ratio_table(results: Sequence[SpeedResult]) -> str:
     rows = []
     for r in results:
         mine = ours.get((r.width, r.height))
-        if r.method == OURS or mine is None:
+        if r.method in (OURS, OURS_ASYNC) or mine is None:
             continue
         rows.append(
             [
@@ -712,13 +714,16 @@ def render_report(report: Report) -> str:
             "native OpenCV = `detect` on the gray image; OpenCV.js = cvtColor → Canny → "
             "HoughLinesP. *Total*: ours = texture upload + pipeline + segment read-back "
             "(`timings.total`); native = with `cvtColor` RGBA→gray; OpenCV.js = with the "
-            "copy of the RGBA bytes into the wasm heap and of the lines out. Speed-up = their "
-            "ms / our ms: above 1 ours is faster.",
+            "copy of the RGBA bytes into the wasm heap and of the lines out. *ours "
+            "(detectAsync)*: the non-blocking call a page showing video makes, one frame at a "
+            "time: total = from queueing the frame to the resolved promise (the fence is polled "
+            "every millisecond, then the read-back); no pipeline figure, since nothing waits in "
+            "between. Speed-up = their ms / our ms (`detect`): above 1 ours is faster.",
             "",
             speed_table(report.speed),
             "",
         ]
-        if any(r.method != OURS for r in report.speed):
+        if any(r.method not in (OURS, OURS_ASYNC) for r in report.speed):
             out += [ratio_table(report.speed), ""]
     if report.profiles:
         out += [
@@ -897,6 +902,24 @@ def run_speed(harness: Harness, report: Report, frames: int, warmup: int, opencv
                 _iqr([r["total"] for r in runs]),
             )
         )
+        # detectAsync, as a page showing video runs it: no pipeline figure (nothing waits
+        # between queueing and the read-back), the total from queueing to the resolved promise.
+        runs = time_ours(
+            harness, rgba, options, frames, warmup, profile=False, method="detectAsync"
+        )
+        totals = [r["total"] for r in runs]
+        report.speed.append(
+            SpeedResult(
+                OURS_ASYNC,
+                width,
+                height,
+                float("nan"),
+                _median(totals),
+                frames,
+                count,
+                _iqr(totals),
+            )
+        )
         prof = time_ours(harness, rgba, options, frames, warmup, profile=True)
         names = [k for k in prof[0] if k not in OUR_TIMING_KEYS]
         report.profiles.append(
@@ -959,11 +982,11 @@ def run_speed(harness: Harness, report: Report, frames: int, warmup: int, opencv
                 f"headless Chromium as ours; Canny + HoughLinesP parameters: {params}."
             )
     # Sort: per size, ours first.
-    order = {OURS: 0}
-    report.speed.sort(key=lambda r: (r.width * r.height, order.get(r.method, 1)))
+    order = {OURS: 0, OURS_ASYNC: 1}
+    report.speed.sort(key=lambda r: (r.width * r.height, order.get(r.method, 2)))
     print("\n## Speed\n")
     print(speed_table(report.speed))
-    if any(r.method != OURS for r in report.speed):
+    if any(r.method not in (OURS, OURS_ASYNC) for r in report.speed):
         print()
         print(ratio_table(report.speed))
     print("\n### Per pass (profile: true; each pass synchronised, so they sum to more)\n")

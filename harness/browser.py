@@ -399,12 +399,19 @@ class AsyncHarness:
         options: dict[str, Any] | None = None,
         frames: int = 30,
         profile: bool = False,
+        method: str = "detect",
     ) -> list[dict[str, float]]:
-        """Timings of ``frames`` runs of the pipeline on the same frame (uploaded each time)."""
+        """Timings of ``frames`` runs of the pipeline on the same frame (uploaded each time),
+        through ``detect`` or, one frame at a time, ``detectAsync`` (timings queue, wait, total;
+        no profile)."""
+        if method not in ("detect", "detectAsync"):
+            raise ValueError(f"benchmark: unknown method {method!r} (detect or detectAsync)")
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         key = self._blob(rgba)
-        return await self.call("benchmark", key, width, height, options or {}, frames, profile)
+        return await self.call(
+            "benchmark", key, width, height, options or {}, frames, profile, None, method
+        )
 
     async def detect(
         self,
@@ -618,8 +625,9 @@ class Harness:
         options: dict[str, Any] | None = None,
         frames: int = 30,
         profile: bool = False,
+        method: str = "detect",
     ) -> list[dict[str, float]]:
-        return self._run(self._async.benchmark(image, options, frames, profile))
+        return self._run(self._async.benchmark(image, options, frames, profile, method))
 
     def primitive_maps(
         self, image: np.ndarray, options: dict[str, Any] | None = None

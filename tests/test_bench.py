@@ -101,6 +101,7 @@ def _report(tiny_set: bench.Dataset) -> bench.Report:
     accuracy = bench.evaluate(tiny_set, "fake", lambda image: (gts[image.tobytes()], None))
     speed = [
         bench.SpeedResult(bench.OURS, 640, 480, 4.0, 5.0, 30, 100),
+        bench.SpeedResult(bench.OURS_ASYNC, 640, 480, float("nan"), 6.0, 30, 100),
         bench.SpeedResult("LSD (native)", 640, 480, 20.0, 20.5, 30, 200),
     ]
     profile = bench.ProfileResult(640, 480, {"gradient.x": 1.5, "atoms": 2.5}, 4.5, 30)
@@ -149,11 +150,12 @@ def test_report_has_the_expected_tables(tiny_set: bench.Dataset, tmp_path: Path)
 
     speed = _table_after(text, "| Method |")
     assert speed[0] == list(bench.SPEED_HEADERS)
-    assert [row[0] for row in speed[2:]] == [bench.OURS, "LSD (native)"]
+    assert [row[0] for row in speed[2:]] == [bench.OURS, bench.OURS_ASYNC, "LSD (native)"]
     assert speed[2][2:4] == ["4.00", "5.00"]
+    assert speed[3][2:4] == ["–", "6.00"]  # detectAsync: no pipeline figure
 
     ratios = _table_after(text, "| Comparator |")
-    assert ratios[2][0] == "LSD (native)"
+    assert [row[0] for row in ratios[2:]] == ["LSD (native)"]  # against detect(), not ours
     assert ratios[2][-2:] == ["4.10×", "5.00×"]  # 20.5 / 5 total, 20 / 4 pipeline
 
     passes = _table_after(text, "| Pass |")

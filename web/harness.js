@@ -6,7 +6,8 @@
 //     (their typed arrays as base64);
 //   detectAsync(key, w, h, options, primitives) → the same as detect, read back behind a fence;
 //   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
-//   benchmark(key, w, h, options, frames, profile) → [timings of each run];
+//   benchmark(key, w, h, options, frames, profile, primitives, method) → [timings of each
+//     run] (method 'detect' or 'detectAsync');
 //   primitiveMaps(key, w, h, options, primitives) → the primitive stage's lookup maps.
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
 // out as base64 of typed arrays: arrays of numbers are slow through CDP.
@@ -117,13 +118,19 @@ async function start() {
       cover: toBase64(readTexture(det.gl, tex.cover)) };
   };
   // Speed: the same frame `frames` times; returns the timings of each run (profile: per pass).
-  page.benchmark = async (key, width, height, options, frames, profile, primitives) => {
+  page.benchmark = async (key, width, height, options, frames, profile, primitives,
+    method = 'detect') => {
     const data = await fetchBytes(key);
     const det = withOptions(options);
     const runs = [];
     for (let i = 0; i < frames; i++) {
-      runs.push(det.detect({ data, width, height },
-        { profile: !!profile, ...primitiveArgs(primitives) }).timings);
+      if (method === 'detectAsync') { // one frame at a time: queue, fence, read back
+        runs.push((await det.detectAsync({ data, width, height }, primitiveArgs(primitives)))
+          .timings);
+      } else {
+        runs.push(det.detect({ data, width, height },
+          { profile: !!profile, ...primitiveArgs(primitives) }).timings);
+      }
     }
     return runs;
   };
