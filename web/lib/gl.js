@@ -29,11 +29,11 @@ void main() {
 }
 `;
 
-// The vertex shader of a `counted` pass: a rectangle (two triangles: one would reach past the
-// rows on one side) over the rows of the viewport that hold
-// the first elements of a list — as many as the top of a HistoPyramid counts, at most
-// u_countCap, u_rowWidth a row, u_rowsPer rows each — so the GPU decides how much is drawn,
-// with no read-back (see `run`'s `target.count`).
+// The vertex shader of a `counted` pass: a rectangle (two triangles: a single one would reach
+// past the rows on one side) over the rows of the viewport that hold the first elements of a
+// list — as many as the top of a HistoPyramid counts, at most u_countCap, u_rowWidth a row,
+// u_rowsPer rows each — so the GPU decides how much is drawn, with no read-back (see `run`'s
+// `target.count`).
 const COUNTED_VERTEX = {
   file: '(counted vertex)',
   prelude: '',

@@ -377,9 +377,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const ping = scanSet('ping');
     const pong = scanSet('pong');
     // The line list's HistoPyramid runs over the node list in node order (the order of the
-    // atoms' pyramid: Morton order of their pixels): its base texel (x, y) is node
-    // mortonIndex(x, y) (nodes.glsl), on a square base of at least the node capacity. Its
-    // level 1 is drawn from the start flags ("starts"); there is no base texture.
+    // atoms' pyramid: Morton order of their pixels): its base texel c is node mortonKey(c)
+    // (histopyramid.glsl), on a square base of at least the node capacity. Its level 1 is
+    // drawn from the start flags ("starts"); there is no base texture.
     const side = 2 ** Math.ceil(Math.log2(NODE_WIDTH * capacity) / 2);
     nodes = {
       rows: capacity, tex, ping, pong, pyramid: createPyramid(gl, 'starts.pyramid', side, side),
@@ -752,40 +752,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let last = null; // { scan target, atomCount } of the last frame
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
 
-  // The gradient (four pixels per texel, packed.glsl) in image space: (gx, gy, |g|², 0).
-  /** The index map unpacked: (node, bin, 0, 0) per pixel, (-1, -1) where there is no atom. */
-  function indexImage() {
+  /** A four-pixels-per-texel texture (packed.glsl) in image space, `decode(v)` per pixel. */
+  function unpackQuarter(tex, decode) {
     const { width, height } = size;
-    const tex = textures.index;
     const packed = readTexture(gl, tex);
     const out = new Int32Array(width * height * 4);
     for (let y = 0; y < height; y++) {
       for (let x = 0; x < width; x++) {
-        const v = packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)];
-        const o = (y * width + x) * 4;
-        out[o] = v >> INDEX_BIN_BITS;
-        out[o + 1] = (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS);
+        out.set(decode(packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)]), (y * width + x) * 4);
       }
     }
     return out;
   }
 
-  function gradientImage() {
-    const { width, height } = size;
-    const tex = textures.gradient;
-    const packed = readTexture(gl, tex);
-    const out = new Int32Array(width * height * 4);
-    for (let y = 0; y < height; y++) {
-      for (let x = 0; x < width; x++) {
-        const [high, low] = unpackPair(packed[(y * tex.width + (x >> 2)) * 4 + (x & 3)]);
-        const o = (y * width + x) * 4;
-        out[o] = high;
-        out[o + 1] = low;
-        out[o + 2] = high * high + low * low;
-      }
-    }
-    return out;
-  }
+  // The index map: (node, bin, 0, 0) per pixel, (-1, -1) where there is no atom.
+  const indexImage = () => unpackQuarter(textures.index, (v) =>
+    [v >> INDEX_BIN_BITS, (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS), 0, 0]);
+
+  // The gradient: (gx, gy, |g|², 0) per pixel.
+  const gradientImage = () => unpackQuarter(textures.gradient, (v) => {
+    const [high, low] = unpackPair(v);
+    return [high, low, high * high + low * low, 0];
+  });
 
   /**
    * Node-list textures of the last frame mapped back to image space (tests, debug views);

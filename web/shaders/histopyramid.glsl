@@ -1,11 +1,10 @@
 // Shared HistoPyramid traversal (prepended by the loader: see "@include" in gl.js).
 // Level 0 is the base mask (the atoms' is packed four pixels a texel, see atoms.frag; the line
 // list's pyramid has none: starts.frag draws its level 1 from the node flags), read only where
-// level 1 is drawn; level l ≥ 1 is mip l-1 of u_pyramid, whose texel c
-// holds the counts of cell c's four children at level l-1 (x, y, z, w: Morton order; see
-// pyramid.frag), so one fetch serves a step of a walk; u_levels is the top (1×1). One walk
-// per output element: no atomics, so the order is fixed (Morton order of the base pixels,
-// then slot).
+// level 1 is drawn; level l ≥ 1 is mip l-1 of u_pyramid, whose texel c holds the counts of
+// cell c's four children at level l-1 (x, y, z, w: Morton order; see pyramid.frag), so one
+// fetch serves a step of a walk; u_levels is the top (1×1). One walk per output element: no
+// atomics, so the order is fixed (Morton order of the base cells, then slot).
 uniform isampler2D u_pyramid;
 uniform int u_levels;
 

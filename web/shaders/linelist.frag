@@ -3,9 +3,10 @@
 // @include histopyramid.glsl
 // @include luma.glsl
 // Pass "linelist": one fragment per output segment. It finds its start by a HistoPyramid
-// traversal (of the starts' pyramid over the node list, see starts.frag), then fits the segment from the run's moments: the endpoints are the first and
-// last atoms projected on the least-squares line, then refined to where the contrast across
-// the line ends. Only this compact list is read back.
+// traversal (of the starts' pyramid over the node list, see starts.frag), then fits the
+// segment from the run's moments: the endpoints are the first and last atoms projected on the
+// least-squares line, then refined to where the contrast across the line ends. Only this
+// compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms),
 // and its start pixel for the merge's spatial lookup (see merge.glsl).
 uniform int u_maxSegments;

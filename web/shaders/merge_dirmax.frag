@@ -15,7 +15,9 @@ void main() {
   int count = listCount();
   if (u_stage == 1) {
     int rows = (count + u_outWidth - 1) / u_outWidth;  // the rows of the list, not its capacity
-    for (int r = 0; r < rows; r++) o_max.x = max(o_max.x, texelFetch(u_dirRows, ivec2(t.x, r), 0).x);
+    for (int r = 0; r < rows; r++) {
+      o_max.x = max(o_max.x, texelFetch(u_dirRows, ivec2(t.x, r), 0).x);
+    }
     return;
   }
   int end = min((t.y + 1) * u_outWidth, count);
