@@ -53,15 +53,65 @@ float contrastAt(vec2 c, vec2 v, vec2 across, float t, ivec2 hi) {
   return bilinear(q + across, hi) - bilinear(q - across, hi);
 }
 
+// The lumas of the 3×3 pixels from b (clamped to the image), by rows: they hold the 2×2
+// cells of every bilinear sample whose position, clamped, lies within 1 px of b's cell.
+struct Lumas3 {
+  vec3 r0, r1, r2;
+};
+
+Lumas3 lumas3(ivec2 b, ivec2 hi) {
+  Lumas3 k;
+  k.r0 = vec3(luma(b, hi), luma(b + ivec2(1, 0), hi), luma(b + ivec2(2, 0), hi));
+  k.r1 = vec3(luma(b + ivec2(0, 1), hi), luma(b + ivec2(1, 1), hi), luma(b + ivec2(2, 1), hi));
+  k.r2 = vec3(luma(b + ivec2(0, 2), hi), luma(b + ivec2(1, 2), hi), luma(b + ivec2(2, 2), hi));
+  return k;
+}
+
+// bilinear(s, hi), its four lumas taken from k (floor of the clamped s is b or b + 1 in each
+// axis): the same arithmetic, so the same value.
+float bilinearFrom(Lumas3 k, ivec2 b, vec2 s, ivec2 hi) {
+  s = clamp(s, vec2(0.0), vec2(hi));
+  ivec2 i0 = ivec2(floor(s));
+  vec2 f = s - vec2(i0);
+  ivec2 o = i0 - b;
+  vec3 upper = o.y == 0 ? k.r0 : k.r1;
+  vec3 lower = o.y == 0 ? k.r1 : k.r2;
+  float a = o.x == 0 ? upper.x : upper.y, b1 = o.x == 0 ? upper.y : upper.z;
+  float c = o.x == 0 ? lower.x : lower.y, d = o.x == 0 ? lower.y : lower.z;
+  float top = a + (b1 - a) * f.x;
+  float bottom = c + (d - c) * f.x;
+  return top + (bottom - top) * f.y;
+}
+
+// The cell base (floor of the clamped position) of the first of two samples whose positions
+// differ by at most 0.75 px per axis: every sample between them has b or b + 1.
+ivec2 blockBase(vec2 s0, vec2 s1, ivec2 hi) {
+  return ivec2(floor(min(clamp(s0, vec2(0.0), vec2(hi)), clamp(s1, vec2(0.0), vec2(hi)))));
+}
+
 // Sub-pixel end along the line: from one pixel inside the end atom outwards in quarter pixels,
 // the first place where the contrast across falls below half the segment's mean contrast (at a
-// corner, or where an edge fades, that is the end by symmetry).
+// corner, or where an edge fades, that is the end by symmetry). Four steps at a time span at
+// most 0.75 px, so their samples on each side share one 3×3 block of lumas: 18 fetches for
+// four steps instead of 32, with the same values and the same first step found.
 float refineEnd(vec2 c, vec2 v, vec2 across, float contrast, float atomT, float sign_,
                 float fallback, ivec2 hi) {
   if (contrast <= 0.0) return fallback;
-  for (int i = 0; i < END_SEARCH_STEPS; i++) {
-    float t = atomT + sign_ * (float(i) * END_SEARCH_STEP - 1.0);
-    if (contrastAt(c, v, across, t, hi) < contrast * 0.5) return t - sign_ * (END_SEARCH_STEP * 0.5);
+  for (int i = 0; i < END_SEARCH_STEPS; i += 4) {
+    float t0 = atomT + sign_ * (float(i) * END_SEARCH_STEP - 1.0);
+    float t3 = atomT + sign_ * (float(i + 3) * END_SEARCH_STEP - 1.0);
+    vec2 q0 = vec2(c.x + v.x * t0, c.y + v.y * t0);
+    vec2 q3 = vec2(c.x + v.x * t3, c.y + v.y * t3);
+    ivec2 bp = blockBase(q0 + across, q3 + across, hi);
+    ivec2 bm = blockBase(q0 - across, q3 - across, hi);
+    Lumas3 kp = lumas3(bp, hi);
+    Lumas3 km = lumas3(bm, hi);
+    for (int j = i; j < min(i + 4, END_SEARCH_STEPS); j++) {
+      float t = atomT + sign_ * (float(j) * END_SEARCH_STEP - 1.0);
+      vec2 q = vec2(c.x + v.x * t, c.y + v.y * t);
+      float across_ = bilinearFrom(kp, bp, q + across, hi) - bilinearFrom(km, bm, q - across, hi);
+      if (across_ < contrast * 0.5) return t - sign_ * (END_SEARCH_STEP * 0.5);
+    }
   }
   return fallback;
 }
