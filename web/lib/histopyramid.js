@@ -17,6 +17,8 @@ export function createPyramid(gl, name, width, height) {
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST_MIPMAP_NEAREST);
   gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
   gl.bindTexture(gl.TEXTURE_2D, null);
+  const tex = { name, texture, width: pw / 2, height: ph / 2, format: 'rgba32i',
+    spec: ['RGBA32I', 'RGBA_INTEGER', 'INT'] };
   const framebuffers = [null];
   for (let l = 1; l <= levels; l++) {
     const fb = gl.createFramebuffer();
@@ -24,15 +26,12 @@ export function createPyramid(gl, name, width, height) {
     gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, texture, l - 1);
     // Only the cells over the image are drawn: the rest of the padded level stays 0 (as
     // allocated), which is what the traversal reads there (a third to a half of level 1).
-    framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb,
+    // A target like createTarget's (gl.js): its texture is the whole pyramid's.
+    framebuffers.push({ name: `${name}.level${l}`, framebuffer: fb, textures: [tex],
       width: Math.ceil(width / 2 ** l), height: Math.ceil(height / 2 ** l) });
   }
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
-  return {
-    tex: { name, texture, width: pw / 2, height: ph / 2, format: 'rgba32i',
-      spec: ['RGBA32I', 'RGBA_INTEGER', 'INT'] },
-    framebuffers, levels, paddedWidth: pw, paddedHeight: ph,
-  };
+  return { tex, framebuffers, levels, paddedWidth: pw, paddedHeight: ph };
 }
 
 export function deletePyramid(gl, pyramid) {
@@ -66,4 +65,15 @@ export function reducePyramid(gl, pyramid, pass, base, done = null, first = 1, p
 /** The count a pyramid's top texel holds (read back as RGBA: the sum of its four children). */
 export function topCount(rgba, offset = 0) {
   return rgba[offset] + rgba[offset + 1] + rgba[offset + 2] + rgba[offset + 3];
+}
+
+/**
+ * Reads the pyramid's top texel (one RGBA int pixel) into `dest`: an Int32Array(4), whose
+ * count is then topCount(dest) (this waits for the GPU), or a byte offset into the bound
+ * PIXEL_PACK_BUFFER (it does not).
+ */
+export function readTop(gl, pyramid, dest) {
+  gl.bindFramebuffer(gl.FRAMEBUFFER, pyramid.framebuffers[pyramid.levels].framebuffer);
+  gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, dest);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, null);
 }

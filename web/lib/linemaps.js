@@ -18,7 +18,7 @@ import {
   getContext, readTexture, rendererInfo,
 } from './gl.js';
 import {
-  createPyramid, deletePyramid, reducePyramid as reducePyramidLevels, topCount,
+  createPyramid, deletePyramid, readTop, reducePyramid as reducePyramidLevels, topCount,
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
@@ -436,7 +436,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const syncFloat = new Float32Array(4);
   function sync(target) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
-    const tex = target.textures ? target.textures[0] : target.texture || pyramid.tex;
+    const tex = target.textures[0];
     if (tex.spec[1].endsWith('_INTEGER')) {
       gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
     } else {
@@ -447,9 +447,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   /** The count at the top of a HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
   function readTotal(p = pyramid) {
-    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, syncPixel);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    readTop(gl, p, syncPixel);
     return topCount(syncPixel);
   }
 
@@ -463,22 +461,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // hold the first `count` elements, and carrying the pyramid whose top counts them, so that a
   // `counted` pass (gl.js) draws only as many rows as the GPU counted. Synchronous mode knows
   // the counts (both agree); `async` mode passes the capacity and lets the GPU decide.
-  function nodeRows(target, count, rowsPer = 1) {
-    return { ...target, height: rowsPer * Math.max(1, Math.ceil(count / NODE_WIDTH)),
-      count: { pyramid: pyramid.tex, level: pyramid.levels - 1, cap: nodes.rows * NODE_WIDTH,
-        rowWidth: NODE_WIDTH, rowsPer } };
+  function countedRows(target, count, { p, cap, rowWidth, rowsPer = 1 }) {
+    return { ...target, height: rowsPer * Math.max(1, Math.ceil(count / rowWidth)),
+      count: { pyramid: p.tex, level: p.levels - 1, cap, rowWidth, rowsPer } };
   }
 
+  const nodeRows = (target, count) => countedRows(target, count,
+    { p: pyramid, cap: nodes.rows * NODE_WIDTH, rowWidth: NODE_WIDTH });
   // The scan's targets hold two rows (the two slots) per row of nodes: codeTexel in nodes.glsl.
-  function codeRows(target, count) {
-    return nodeRows(target, count, 2);
-  }
-
-  function listRows(target, count) {
-    return { ...target, height: Math.max(1, Math.ceil(count / OUT_WIDTH)),
-      count: { pyramid: nodes.pyramid.tex, level: nodes.pyramid.levels - 1, cap: opts.maxSegments,
-        rowWidth: OUT_WIDTH, rowsPer: 1 } };
-  }
+  const codeRows = (target, count) => countedRows(target, count,
+    { p: pyramid, cap: nodes.rows * NODE_WIDTH, rowWidth: NODE_WIDTH, rowsPer: 2 });
+  const listRows = (target, count) => countedRows(target, count,
+    { p: nodes.pyramid, cap: opts.maxSegments, rowWidth: OUT_WIDTH });
 
   /**
    * Runs every pass; with `profile`, waits after each and returns per-pass milliseconds.
@@ -571,10 +565,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const list = nodes.pyramid;
     passes.starts.run(list.framebuffers[1], { u_pyramid: pyramid.tex, u_flags: nodes.tex.startFlags },
       { u_levels: pyramid.levels, u_nodeCount: capacity });
-    done('starts', { ...list.framebuffers[1], texture: list.tex });
+    done('starts', list.framebuffers[1]);
     // Level 1 is drawn from the flags: no base mask.
-    reducePyramidLevels(gl, list, passes.pyramid, null,
-      (target) => done('pyramid', { ...target, texture: list.tex }), 2);
+    reducePyramidLevels(gl, list, passes.pyramid, null, (target) => done('pyramid', target), 2);
     const listInputs = { u_pyramid: list.tex };
     // Synchronous mode reads the list's length back (one pixel), so the line list and the merge
     // draw only the list's rows, and the merge jumps as often as chains of that length need;
@@ -688,9 +681,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   function readTotalInto(read, slot, p = pyramid) {
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, slot * 16);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    readTop(gl, p, slot * 16);
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
   }
 

@@ -13,7 +13,9 @@ import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture,
   fetchShader,
 } from './gl.js';
-import { createPyramid, deletePyramid, reducePyramid, topCount } from './histopyramid.js';
+import {
+  createPyramid, deletePyramid, readTop, reducePyramid, topCount,
+} from './histopyramid.js';
 import { validateAgainst } from './options.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
@@ -204,9 +206,7 @@ export async function createPrimitiveStage(gl) {
 
   const pixel = new Int32Array(4);
   function readTotal(p) {
-    gl.bindFramebuffer(gl.FRAMEBUFFER, p.framebuffers[p.levels].framebuffer);
-    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, pixel);
-    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    readTop(gl, p, pixel);
     return topCount(pixel);
   }
 
