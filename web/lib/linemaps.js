@@ -451,11 +451,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return topCount(syncPixel);
   }
 
-  function reducePyramid(done, first = 1) {
-    reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base,
-      (target) => done('pyramid', target), first, true);
-  }
-
 
   // The targets of the passes over the node list and the line list: restricted to the rows that
   // hold the first `count` elements, and carrying the pyramid whose top counts them, so that a
@@ -505,7 +500,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('atoms', targets.atoms);
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
-    reducePyramid(done);
+    const reduced = (target) => done('pyramid', target);
+    reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base, reduced, 1, true);
     let atomCount;
     if (async) {
       ensureNodes(async.expectedAtoms);
@@ -567,12 +563,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       { u_levels: pyramid.levels, u_nodeCount: capacity });
     done('starts', list.framebuffers[1]);
     // Level 1 is drawn from the flags: no base mask.
-    reducePyramidLevels(gl, list, passes.pyramid, null, (target) => done('pyramid', target), 2);
+    reducePyramidLevels(gl, list, passes.pyramid, null, reduced, 2);
     const listInputs = { u_pyramid: list.tex };
     // Synchronous mode reads the list's length back (one pixel), so the line list and the merge
     // draw only the list's rows, and the merge jumps as often as chains of that length need;
     // `async` mode never waits: it runs over the whole capacity.
-    const listCount = async ? opts.maxSegments : Math.min(readTotal(list), opts.maxSegments);
+    const listTotal = async ? null : readTotal(list);
+    const listCount = async ? opts.maxSegments : Math.min(listTotal, opts.maxSegments);
     passes.linelist.run(listRows(output.target, listCount), {
       ...listInputs, u_flags: nodes.tex.startFlags,
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners,
@@ -581,7 +578,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
     if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount);
-    return { timings, scan: read, atomCount };
+    return { timings, scan: read, atomCount, listTotal };
   }
 
   /**
@@ -641,17 +638,16 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * a byte offset into the bound PIXEL_PACK_BUFFER).
    */
   function readPlane(p, rows, dest) {
-    const target = opts.mergeGap >= 0 ? output.mergedTarget : output.target;
-    gl.bindFramebuffer(gl.FRAMEBUFFER, target.framebuffer);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, finalTarget().framebuffer);
     gl.readBuffer(gl.COLOR_ATTACHMENT0 + p);
     gl.readPixels(0, 0, OUT_WIDTH, rows, gl.RGBA, gl.FLOAT, dest);
     gl.readBuffer(gl.COLOR_ATTACHMENT0);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
-  function readCount() {
-    const total = readTotal(nodes.pyramid);
-    return { total, count: Math.min(total, opts.maxSegments) };
+  /** The target that holds the final line list: the merged one when merging is on. */
+  function finalTarget() {
+    return opts.mergeGap >= 0 ? output.mergedTarget : output.target;
   }
 
   // --- asynchronous read-back: fenceSync + PIXEL_PACK_BUFFER, nothing waits for the GPU ---
@@ -989,10 +985,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t0 = performance.now();
       const { width, height } = upload(source);
       const t1 = performance.now();
-      const { timings, scan, atomCount } = runPipeline(profile);
+      const { timings, scan, atomCount, listTotal: total } = runPipeline(profile);
       last = { scan, atomCount };
       expectAtoms = Math.max(expectAtoms, atomCount);
-      const { total, count } = readCount();
+      sync(finalTarget()); // the pipeline's end: a 1-pixel read-back waits for the GPU
+      const count = Math.min(total, opts.maxSegments);
       const t2 = performance.now();
       const segments = readSegments(count);
       const t3 = performance.now();

@@ -12,10 +12,10 @@ uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
 uniform int u_offsetCount;
 out ivec4 o_link;
 
-ivec2 successor(ivec2 p, int layer, ivec2 size) {
+ivec2 successor(ivec2 p, int layer) {
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 q = p + texelFetch(u_offsets, ivec2(i, layer), 0).xy;
-    if (any(lessThan(q, ivec2(0))) || any(greaterThanEqual(q, size))) continue;
+    if (!insideIndex(u_index, q)) continue;
     ivec2 m = indexAt(u_index, q);
     if (inLayer(m.y, layer)) return ivec2(i + 1, m.x);
   }
@@ -28,8 +28,7 @@ void main() {
     o_link = ivec4(0, 0, -1, -1);
     return;
   }
-  ivec2 size = textureSize(u_index, 0) * ivec2(4, 1);  // its pixels past the image hold -1
-  ivec2 s0 = successor(node.xy, slotLayer(node.z, 0), size);
-  ivec2 s1 = successor(node.xy, slotLayer(node.z, 1), size);
+  ivec2 s0 = successor(node.xy, slotLayer(node.z, 0));
+  ivec2 s1 = successor(node.xy, slotLayer(node.z, 1));
   o_link = ivec4(s0.x, s1.x, s0.y, s1.y);
 }

@@ -49,6 +49,12 @@ ivec2 indexEntry(int v) {
   return ivec2(v >> INDEX_BIN_BITS, (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS));
 }
 
+// Whether pixel p lies inside the index map's texels (its pixels past the image hold -1).
+bool insideIndex(isampler2D index, ivec2 p) {
+  ivec2 size = textureSize(index, 0) * ivec2(4, 1);
+  return all(greaterThanEqual(p, ivec2(0))) && all(lessThan(p, size));
+}
+
 // (node, bin) of pixel p, which must lie inside the index map's texels.
 ivec2 indexAt(isampler2D index, ivec2 p) {
   return indexEntry(laneOf(texelFetch(index, ivec2(p.x >> 2, p.y), 0), p.x & 3));

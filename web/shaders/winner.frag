@@ -10,10 +10,10 @@ uniform isampler2D u_offsets;
 uniform int u_offsetCount;
 out ivec4 o_winner;
 
-int predecessor(ivec2 p, int layer, ivec2 size) {
+int predecessor(ivec2 p, int layer) {
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 r = p - texelFetch(u_offsets, ivec2(i, layer), 0).xy;
-    if (any(lessThan(r, ivec2(0))) || any(greaterThanEqual(r, size))) continue;
+    if (!insideIndex(u_index, r)) continue;
     ivec2 m = indexAt(u_index, r);
     if (!inLayer(m.y, layer)) continue;
     ivec4 l = texelFetch(u_links, nodeTexel(m.x), 0);
@@ -28,7 +28,6 @@ void main() {
     o_winner = ivec4(0, 0, -1, 0);
     return;
   }
-  ivec2 size = textureSize(u_index, 0) * ivec2(4, 1);  // its pixels past the image hold -1
-  o_winner = ivec4(predecessor(node.xy, slotLayer(node.z, 0), size),
-                   predecessor(node.xy, slotLayer(node.z, 1), size), node.z, 0);
+  o_winner = ivec4(predecessor(node.xy, slotLayer(node.z, 0)),
+                   predecessor(node.xy, slotLayer(node.z, 1)), node.z, 0);
 }
