@@ -13,7 +13,9 @@ Stages, in the order of the talk:
                   (non-maximum suppression across the edge), the angle bin from exact integer
                   sector tests, and the sub-pixel edge offset.
 4. ``link``       fill-in and successor: each atom's next atom along its layer's direction,
-                  bridging up to ``gap`` missing atoms; ``winner``: one predecessor per atom.
+                  bridging up to ``gap`` missing atoms; ``winner``: one predecessor per atom
+                  (the GPU tests the same rule from the successor's side, in scan_init.frag
+                  and start_flags.frag: predecessor.glsl).
 5. ``scan``       segmented scan by pointer jumping: every atom of the line segment map gets
                   the moments and the end of the run from it to the end.
 6. ``starts``     segment starts (no predecessor, long enough, in the central half of their
@@ -353,7 +355,7 @@ def first_offset(
     """HxWx2 int32 code per atom and slot: the first offset o of the slot's layer, in the
     layer's order, whose neighbour p + sign·o lies inside the image and passes
     ``accept(x, y, layer, i)`` (0 none, i+1 = offset i). Both the successor (link) and the
-    predecessor (winner) are such a search, as in link.frag and winner.frag."""
+    predecessor (winner) are such a search, as in link.frag and predecessor.glsl."""
     offsets = layer_offsets(bins, gap)
     h, w = at.bin.shape
     yy, xx = np.mgrid[0:h, 0:w]

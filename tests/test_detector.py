@@ -70,7 +70,6 @@ STAGES = [
     "atoms",
     "index",
     "links",
-    "winners",
     "scan.a0",
     "scan.b0",
     "scan.a1",
@@ -93,7 +92,6 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
     np.testing.assert_array_equal(a[..., 2].astype(np.int32), st.atoms.bin)
     np.testing.assert_allclose(a[..., :2], st.atoms.offset, atol=1e-6)
     np.testing.assert_array_equal(gpu["links"][..., :2], st.succ)
-    np.testing.assert_array_equal(gpu["winners"][..., :2], st.pred)
     atom = st.atoms.bin >= 0
     assert atom.sum() > 1000
     # The index map (four pixels per texel on the GPU): each atom's rank in HistoPyramid (Morton)

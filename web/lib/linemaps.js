@@ -8,7 +8,7 @@
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
 //   gradient.x, gradient.y (computed once) → atoms (the atom mask) → pyramid (compaction) →
 //   gather (dense node list; each atom's bin and sub-pixel offset) → blocks, rank (pixel →
-//   node map) → link (fill-in) → winner → scan.init → scan.step × ⌈log3(W+H)⌉ (segmented
+//   node map) → link (fill-in) → scan.init (one predecessor) → scan.step × ⌈log3(W+H)⌉ (segmented
 //   scan) → starts.flags (per node), starts → pyramid (the starts' HistoPyramid, over the node
 //   list) → linelist (one traversal per output segment) → merge. Only the compact line list is
 //   read back; after the gather, every pass of the scan runs over atoms only.
@@ -113,17 +113,14 @@ const PASSES = [
     ints: ['u_offsetCount'], counted: true,
   },
   {
-    name: 'winner', file: 'winner.frag', inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets'],
-    ints: ['u_offsetCount'], counted: true,
-  },
-  {
     name: 'scan.init', file: 'scan_init.frag',
-    inputs: ['u_nodes', 'u_geometry', 'u_links', 'u_winners'], counted: true,
+    inputs: ['u_nodes', 'u_geometry', 'u_index', 'u_links', 'u_offsets'], counted: true,
   },
   { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true },
   {
     name: 'starts.flags', file: 'start_flags.frag',
-    inputs: ['u_nodes', 'u_winners', 'u_a', 'u_bins'], ints: ['u_minLength2'], counted: true,
+    inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets', 'u_a', 'u_bins'],
+    ints: ['u_minLength2', 'u_offsetCount'], counted: true,
   },
   {
     name: 'starts', file: 'starts.frag', inputs: ['u_pyramid', 'u_flags'],
@@ -131,8 +128,7 @@ const PASSES = [
   },
   {
     name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_winners',
-      'u_a', 'u_b', 'u_bins', 'u_frame'],
+    inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
   },
   ...['blocks', 'blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out']
@@ -367,7 +363,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       nodes: t('nodes', 'rgba32i'),
       geometry: t('nodes.geometry', 'rgba32f'),
       links: t('links', 'rgba32i'),
-      winners: t('winners', 'rgba32i'),
       startFlags: t('starts.flags', 'r32i'),
     };
     // The scan's state, one texel per node and slot (codeTexel in nodes.glsl): two rows per
@@ -386,7 +381,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       targets: {
         gather: createTarget(gl, 'gather', [tex.nodes, tex.geometry]),
         links: createTarget(gl, 'links', [tex.links]),
-        winners: createTarget(gl, 'winners', [tex.winners]),
         startFlags: createTarget(gl, 'starts.flags', [tex.startFlags]),
         ping: createTarget(gl, 'scan.ping', ping),
         pong: createTarget(gl, 'scan.pong', pong),
@@ -532,15 +526,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes.link.run(nodeRows(nt.links, atomCount), nodeInputs,
       { u_offsetCount: tables.offsetCount });
     done('link', nt.links);
-    passes.winner.run(nodeRows(nt.winners, atomCount),
-      { ...nodeInputs, u_links: nodes.tex.links }, { u_offsetCount: tables.offsetCount });
-    done('winner', nt.winners);
 
-    // 4. The segmented scan, by pointer jumping.
-    passes['scan.init'].run(codeRows(nt.ping, atomCount), {
-      u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_links: nodes.tex.links,
-      u_winners: nodes.tex.winners,
-    });
+    // 4. The segmented scan, by pointer jumping; its start keeps a successor only where this
+    // node is the successor's one predecessor.
+    const linkInputs = { ...nodeInputs, u_links: nodes.tex.links };
+    passes['scan.init'].run(codeRows(nt.ping, atomCount),
+      { ...linkInputs, u_geometry: nodes.tex.geometry });
     done('scan.init', nt.ping);
     let read = nt.ping;
     let write = nt.pong;
@@ -555,8 +546,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     // 5. The line list: segment starts, their HistoPyramid, one traversal per segment.
     passes['starts.flags'].run(nodeRows(nt.startFlags, atomCount), {
-      u_nodes: nodes.tex.nodes, u_winners: nodes.tex.winners, ...scan, ...common,
-    }, { u_minLength2: (opts.minLength - 1) ** 2 });
+      ...linkInputs, ...scan,
+    }, { u_minLength2: (opts.minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
     done('starts', nt.startFlags);
     const list = nodes.pyramid;
     passes.starts.run(list.framebuffers[1], { u_pyramid: pyramid.tex, u_flags: nodes.tex.startFlags },
@@ -572,7 +563,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const listCount = async ? opts.maxSegments : Math.min(listTotal, opts.maxSegments);
     passes.linelist.run(listRows(output.target, listCount), {
       ...listInputs, u_flags: nodes.tex.startFlags,
-      u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry, u_winners: nodes.tex.winners,
+      u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry,
       ...scan, ...common, u_frame: tex.frame,
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
@@ -793,7 +784,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }
     const out = name === 'atoms' ? new Float32Array(width * height * 4)
       : new Int32Array(width * height * 4);
-    const empty = { links: [0, 0, -1, 0], winners: [0, 0, -1, 0], a: [-1, -1, 0, 0],
+    const empty = { links: [0, 0, -1, 0], a: [-1, -1, 0, 0],
       atoms: [0, 0, -1, 0] };
     const fill = isA ? empty.a : empty[name];
     if (fill) for (let i = 0; i < width * height; i++) out.set(fill, i * 4);
@@ -1032,12 +1023,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     /**
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
      * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
-     * 'links', 'winners', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
+     * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
      * as harness/reference.py has them).
      */
     readStage(name) {
       if (!last) throw new Error('readStage: run detect() first');
-      if (['links', 'winners', 'atoms'].includes(name) || name.startsWith('scan.')) {
+      if (['links', 'atoms'].includes(name) || name.startsWith('scan.')) {
         return imageSpace(name);
       }
       if (name === 'gradient') return gradientImage();

@@ -14,7 +14,6 @@ uniform int u_outWidth;
 uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
-uniform isampler2D u_winners;
 uniform isampler2D u_flags;  // per node: bit s = slot s starts a segment (starts.flags)
 uniform isampler2D u_a;  // the scan's state per node code (codeTexel)
 uniform isampler2D u_b;
@@ -127,10 +126,11 @@ void main() {
   ivec2 t = nodeTexel(node);
   int mask = texelFetch(u_flags, t, 0).r;  // the node's start flags
   int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
-  ivec2 p = texelFetch(u_nodes, t, 0).xy;
+  ivec3 pn = texelFetch(u_nodes, t, 0).xyz;  // (pixel, bin)
+  ivec2 p = pn.xy;
   ivec4 a = texelFetch(u_a, codeTexel(node * 2 + slot), 0);
   ivec4 b = texelFetch(u_b, codeTexel(node * 2 + slot), 0);
-  int layer = slotLayer(texelFetch(u_winners, t, 0).z, slot);
+  int layer = slotLayer(pn.z, slot);
   vec3 cov = intBitsToFloat(b.yzw);
   vec2 v = fittedDirection(cov, texelFetch(u_bins, ivec2(layer, 1), 0).xy);
 

@@ -1,14 +1,18 @@
 // @include nodes.glsl
+// @include packed.glsl
+// @include predecessor.glsl
 // Pass "scan.init": the segmented scan's starting state, one fragment per node and slot (the
-// target has two rows per row of nodes: codeTexel in nodes.glsl). A successor is kept only
-// where that successor chose this node as its one predecessor. Per node code, two targets:
+// target has two rows per row of nodes: codeTexel in nodes.glsl). A successor q, found at
+// offset k, is kept only where this node is q's one predecessor: no offset before k holds an
+// atom of the layer whose successor q is (firstPredecessor). Most successors lie at the first
+// offsets, so this test is short, and a node without a successor makes none — cheaper than
+// a predecessor search from every node, which would try every offset at each run's head.
+// Per node code, two targets:
 //   A = (next node code, last node code, atom count n, bits(mean x))
 //   B = bits(mean y, cov xx, cov xy, cov yy)
 // Node code = node·2 + slot, -1 = none; the mean is in image coordinates.
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
-uniform isampler2D u_links;
-uniform isampler2D u_winners;
 layout(location = 0) out ivec4 o_a;
 layout(location = 1) out ivec4 o_b;
 
@@ -25,14 +29,12 @@ void main() {
   int self = (t.y * int(NODE_WIDTH) + t.x) * 2 + slot;
   ivec4 l = texelFetch(u_links, t, 0);
   int succ = slot == 0 ? l.x : l.y;
-  int q = slot == 0 ? l.z : l.w;
   int next = -1;
   if (succ != 0) {
-    // Kept only where q chose this node: q's slot in this layer, and its predecessor there.
+    int q = slot == 0 ? l.z : l.w;
     int layer = slotLayer(node.z, slot);
-    ivec4 w = texelFetch(u_winners, nodeTexel(q), 0);
-    int qslot = w.z == layer ? 0 : 1;
-    next = (qslot == 0 ? w.x : w.y) == succ ? q * 2 + qslot : -1;
+    ivec4 qn = texelFetch(u_nodes, nodeTexel(q), 0);
+    if (firstPredecessor(qn.xy, layer, succ - 1) == 0) next = q * 2 + (qn.z == layer ? 0 : 1);
   }
   vec2 mean = vec2(node.xy) + texelFetch(u_geometry, t, 0).xy;
   o_a = ivec4(next, self, 1, floatBitsToInt(mean.x));

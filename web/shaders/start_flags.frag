@@ -1,12 +1,16 @@
 // @include nodes.glsl
+// @include packed.glsl
+// @include predecessor.glsl
 // Pass "starts.flags": per node (dense, so the work runs on atoms only, not on every pixel of
-// a 2×2 group that holds one), whether each slot starts a segment: no predecessor, a run at
-// least minLength long, and a start-to-end direction in the central half of its layer (between
-// the centres of the layer's two bins, an exact integer test) — so a run that two layers share
-// is reported by one only. "starts" then maps the flags to pixels.
+// a 2×2 group that holds one), whether each slot starts a segment: a run at least minLength
+// long, a start-to-end direction in the central half of its layer (between the centres of the
+// layer's two bins, an exact integer test) — so a run that two layers share is reported by
+// one only — and no predecessor. The predecessor search (which tries every offset where there
+// is none) runs last, only for the runs that pass the other two tests. "starts" then maps the
+// flags to pixels.
 // Out: bit 0 = slot 0 starts a segment, bit 1 = slot 1.
 uniform isampler2D u_nodes;
-uniform isampler2D u_winners;
+uniform int u_offsetCount;
 uniform isampler2D u_a;       // the scan's state A per node code (codeTexel)
 uniform sampler2D u_bins;   // row 0: (B_j, fixed-point centre of bin j)
 uniform int u_minLength2;   // (minLength - 1)²
@@ -25,14 +29,14 @@ void main() {
   ivec4 node = texelFetch(u_nodes, t, 0);
   o_flags = ivec4(0);
   if (node.x < 0) return;  // past the last node
-  ivec4 w = texelFetch(u_winners, t, 0);
   int code = (t.y * int(NODE_WIDTH) + t.x) * 2;
   int mask = 0;
-  if (w.x == 0 && isStart(node.xy, slotLayer(w.z, 0), texelFetch(u_a, codeTexel(code), 0))) {
-    mask |= 1;
-  }
-  if (w.y == 0 && isStart(node.xy, slotLayer(w.z, 1), texelFetch(u_a, codeTexel(code + 1), 0))) {
-    mask |= 2;
+  for (int slot = 0; slot < 2; slot++) {
+    int layer = slotLayer(node.z, slot);
+    if (isStart(node.xy, layer, texelFetch(u_a, codeTexel(code + slot), 0)) &&
+        firstPredecessor(node.xy, layer, u_offsetCount) == 0) {
+      mask |= 1 << slot;
+    }
   }
   o_flags = ivec4(mask, 0, 0, 0);
 }
