@@ -274,9 +274,9 @@ def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
     return (j % bins).astype(np.int32)
 
 
-ORIENTATION_RADIUS = 2  # the angle bin comes from the gradient summed over 5×5 pixels
-ORIENTATION_ROW_SHIFT = 2  # … each row's sum of 5 rounded by 1/4 (16 bits, see gradient_y.frag)
-ORIENTATION_SHIFT = 3  # … and the column's sum of 5 by 1/8 (1/32 in all): the exact integer
+ORIENTATION_RADIUS = 1  # the angle bin comes from the gradient summed over 3×3 pixels
+ORIENTATION_ROW_SHIFT = 2  # … each row's sum of 3 rounded by 1/4 (see atom.glsl)
+ORIENTATION_SHIFT = 3  # … and the column's sum of 3 by 1/8 (1/32 in all): the exact integer
 #                        bin tests then fit in int32
 
 
@@ -293,7 +293,7 @@ def _sum_window(a: np.ndarray, axis: int, r: int) -> np.ndarray:
 
 
 def orientation_rows(g: np.ndarray) -> np.ndarray:
-    """gradient.y's second output: g summed over the row from x-2 to x+2, rounded by 1/4."""
+    """g summed over the row from x - r to x + r (r = ORIENTATION_RADIUS), rounded by 1/4."""
     half = 1 << (ORIENTATION_ROW_SHIFT - 1)
     rows = _sum_window(g, 1, ORIENTATION_RADIUS)
     return ((rows + half) >> ORIENTATION_ROW_SHIFT).astype(np.int32)
@@ -656,6 +656,7 @@ def refine_end(
 
 MERGE_COS = 0.99863  # cos 3°: pieces of one line point the same way (same polarity too)
 MERGE_ACROSS = 1.5  # px: each piece's end lies on the other's line
+MERGE_GAP_RATIO = 0.1  # a gap is bridged only up to a tenth of the shorter piece's length
 MERGE_OVERLAP = 2.0  # px: the next piece may start this far before the end of the previous
 # px: the GPU finds merge partners through the blocks their start pixels lie in (merge.glsl), so
 # only segments whose start pixel lies this close to their fitted start can absorb, precede or
@@ -674,7 +675,8 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     """Joins collinear pieces of one line into one segment: one thread per segment on the GPU.
 
     Segment j follows segment i when it points the same way (within 3°), starts at most
-    ``bridge`` px after i's end (or overlaps it by up to 2 px), and each one's junction end lies
+    ``bridge`` px after i's end, and no more than a tenth of the shorter one's length (or
+    overlaps it by up to 2 px), and each one's junction end lies
     within 1.5 px of the other's line; i takes the nearest such j, and j keeps the nearest i
     (ties: lower index), so chains never branch. With ``starts`` (the start pixels, see
     ``start_pixels``), a segment whose start pixel lies more than ``MERGE_SLACK`` px from its p1
@@ -726,6 +728,7 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
         & (across_j <= f32(MERGE_ACROSS))
         & (along >= -length0[:, None])
         & (along <= f32(bridge))
+        & (along <= f32(MERGE_GAP_RATIO) * np.minimum(length0[:, None], length0[None, :]))
         & (beyond > f32(MERGE_ACROSS))
         & alive[:, None]
         & alive[None, :]

@@ -133,7 +133,7 @@ def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur:
         np.testing.assert_array_equal(gpu[..., 0], gx, err_msg=f"{size} gx")
         np.testing.assert_array_equal(gpu[..., 1], gy, err_msg=f"{size} gy")
         np.testing.assert_array_equal(gpu[..., 2], gx * gx + gy * gy)
-        # The bins come from 5×5 sums that reach past the border and across texels.
+        # The bins come from 3×3 sums that reach past the border and across texels.
         bins = ref.run(image, {"blur": blur}).atoms.bin
         np.testing.assert_array_equal(out["atoms"][..., 2].astype(np.int32), bins, err_msg=size)
     photo_image = photo("building.jpg")

@@ -147,22 +147,27 @@ def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
 def test_merge_joins_collinear_pieces_and_only_those() -> None:
     seg = np.array(
         [
-            record(10, 10, 50, 10),  # a line broken in three pieces …
-            record(55, 10.5, 90, 10.5),
-            record(94, 10, 130, 10),
+            record(10, 10, 70, 10),  # a line broken in three pieces …
+            record(75, 10.5, 135, 10.5),
+            record(139, 10, 200, 10),
             record(10, 40, 50, 40),  # … a piece too far from the next (20 px) …
             record(70, 40, 100, 40),
-            record(10, 70, 50, 70),  # … and one turned by 10°
+            record(10, 70, 50, 70),  # … one turned by 10° …
             record(52, 70, 52 + 40 * np.cos(0.17), 70 + 40 * np.sin(0.17)),
-            record(50, 100, 10, 100),  # the opposite direction: another polarity
+            record(50, 100, 10, 100),  # … the opposite direction: another polarity …
+            record(10, 130, 30, 130),  # … and a gap of 4 px between two 20 px pieces: more
+            record(34, 130, 54, 130),  # than a tenth of the shorter, so they stay apart
         ],
         np.float32,
     )
     merged = ref.merge_segments(seg, bridge=10)
-    assert len(merged) == 6
+    assert len(merged) == 8
     first = merged[0]
-    np.testing.assert_allclose(first[:4], [10, 10, 130, 10], atol=1e-4)
-    assert first[ref.FIELDS.index("atoms")] == (40 + 35 + 36)
+    np.testing.assert_allclose(first[:4], [10, 10, 200, 10], atol=1e-4)
+    assert first[ref.FIELDS.index("atoms")] == (60 + 60 + 61)
+    assert len(ref.merge_segments(seg[-2:], bridge=10)) == 2
+    longer = np.array([record(10, 130, 55, 130), record(59, 130, 104, 130)], np.float32)
+    assert len(ref.merge_segments(longer, bridge=10)) == 1  # 4 px: under a tenth of 45 px
     np.testing.assert_array_equal(ref.merge_segments(seg, bridge=-1), seg)
 
 

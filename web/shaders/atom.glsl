@@ -9,8 +9,8 @@ uniform int u_width;          // the image width in pixels
 
 const int TAN_22_5 = 13573;   // round(tan(22.5°)·2^15)
 const int TAN_67_5 = 79109;   // round(tan(67.5°)·2^15)
-const int ORIENTATION_RADIUS = 2;
-const int ORIENTATION_ROW_SHIFT = 2;  // each row's sum of 5 rounded by 1/4 …
+const int ORIENTATION_RADIUS = 1;
+const int ORIENTATION_ROW_SHIFT = 2;  // each row's sum of 3 rounded by 1/4 …
 const int ORIENTATION_SHIFT = 3;  // … and the column's sum of them by 1/8: 1/32 in all
 
 ivec2 imageMax() {
@@ -32,10 +32,10 @@ ivec2 acrossEdge(ivec3 g) {
   return ivec2(vertical ? 0 : 1, horizontal ? 0 : (vertical ? 1 : (g.x * g.y > 0 ? 1 : -1)));
 }
 
-// The gradient summed over the 5×5 pixels around p (pixels outside the image count 0), each
+// The gradient summed over the 3×3 pixels around p (pixels outside the image count 0), each
 // row's sum rounded by 1/4 and then their sum by 1/8, as harness/reference.py's
-// orientation_gradient. A row's five columns lie in two texels; which lanes count is the same
-// for every row.
+// orientation_gradient. A row's three columns lie in one or two texels; which lanes count is
+// the same for every row.
 ivec2 orientationSum(ivec2 p) {
   int first = p.x - ORIENTATION_RADIUS;
   int tx = first >> 2;  // floor, also for -1 and -2
@@ -43,8 +43,9 @@ ivec2 orientationSum(ivec2 p) {
   int x0 = clamp(tx, 0, last), x1 = clamp(tx + 1, 0, last);
   ivec4 c0 = ivec4(tx * 4) + ivec4(0, 1, 2, 3);  // the columns of the first texel's lanes
   ivec4 c1 = c0 + 4;
-  ivec4 w0 = ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThan(c0, ivec4(u_width)));
-  ivec4 w1 = ivec4(lessThanEqual(c1, ivec4(first + 4))) * ivec4(lessThan(c1, ivec4(u_width)));
+  ivec4 end = ivec4(min(first + 2 * ORIENTATION_RADIUS, u_width - 1));  // the window's last column
+  ivec4 w0 = ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThanEqual(c0, end));
+  ivec4 w1 = ivec4(lessThanEqual(c1, end));
   int height = textureSize(u_gradient, 0).y;
   int rounding = 1 << (ORIENTATION_ROW_SHIFT - 1);
   ivec2 sum = ivec2(0);

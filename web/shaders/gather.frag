@@ -4,7 +4,7 @@
 // Pass "gather": stream compaction of the line atoms. Node i of the dense node list (row-major
 // in a CW-wide texture) finds its atom by a HistoPyramid traversal, then works out what only
 // an atom needs (atom.glsl), once per atom: its angle bin — the edge direction t = (-gy, gx)
-// (bright side on the left: polarity kept, 360° of bins) of the gradient summed over 5×5
+// (bright side on the left: polarity kept, 360° of bins) of the gradient summed over 3×3
 // pixels, binned by exact integer sector tests — and its sub-pixel offset across the edge (a
 // parabola through the three magnitudes of the non-maximum suppression). Every later pass of
 // the segmented scan runs over these nodes only, so pixels without an atom cost nothing there.
@@ -42,7 +42,7 @@ void main() {
   float delta = denom < 0.0 ? 0.5 * (mm - mp) / denom : 0.0;
   delta = clamp(delta, -0.5, 0.5);
 
-  // The bin's direction: the gradient summed over 5×5 pixels (pixels outside the image count 0;
+  // The bin's direction: the gradient summed over 3×3 pixels (pixels outside the image count 0;
   // rounded by 1/32 to keep the exact tests inside int32), which averages a noisy edge's angle
   // so its atoms keep to their layer (atom.glsl).
   ivec2 sum = orientationSum(p);

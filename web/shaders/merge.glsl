@@ -9,6 +9,7 @@ uniform ivec2 u_imageSize;  // the frame, pixels
 
 const float MERGE_COS = 0.99863;   // cos 3°
 const float MERGE_ACROSS = 1.5;    // px
+const float MERGE_GAP_RATIO = 0.1;  // a gap is bridged only up to a tenth of the shorter piece
 
 int listCount() {
   return min(pyramidTotal(), u_maxSegments);
@@ -26,17 +27,17 @@ vec2 unitOf(vec4 e) {
 
 uniform sampler2D u_shape;  // (length, angle, bin, score) per segment
 
-// How segment b lies along segment a's line (a has length la): `along` is how far b starts
+// How segment b lies along segment a's line (lengths la, lb): `along` is how far b starts
 // after a ends. follows(): b continues a — same direction (3°), b starts on a's line no earlier
-// than a's start and at most u_bridge px after its end, a's end lies on b's line, and b ends
-// beyond a's end; -1e30 otherwise. inside(): b lies within a (a double report of part of a).
+// than a's start and at most u_bridge px (and a tenth of the shorter piece) after its end, a's
+// end lies on b's line, and b ends beyond a's end; -1e30 otherwise. inside(): b lies within a (a double report of part of a).
 struct Relation {
   float along;
   bool follows;
   bool inside;
 };
 
-Relation relate(vec4 a, vec2 va, float la, vec4 b, vec2 vb) {
+Relation relate(vec4 a, vec2 va, float la, vec4 b, vec2 vb, float lb) {
   vec2 g = b.xy - a.zw;
   vec2 h = b.zw - a.zw;
   float along = g.x * va.x + g.y * va.y;
@@ -49,7 +50,7 @@ Relation relate(vec4 a, vec2 va, float la, vec4 b, vec2 vb) {
   Relation r;
   r.along = along;
   r.follows = same && acrossB <= MERGE_ACROSS && along >= -la && along <= u_bridge &&
-              beyond > MERGE_ACROSS;
+              along <= MERGE_GAP_RATIO * min(la, lb) && beyond > MERGE_ACROSS;
   r.inside = same && acrossE <= MERGE_ACROSS && along >= -la - MERGE_ACROSS &&
              beyond <= MERGE_ACROSS;
   return r;

@@ -58,7 +58,7 @@ void main() {
         if (la < lb || (la == lb && i > j) || !roughlyParallel(shapeA.y, shapeB.y)) continue;
         if (!nearStart(i)) continue;
         vec4 a = texelFetch(u_ends, listTexel(i), 0);
-        if (relate(a, unitOf(a), la, b, vb).inside) {
+        if (relate(a, unitOf(a), la, b, vb, lb).inside) {
           o_absorbed.x = 1;
           return;
         }

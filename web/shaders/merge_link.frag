@@ -26,10 +26,11 @@ void main() {
     for (int r = rows.x; r <= rows.y; r++) {
       ivec2 range = bandBlock(band, c, r, count);
       for (int j = range.x; j < range.y; j++) {
-        if (j == i || !roughlyParallel(shapeA.y, texelFetch(u_shape, listTexel(j), 0).y)) continue;
+        vec4 shapeB = texelFetch(u_shape, listTexel(j), 0);
+        if (j == i || !roughlyParallel(shapeA.y, shapeB.y)) continue;
         if (texelFetch(u_absorbed, listTexel(j), 0).x != 0 || !nearStart(j)) continue;
         vec4 b = texelFetch(u_ends, listTexel(j), 0);
-        Relation rel = relate(a, va, la, b, unitOf(b));
+        Relation rel = relate(a, va, la, b, unitOf(b), shapeB.x);
         if (rel.follows && (rel.along < best || (rel.along == best && j < o_link.x))) {
           best = rel.along;
           o_link.x = j;

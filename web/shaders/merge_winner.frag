@@ -16,6 +16,7 @@ void main() {
   if (j >= count || texelFetch(u_marks, listTexel(j), 0).x == 0) return;
   vec4 b = texelFetch(u_ends, listTexel(j), 0);
   vec2 vb = unitOf(b);
+  float lb = lengthOf(j);
   float best = 1e30;
   Band band = coneBehind(b, vb);
   ivec2 columns = bandColumns(band);
@@ -26,7 +27,7 @@ void main() {
       for (int i = range.x; i < range.y; i++) {
         if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
         vec4 a = texelFetch(u_ends, listTexel(i), 0);
-        float along = relate(a, unitOf(a), lengthOf(i), b, vb).along;
+        float along = relate(a, unitOf(a), lengthOf(i), b, vb, lb).along;
         if (along < best || (along == best && i < o_winner.x)) {
           best = along;
           o_winner.x = i;
