@@ -52,7 +52,8 @@ export const DEFAULT_OPTIONS = Object.freeze({
   minScore: 2.2, // minimum score (length × mean contrast / 255) of a reported segment
   gap: 2, // missing atoms bridged by the fill-in
   blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
-  mergeGap: 4, // px: collinear pieces this close are joined into one segment; -1: no merge
+  mergeGap: 4, // px: collinear pieces this close (and within a tenth of the shorter one's length)
+  // are joined into one segment; -1: no merge
   maxSegments: 4096, // capacity of the line list
 });
 
