@@ -30,7 +30,7 @@ OPTION_HELP = {
     "minScore": "minimum score (length × mean contrast / 255) of a reported segment",
     "gap": "missing atoms bridged by the fill-in",
     "blur": "gradient kernel: 0 Sobel 3×3, 1 binomial 5×5, 2 binomial 7×7",
-    "mergeGap": "join collinear pieces up to this many px apart (and a tenth of the shorter; -1: off)",
+    "mergeGap": "join collinear pieces this many px apart, within a tenth of the shorter (-1: off)",
     "maxSegments": "capacity of the line list",
 }
 

@@ -51,10 +51,10 @@ FIELDS = (
 
 DEFAULT_OPTIONS: dict[str, Any] = {
     "angleBins": 16,
-    "threshold": 40.0,
+    "threshold": 30.0,
     "minLength": 6,
-    "minScore": 2.2,
-    "gap": 2,
+    "minScore": 2.3,
+    "gap": 1,
     "blur": 2,
     "mergeGap": 4,
     "maxSegments": 4096,

@@ -373,7 +373,7 @@ def test_a_bad_value_in_an_option_field_is_said_and_not_applied(demo: Demo) -> N
     assert "threshold" in text
     assert "1442" in text
     assert demo.js("() => document.getElementById('opt-threshold').ariaInvalid") == "true"
-    assert demo.js("() => window.lineMapsDemo.options.threshold") == 40
+    assert demo.js("() => window.lineMapsDemo.options.threshold") == DEFAULT_OPTIONS["threshold"]
 
 
 def test_export_json_equals_the_last_result_and_png_is_the_view(demo: Demo) -> None:

@@ -329,7 +329,7 @@ def test_compare_golden_fails_on_changed_image_or_options(tmp_path: Path) -> Non
     result = compare_golden(
         golden,
         _detection(seg),
-        options=validate_options({"threshold": 30}),
+        options=validate_options({"threshold": 20}),
         info=_info(),
         image=changed_image,
     )
@@ -337,4 +337,4 @@ def test_compare_golden_fails_on_changed_image_or_options(tmp_path: Path) -> Non
     assert not result.ok
     report = result.report()
     assert "input image changed" in report
-    assert "threshold: 40.0 -> 30.0" in report
+    assert "threshold: 30.0 -> 20.0" in report
