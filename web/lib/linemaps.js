@@ -8,8 +8,8 @@
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
 //   gradient.x, gradient.y (computed once) → atoms (the atom mask) → pyramid (compaction) →
 //   gather (dense node list; each atom's bin and sub-pixel offset) → blocks, rank (pixel →
-//   node map) → link (fill-in) → scan.init (one predecessor) → scan.step × ⌈log3(W+H)⌉ (segmented
-//   scan) → starts.flags (per node), starts → pyramid (the starts' HistoPyramid, over the node
+//   node map) → link (fill-in) → scan.init (one predecessor) → scan.step × ⌈log3(W+H)⌉
+//   (segmented scan) → starts.flags (per node), starts → pyramid (the starts' HistoPyramid, over the node
 //   list) → linelist (one traversal per output segment) → merge. Only the compact line list is
 //   read back; after the gather, every pass of the scan runs over atoms only.
 

@@ -30,7 +30,8 @@ uniform sampler2D u_shape;  // (length, angle, bin, score) per segment
 // How segment b lies along segment a's line (lengths la, lb): `along` is how far b starts
 // after a ends. follows(): b continues a — same direction (3°), b starts on a's line no earlier
 // than a's start and at most u_bridge px (and a tenth of the shorter piece) after its end, a's
-// end lies on b's line, and b ends beyond a's end; -1e30 otherwise. inside(): b lies within a (a double report of part of a).
+// end lies on b's line, and b ends beyond a's end; -1e30 otherwise. inside(): b lies within a
+// (a double report of part of a).
 struct Relation {
   float along;
   bool follows;
