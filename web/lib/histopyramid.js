@@ -77,3 +77,9 @@ export function readTop(gl, pyramid, dest) {
   gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, dest);
   gl.bindFramebuffer(gl.FRAMEBUFFER, null);
 }
+
+/** The count of a pyramid, read back through `pixel` (an Int32Array(4)): waits for the GPU. */
+export function readTotal(gl, pyramid, pixel) {
+  readTop(gl, pyramid, pixel);
+  return topCount(pixel);
+}

@@ -18,7 +18,8 @@ import {
   getContext, readTexture, rendererInfo,
 } from './gl.js';
 import {
-  createPyramid, deletePyramid, readTop, reducePyramid as reducePyramidLevels, topCount,
+  createPyramid, deletePyramid, readTop, readTotal as readPyramidTotal,
+  reducePyramid as reducePyramidLevels, topCount,
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
@@ -441,10 +442,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   /** The count at the top of a HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
-  function readTotal(p = pyramid) {
-    readTop(gl, p, syncPixel);
-    return topCount(syncPixel);
-  }
+  const readTotal = (p = pyramid) => readPyramidTotal(gl, p, syncPixel);
 
 
   // The targets of the passes over the node list and the line list: restricted to the rows that

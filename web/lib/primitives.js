@@ -14,7 +14,7 @@ import {
   fetchShader,
 } from './gl.js';
 import {
-  createPyramid, deletePyramid, readTop, reducePyramid, topCount,
+  createPyramid, deletePyramid, readTotal as readPyramidTotal, reducePyramid,
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 
@@ -205,10 +205,7 @@ export async function createPrimitiveStage(gl) {
 
 
   const pixel = new Int32Array(4);
-  function readTotal(p) {
-    readTop(gl, p, pixel);
-    return topCount(pixel);
-  }
+  const readTotal = (p) => readPyramidTotal(gl, p, pixel);
 
   function readRows(target, attachment, rows, integer) {
     const out = integer ? new Int32Array(target.width * rows * 4)
