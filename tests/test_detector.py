@@ -223,6 +223,25 @@ def test_merge_finds_a_partner_that_starts_far_away(
     assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
 
 
+def test_merge_is_exact_with_more_long_segments_than_its_long_list_holds(
+    harness: Harness,
+) -> None:
+    # merge.long lists at most LONG_CAP (256) absorbers longer than LONG_SPLIT (128 px); with
+    # more, merge.absorb and merge.winner search their whole cones instead. Slightly tilted
+    # stripes with noise give ~500 such edges (and short double reports along them).
+    rng = np.random.default_rng(5)
+    stripes = []
+    for k in range(250):
+        y = 6.0 + 6.0 * k
+        stripes.append(([(20.0, y), (980.0, y + 9.0), (980.0, y + 12.0), (20.0, y + 3.0)], 200.0))
+    clean = synthetic.render_polygons(1000, 1530, 60.0, stripes)
+    image = synthetic.degrade(clean, "low", rng)
+    unmerged = ref.detect(image, {"mergeGap": -1})
+    long = int((unmerged[:, ref.FIELDS.index("length")] > 128.0).sum())
+    assert long > 256, f"only {long} long segments: the fallback is not exercised"
+    assert_same_segments(harness.detect(image).segments, ref.detect(image), "stripes")
+
+
 def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
     # Two 16 px squares: one faint (contrast 30: each side scores about 16 × 30 / 255 ≈ 1.9),
     # one strong (contrast 120), and a long faint edge (200 px at contrast 30 scores ≈ 24).

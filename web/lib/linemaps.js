@@ -79,11 +79,13 @@ const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
 const MERGE_INPUTS = {
   blockmax: ['u_pyramid', 'u_shape', ...MERGE_LOOKUP],
   dirmax: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
-  absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', ...MERGE_LOOKUP],
+  long: ['u_pyramid', 'u_shape', 'u_longRows', 'u_starts'],
+  absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', 'u_long', ...MERGE_LOOKUP],
   link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
   mark: ['u_pyramid', 'u_links'],
   blocks: ['u_pyramid', 'u_starts'],
-  winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', ...MERGE_LOOKUP],
+  winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', 'u_dirMax', 'u_long',
+    ...MERGE_LOOKUP],
   init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
   step: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
@@ -133,10 +135,11 @@ const PASSES = [
     inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
   },
-  ...['blocks', 'blockmax', 'dirmax', 'absorb', 'link', 'mark', 'winner', 'init', 'step', 'out']
-    .map((step) => ({
+  ...['blocks', 'blockmax', 'dirmax', 'long', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
+    'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
     inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
+      'u_longRows', 'u_long',
       'u_absorbed', 'u_links', 'u_marks',
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
@@ -148,6 +151,9 @@ const PASSES = [
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
   })),
 ];
+
+/** Capacity of merge.long's list of long absorbers (LONG_CAP in merge.glsl). */
+const LONG_CAP = 256;
 
 /** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
 const BLOCK_LEVEL = 4;
@@ -260,7 +266,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     output.all.forEach((t) => deleteTexture(gl, t));
     [output.target, output.mergedTarget, output.merge.absorbedTarget, output.merge.linksTarget,
       output.merge.winnersTarget, output.merge.marksTarget, output.merge.dirRowsTarget,
-      output.merge.dirMaxTarget, output.merge.ping, output.merge.pong]
+      output.merge.dirMaxTarget, output.merge.longRowsTarget, output.merge.longTarget,
+      output.merge.ping, output.merge.pong]
       .forEach((t) => deleteTarget(gl, t));
     output = null;
   }
@@ -278,11 +285,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       marks: t('merge.marks', 'r32i'),
       dirRows: createTexture(gl, 'merge.dirmax.rows', DIR_BUCKETS, rows, 'r32f'),
       dirMax: createTexture(gl, 'merge.dirmax', DIR_BUCKETS, 1, 'r32f'),
+      longRows: createTexture(gl, 'merge.long.rows', 1, rows, 'r32f'),
+      long: createTexture(gl, 'merge.long', LONG_CAP, 1, 'rgba32f'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
     const all = [...texs, starts, ...merged, m.absorbed, m.links, m.winners, m.marks, m.dirRows,
-      m.dirMax, ...m.a, ...m.b];
+      m.dirMax, m.longRows, m.long, ...m.a, ...m.b];
     output = {
       textures: texs, starts, merged, rows, capacity: opts.maxSegments, all,
       target: createTarget(gl, 'linelist', [...texs, starts]),
@@ -295,6 +304,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         marksTarget: createTarget(gl, 'merge.marks', [m.marks]),
         dirRowsTarget: createTarget(gl, 'merge.dirmax.rows', [m.dirRows]),
         dirMaxTarget: createTarget(gl, 'merge.dirmax', [m.dirMax]),
+        longRowsTarget: createTarget(gl, 'merge.long.rows', [m.longRows]),
+        longTarget: createTarget(gl, 'merge.long', [m.long]),
         ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
         pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
       },
@@ -598,15 +609,20 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
       { ...u, u_stage: 1 });
     done('merge', m.dirMaxTarget);
+    // The long absorbers, listed (two stages again: per list row, then over the rows).
+    passes['merge.long'].run(fit(m.longRowsTarget), { ...list, u_longRows: m.long }, { ...u, u_stage: 0 });
+    passes['merge.long'].run(m.longTarget, { ...list, u_longRows: m.longRows }, { ...u, u_stage: 1 });
+    done('merge', m.longTarget);
     passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: pyramid.blockMax.textures[0],
-      u_dirMax: m.dirMax }, u);
+      u_dirMax: m.dirMax, u_long: m.long }, u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(fit(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
     passes['merge.mark'].run(fit(m.marksTarget), { ...pyramidInputs, u_links: m.links },
       { ...u, u_size: [OUT_WIDTH, rows] }, { points: listCount, clear: NO_MARK });
     done('merge', m.marksTarget);
-    passes['merge.winner'].run(fit(m.winnersTarget), { ...list, u_links: m.links, u_marks: m.marks }, u);
+    passes['merge.winner'].run(fit(m.winnersTarget), { ...list, u_links: m.links, u_marks: m.marks,
+      u_dirMax: m.dirMax, u_long: m.long }, u);
     done('merge', m.winnersTarget);
     passes['merge.init'].run(fit(m.ping), { ...list, u_links: m.links, u_winners: m.winners,
       u_absorbed: m.absorbed, u_extra: extra }, u);

@@ -7,6 +7,7 @@
 // is at least as long as this one and long enough to reach it. Out: (1 when absorbed, 0, 0, 0).
 uniform sampler2D u_blockMax;
 uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.dirmax)
+uniform sampler2D u_long;    // the long absorbers (merge.long)
 out ivec4 o_absorbed;
 
 // A segment a that absorbs b starts at most la + 1.5 px behind b's start along a's direction,
@@ -44,6 +45,26 @@ void main() {
                       max(texelFetch(u_dirMax, ivec2((k + 1) % DIR_BUCKETS, 0), 0).x,
                           texelFetch(u_dirMax, ivec2((k + DIR_BUCKETS - 1) % DIR_BUCKETS, 0), 0).x));
   if (longest < lb) return;
+  // The absorbers longer than LONG_SPLIT: all of them, from merge.long's list (the same test
+  // for every fragment, so the loop costs little); the cone then only has to reach as far as
+  // a shorter one could (with more than LONG_CAP long ones, the list is not used).
+  int longs = int(texelFetch(u_long, ivec2(0), 0).y);
+  if (longs <= LONG_CAP) {
+    for (int k = 0; k < longs; k++) {
+      vec4 entry = texelFetch(u_long, ivec2(k, 0), 0);  // (index, total, length, angle)
+      int i = int(entry.x);
+      float la = entry.z;
+      if (i == j || la < lb || (la == lb && i > j) || !roughlyParallel(entry.w, shapeB.y)) {
+        continue;
+      }
+      vec4 a = texelFetch(u_ends, listTexel(i), 0);
+      if (relate(a, unitOf(a), la, b, vb, lb).inside) {
+        o_absorbed.x = 1;
+        return;
+      }
+    }
+    longest = min(longest, LONG_SPLIT);
+  }
   band.u1 = min(band.u1, longest * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
   ivec2 columns = bandColumns(band);
   for (int c = columns.x; c <= columns.y; c++) {

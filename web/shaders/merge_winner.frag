@@ -7,7 +7,20 @@
 // Out: (predecessor or -1, …).
 uniform isampler2D u_links;
 uniform isampler2D u_marks;
+uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.dirmax)
+uniform sampler2D u_long;    // the long segments (merge.long)
 out ivec4 o_winner;
+
+// Segment i as a predecessor of j (b): kept when it is nearer (ties: the lower index).
+void consider(int i, int j, vec4 b, vec2 vb, float lb, inout float best) {
+  if (texelFetch(u_links, listTexel(i), 0).x != j) return;
+  vec4 a = texelFetch(u_ends, listTexel(i), 0);
+  float along = relate(a, unitOf(a), lengthOf(i), b, vb, lb).along;
+  if (along < best || (along == best && i < o_winner.x)) {
+    best = along;
+    o_winner.x = i;
+  }
+}
 
 void main() {
   int j = int(gl_FragCoord.y) * u_outWidth + int(gl_FragCoord.x);
@@ -16,23 +29,33 @@ void main() {
   if (j >= count || texelFetch(u_marks, listTexel(j), 0).x == 0) return;
   vec4 b = texelFetch(u_ends, listTexel(j), 0);
   vec2 vb = unitOf(b);
-  float lb = lengthOf(j);
+  vec4 shapeB = texelFetch(u_shape, listTexel(j), 0);
+  float lb = shapeB.x;
   float best = 1e30;
   Band band = coneBehind(b, vb);
+  // A predecessor points the same way within 3° and starts at most its length + u_bridge
+  // behind this start along its own direction (+ MERGE_SLACK for its start pixel): with
+  // merge.long's list complete, the long ones are tested from it and the cone only has to
+  // reach as far as a predecessor of at most LONG_SPLIT px (and of this direction) could.
+  int longs = int(texelFetch(u_long, ivec2(0), 0).y);
+  if (longs <= LONG_CAP) {
+    for (int k = 0; k < longs; k++) {
+      int i = int(texelFetch(u_long, ivec2(k, 0), 0).x);
+      consider(i, j, b, vb, lb, best);
+    }
+    int d = dirBucket(shapeB.y);
+    float longest = max(texelFetch(u_dirMax, ivec2(d, 0), 0).x,
+                        max(texelFetch(u_dirMax, ivec2((d + 1) % DIR_BUCKETS, 0), 0).x,
+                            texelFetch(u_dirMax, ivec2((d + DIR_BUCKETS - 1) % DIR_BUCKETS, 0), 0).x));
+    longest = min(longest, LONG_SPLIT);
+    band.u1 = min(band.u1, (longest + u_bridge) * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
+  }
   ivec2 columns = bandColumns(band);
   for (int c = columns.x; c <= columns.y; c++) {
     ivec2 rows = bandRows(band, c);
     for (int r = rows.x; r <= rows.y; r++) {
       ivec2 range = bandBlock(band, c, r, count);
-      for (int i = range.x; i < range.y; i++) {
-        if (texelFetch(u_links, listTexel(i), 0).x != j) continue;
-        vec4 a = texelFetch(u_ends, listTexel(i), 0);
-        float along = relate(a, unitOf(a), lengthOf(i), b, vb, lb).along;
-        if (along < best || (along == best && i < o_winner.x)) {
-          best = along;
-          o_winner.x = i;
-        }
-      }
+      for (int i = range.x; i < range.y; i++) consider(i, j, b, vb, lb, best);
     }
   }
 }
