@@ -9,7 +9,7 @@ uniform int u_width;          // the image width in pixels
 
 const int TAN_22_5 = 13573;   // round(tan(22.5°)·2^15)
 const int TAN_67_5 = 79109;   // round(tan(67.5°)·2^15)
-const int ORIENTATION_RADIUS = 1;
+const int ORIENTATION_RADIUS = 1;  // Window3 below holds exactly this 3×3 window
 const int ORIENTATION_ROW_SHIFT = 2;  // each row's sum of 3 rounded by 1/4 …
 const int ORIENTATION_SHIFT = 3;  // … and the column's sum of them by 1/8: 1/32 in all
 
@@ -32,32 +32,66 @@ ivec2 acrossEdge(ivec3 g) {
   return ivec2(vertical ? 0 : 1, horizontal ? 0 : (vertical ? 1 : (g.x * g.y > 0 ? 1 : -1)));
 }
 
+// The six gradient texels around p: rows p.y - 1 .. p.y + 1 (clamped to the image), each the
+// texel of column p.x - 1 and the next one (clamped to the texture): every pixel of p's 3×3
+// window, clamped to the image, lies in them.
+struct Window3 {
+  ivec4 a0, b0, a1, b1, a2, b2;  // row p.y + dy + 1: (texel tx, texel tx + 1)
+  int tx;  // the first texel's column, unclamped: (p.x - 1) >> 2
+};
+
+Window3 window3(ivec2 p) {
+  Window3 w;
+  w.tx = (p.x - ORIENTATION_RADIUS) >> 2;  // floor, also for -1 and -2
+  int last = textureSize(u_gradient, 0).x - 1;
+  int x0 = clamp(w.tx, 0, last), x1 = clamp(w.tx + 1, 0, last);
+  int y1 = textureSize(u_gradient, 0).y - 1;
+  int ym = max(p.y - 1, 0), yp = min(p.y + 1, y1);
+  w.a0 = texelFetch(u_gradient, ivec2(x0, ym), 0);
+  w.b0 = texelFetch(u_gradient, ivec2(x1, ym), 0);
+  w.a1 = texelFetch(u_gradient, ivec2(x0, p.y), 0);
+  w.b1 = texelFetch(u_gradient, ivec2(x1, p.y), 0);
+  w.a2 = texelFetch(u_gradient, ivec2(x0, yp), 0);
+  w.b2 = texelFetch(u_gradient, ivec2(x1, yp), 0);
+  return w;
+}
+
+// (gx, gy, |g|²) of pixel clamp(p + o) (|o| ≤ 1 per axis), from the window: the same value as
+// magnitude(clamp(p + o, 0, imageMax())). Row o.y's texels are those of the clamped row; the
+// clamped column lies in texel tx or tx + 1.
+ivec3 windowMagnitude(Window3 w, ivec2 p, ivec2 o) {
+  int cx = clamp(p.x + o.x, 0, u_width - 1);
+  bool first = (cx >> 2) == w.tx;
+  ivec4 t = o.y < 0 ? (first ? w.a0 : w.b0) : (o.y == 0 ? (first ? w.a1 : w.b1)
+                                                         : (first ? w.a2 : w.b2));
+  ivec2 g = unpack2(laneOf(t, cx & 3));
+  return ivec3(g, g.x * g.x + g.y * g.y);
+}
+
+// One row of the orientation sum: the pixels of the row's two texels that lie in the window.
+ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec4 w1) {
+  ivec4 sx = high4(t0) * w0 + high4(t1) * w1;
+  ivec4 sy = low4(t0) * w0 + low4(t1) * w1;
+  return ivec2(sx.x + sx.y + sx.z + sx.w, sy.x + sy.y + sy.z + sy.w);
+}
+
 // The gradient summed over the 3×3 pixels around p (pixels outside the image count 0), each
 // row's sum rounded by 1/4 and then their sum by 1/8, as harness/reference.py's
-// orientation_gradient. A row's three columns lie in one or two texels; which lanes count is
-// the same for every row.
-ivec2 orientationSum(ivec2 p) {
+// orientation_gradient, from the window. A row's three columns lie in one or two texels;
+// which lanes count is the same for every row.
+ivec2 orientationSum(Window3 w, ivec2 p) {
   int first = p.x - ORIENTATION_RADIUS;
-  int tx = first >> 2;  // floor, also for -1 and -2
-  int last = textureSize(u_gradient, 0).x - 1;
-  int x0 = clamp(tx, 0, last), x1 = clamp(tx + 1, 0, last);
-  ivec4 c0 = ivec4(tx * 4) + ivec4(0, 1, 2, 3);  // the columns of the first texel's lanes
+  ivec4 c0 = ivec4(w.tx * 4) + ivec4(0, 1, 2, 3);  // the columns of the first texel's lanes
   ivec4 c1 = c0 + 4;
   ivec4 end = ivec4(min(first + 2 * ORIENTATION_RADIUS, u_width - 1));  // the window's last column
   ivec4 w0 = ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThanEqual(c0, end));
   ivec4 w1 = ivec4(lessThanEqual(c1, end));
   int height = textureSize(u_gradient, 0).y;
   int rounding = 1 << (ORIENTATION_ROW_SHIFT - 1);
-  ivec2 sum = ivec2(0);
-  for (int dy = -ORIENTATION_RADIUS; dy <= ORIENTATION_RADIUS; dy++) {
-    int y = p.y + dy;
-    int yc = clamp(y, 0, height - 1);
-    ivec4 t0 = texelFetch(u_gradient, ivec2(x0, yc), 0);
-    ivec4 t1 = texelFetch(u_gradient, ivec2(x1, yc), 0);
-    ivec4 sx = high4(t0) * w0 + high4(t1) * w1;
-    ivec4 sy = low4(t0) * w0 + low4(t1) * w1;
-    ivec2 row = ivec2(sx.x + sx.y + sx.z + sx.w, sy.x + sy.y + sy.z + sy.w);
-    sum += ((row + rounding) >> ORIENTATION_ROW_SHIFT) * int(y == yc);
-  }
+  ivec2 sum = ((windowRow(w.a0, w.b0, w0, w1) + rounding) >> ORIENTATION_ROW_SHIFT) *
+              int(p.y > 0);  // rows outside the image count 0
+  sum += (windowRow(w.a1, w.b1, w0, w1) + rounding) >> ORIENTATION_ROW_SHIFT;
+  sum += ((windowRow(w.a2, w.b2, w0, w1) + rounding) >> ORIENTATION_ROW_SHIFT) *
+         int(p.y < height - 1);
   return (sum + (1 << (ORIENTATION_SHIFT - 1))) >> ORIENTATION_SHIFT;
 }

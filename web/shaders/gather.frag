@@ -32,12 +32,14 @@ void main() {
   int rest;
   ivec2 p = pyramidFind(index, rest);
 
-  ivec3 g = magnitude(p);
+  // The 3×3 window of gradient texels serves the magnitudes of the non-maximum suppression
+  // (p and its neighbours across the edge) and the orientation sum: six fetches.
+  Window3 w = window3(p);
+  ivec3 g = windowMagnitude(w, p, ivec2(0));
   ivec2 d = acrossEdge(g);
-  ivec2 hi = imageMax();
   float m0 = sqrt(float(g.z));
-  float mp = sqrt(float(magnitude(clamp(p + d, ivec2(0), hi)).z));
-  float mm = sqrt(float(magnitude(clamp(p - d, ivec2(0), hi)).z));
+  float mp = sqrt(float(windowMagnitude(w, p, d).z));
+  float mm = sqrt(float(windowMagnitude(w, p, -d).z));
   float denom = mm - 2.0 * m0 + mp;
   float delta = denom < 0.0 ? 0.5 * (mm - mp) / denom : 0.0;
   delta = clamp(delta, -0.5, 0.5);
@@ -45,7 +47,7 @@ void main() {
   // The bin's direction: the gradient summed over 3×3 pixels (pixels outside the image count 0;
   // rounded by 1/32 to keep the exact tests inside int32), which averages a noisy edge's angle
   // so its atoms keep to their layer (atom.glsl).
-  ivec2 sum = orientationSum(p);
+  ivec2 sum = orientationSum(w, p);
   if (sum == ivec2(0)) sum = g.xy;
   ivec2 t = ivec2(-sum.y, sum.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
