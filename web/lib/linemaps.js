@@ -283,8 +283,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       absorbed: t('merge.absorbed', 'rgba32i'),
       links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
       marks: t('merge.marks', 'r32i'),
-      dirRows: createTexture(gl, 'merge.dirmax.rows', DIR_BUCKETS, rows, 'r32f'),
-      dirMax: createTexture(gl, 'merge.dirmax', DIR_BUCKETS, 1, 'r32f'),
+      // Four direction buckets a texel (merge_dirmax.frag).
+      dirRows: createTexture(gl, 'merge.dirmax.rows', DIR_BUCKETS / 4, rows, 'rgba32f'),
+      dirMax: createTexture(gl, 'merge.dirmax', DIR_BUCKETS / 4, 1, 'rgba32f'),
       longRows: createTexture(gl, 'merge.long.rows', 1, rows, 'r32f'),
       long: createTexture(gl, 'merge.long', LONG_CAP, 1, 'rgba32f'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],

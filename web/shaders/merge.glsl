@@ -85,6 +85,11 @@ const float MERGE_CONE = 0.06;  // > tan 3°: how fast a cone around a line wide
 
 // Direction buckets of merge.dirmax (angle in degrees, [0, 360)).
 const int DIR_BUCKETS = 64;
+// Component `lane` (0..3) of a texel, by selects (a dynamic index is slow on SwiftShader).
+float laneOfF(vec4 t, int lane) {
+  return lane < 2 ? (lane == 0 ? t.x : t.y) : (lane == 2 ? t.z : t.w);
+}
+
 int dirBucket(float angle) {
   return clamp(int(floor(angle * (float(DIR_BUCKETS) / 360.0))), 0, DIR_BUCKETS - 1);
 }
@@ -93,6 +98,16 @@ int dirBucket(float angle) {
 // more, merge.absorb searches its whole cones, as without the list).
 const float LONG_SPLIT = 128.0;
 const int LONG_CAP = 256;
+
+// The longest segment of merge.dirmax (four buckets a texel) in the bucket of `angle` and its
+// two neighbours: a segment within 3° of that angle can be no longer.
+float dirLongest(sampler2D dirMax, float angle) {
+  int k = dirBucket(angle);
+  int kp = (k + 1) % DIR_BUCKETS, km = (k + DIR_BUCKETS - 1) % DIR_BUCKETS;
+  return max(laneOfF(texelFetch(dirMax, ivec2(k >> 2, 0), 0), k & 3),
+             max(laneOfF(texelFetch(dirMax, ivec2(kp >> 2, 0), 0), kp & 3),
+                 laneOfF(texelFetch(dirMax, ivec2(km >> 2, 0), 0), km & 3)));
+}
 
 bool nearStart(int i) {
   return texelFetch(u_starts, listTexel(i), 0).z > 0.5;

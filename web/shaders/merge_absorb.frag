@@ -40,10 +40,7 @@ void main() {
   // An absorber points the same way within 3.25° (roughlyParallel), so it lies in this
   // segment's direction bucket or a neighbour (buckets are 5.6° wide); its start pixel lies at
   // most its length + 9.6 px behind this start (see mayHoldAbsorber): the cone ends there.
-  int k = dirBucket(shapeB.y);
-  float longest = max(texelFetch(u_dirMax, ivec2(k, 0), 0).x,
-                      max(texelFetch(u_dirMax, ivec2((k + 1) % DIR_BUCKETS, 0), 0).x,
-                          texelFetch(u_dirMax, ivec2((k + DIR_BUCKETS - 1) % DIR_BUCKETS, 0), 0).x));
+  float longest = dirLongest(u_dirMax, shapeB.y);
   if (longest < lb) return;
   // The absorbers longer than LONG_SPLIT: all of them, from merge.long's list (the same test
   // for every fragment, so the loop costs little); the cone then only has to reach as far as

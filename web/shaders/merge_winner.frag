@@ -43,11 +43,7 @@ void main() {
       int i = int(texelFetch(u_long, ivec2(k, 0), 0).x);
       consider(i, j, b, vb, lb, best);
     }
-    int d = dirBucket(shapeB.y);
-    float longest = max(texelFetch(u_dirMax, ivec2(d, 0), 0).x,
-                        max(texelFetch(u_dirMax, ivec2((d + 1) % DIR_BUCKETS, 0), 0).x,
-                            texelFetch(u_dirMax, ivec2((d + DIR_BUCKETS - 1) % DIR_BUCKETS, 0), 0).x));
-    longest = min(longest, LONG_SPLIT);
+    float longest = min(dirLongest(u_dirMax, shapeB.y), LONG_SPLIT);
     band.u1 = min(band.u1, (longest + u_bridge) * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
   }
   ivec2 columns = bandColumns(band);
