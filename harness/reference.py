@@ -53,7 +53,7 @@ DEFAULT_OPTIONS: dict[str, Any] = {
     "angleBins": 16,
     "threshold": 30.0,
     "minLength": 6,
-    "minScore": 2.3,
+    "minScore": 2.2,
     "gap": 1,
     "blur": 2,
     "mergeGap": 4,
@@ -569,7 +569,7 @@ def sample_bilinear(luma: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarra
 END_EXTENSION = 1.5
 CONTRAST_SAMPLES = 16
 END_SEARCH_STEP = 0.25  # px along the line
-END_SEARCH_STEPS = 29  # from 1 px inside the end atom to 6 px beyond it
+END_SEARCH_STEPS = 17  # from 1 px inside the end atom to 3 px beyond it (ALGORITHM.md, step 6)
 CONTRAST_REACH = 1.5  # px either side of the line, where the two regions are
 
 

@@ -50,7 +50,7 @@ export const DEFAULT_OPTIONS = Object.freeze({
   angleBins: 16, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
   threshold: 30, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
   minLength: 6, // minimum run length in pixels (start to end atom, inclusive)
-  minScore: 2.3, // minimum score (length × mean contrast / 255) of a reported segment
+  minScore: 2.2, // minimum score (length × mean contrast / 255) of a reported segment
   gap: 1, // missing atoms bridged by the fill-in
   blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
   mergeGap: 4, // px: collinear pieces this close (and within a tenth of the shorter one's length)

@@ -29,7 +29,7 @@ const float MERGE_SLACK2 = 64.0;  // (8 px)²: see MERGE_SLACK in merge.glsl
 const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
 const float END_SEARCH_STEP = 0.25;
-const int END_SEARCH_STEPS = 29;
+const int END_SEARCH_STEPS = 17;  // 1 px inside the end atom .. 3 px beyond it
 
 float luma(ivec2 p, ivec2 hi) {
   return float(lumaAt(u_frame, clamp(p, ivec2(0), hi)));
