@@ -17,11 +17,14 @@ void main() {
   ivec4 r4 = texelFetch(u_half, ivec2(o.x, min(o.y + 1, y1)), 0);
   ivec4 r5 = KERNEL_RADIUS >= 2 ? texelFetch(u_half, ivec2(o.x, min(o.y + 2, y1)), 0) : ivec4(0);
   ivec4 r6 = KERNEL_RADIUS >= 3 ? texelFetch(u_half, ivec2(o.x, min(o.y + 3, y1)), 0) : ivec4(0);
-  // (s, d) per row: gx smooths d down the column, gy differentiates s.
-  ivec4 gx = KS0 * low4(r0) + KS1 * low4(r1) + KS2 * low4(r2) + KS3 * low4(r3) + KS4 * low4(r4) +
-             KS5 * low4(r5) + KS6 * low4(r6);
-  ivec4 gy = KD0 * high4(r0) + KD1 * high4(r1) + KD2 * high4(r2) + KD4 * high4(r4) +
-             KD5 * high4(r5) + KD6 * high4(r6);
+  // (s, d) per row: gx smooths d down the column, gy differentiates s. S is symmetric and D
+  // antisymmetric (kernels.glsl): one multiplication per pair of rows (SwiftShader's JIT does
+  // not factor them itself). The d halves of two rows add in their packed form, since the low
+  // 16 bits of a sum are the sum of the low halves and |d| ≤ 20·255, so two fit; the s halves
+  // subtract after their shift.
+  ivec4 gx = KS0 * low4(r0 + r6) + KS1 * low4(r1 + r5) + KS2 * low4(r2 + r4) + KS3 * low4(r3);
+  ivec4 gy = KD4 * (high4(r4) - high4(r2)) + KD5 * (high4(r5) - high4(r1)) +
+             KD6 * (high4(r6) - high4(r0));
   if (KERNEL_SHIFT > 0) {
     gx = (gx + (1 << (KERNEL_SHIFT - 1))) >> KERNEL_SHIFT;
     gy = (gy + (1 << (KERNEL_SHIFT - 1))) >> KERNEL_SHIFT;
