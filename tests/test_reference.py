@@ -9,6 +9,30 @@ from harness import reference as ref
 from harness import synthetic
 
 
+def test_float_luma_of_the_shaders_is_the_integer_formula_for_every_colour() -> None:
+    # luma.glsl computes Y = (77 R + 150 G + 29 B + 128) >> 8 in float from the fetched unorms
+    # k / 255: floor((S + 128.5) / 256) with S the weighted sum. It must give the integer
+    # formula (the reference's) for all 2^24 colours, whichever order a GPU sums in, and with
+    # unorms a few ulps off k / 255 (a GPU's conversion need not be correctly rounded).
+    f32 = np.float32
+    k = np.arange(256)
+    w = np.array([77 * 255, 150 * 255, 29 * 255], f32)
+    for off in (0.0, 4e-7, -4e-7):  # ≈ ±3 ulps
+        unorm = (k / f32(255.0) * f32(1.0 + off)).astype(f32)
+        r, g = unorm[:, None], unorm[None, :]
+        for b in range(256):
+            blue = f32(unorm[b] * w[2])
+            exact = (77 * k[:, None] + 150 * k[None, :] + 29 * b + 128) >> 8
+            sums = (
+                (r * w[0] + g * w[1]).astype(f32) + blue,  # left to right
+                r * w[0] + (g * w[1] + blue).astype(f32),  # right to left
+                (r.astype(np.float64) * w[0] + g * w[1] + blue).astype(f32),  # fused
+            )
+            for s in sums:
+                y = np.floor((s.astype(f32) + f32(128.5)) * f32(1.0 / 256.0)).astype(np.int64)
+                np.testing.assert_array_equal(y, exact, err_msg=f"blue {b}, unorm error {off}")
+
+
 def test_options_are_validated_by_name() -> None:
     with pytest.raises(ValueError, match='unknown option "bogus"'):
         ref.validate_options({"bogus": 1})

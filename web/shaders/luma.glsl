@@ -1,7 +1,12 @@
 // Luma of the frame, as the NumPy reference computes it (prepended by the loader: see
 // "@include" in gl.js): Y = (77 R + 150 G + 29 B + 128) >> 8, BT.601 weights in 8-bit fixed
-// point (they sum to 256, so white stays 255). Integer arithmetic: bit-exact on every GPU.
+// point (they sum to 256, so white stays 255), R, G, B the frame's 8-bit values. Computed in
+// float from the fetched unorms (c = k/255): the weighted sum S = 77 R + 150 G + 29 B is an
+// integer below 2^16 that float32 reaches within a few hundredths, and (S + 128) >> 8 =
+// floor((S + 128.5) / 256) for any error under half a unit — so the result is the integer
+// formula's, bit for bit, on any GPU (checked for all 2^24 colours in float32), in half the
+// instructions of rounding each channel back to an integer first.
 int lumaAt(sampler2D frame, ivec2 p) {
-  uvec3 c = uvec3(round(texelFetch(frame, p, 0).rgb * 255.0));
-  return int((77u * c.r + 150u * c.g + 29u * c.b + 128u) >> 8u);
+  float s = dot(texelFetch(frame, p, 0).rgb, vec3(77.0 * 255.0, 150.0 * 255.0, 29.0 * 255.0));
+  return int(floor((s + 128.5) * (1.0 / 256.0)));
 }
