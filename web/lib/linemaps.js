@@ -164,6 +164,9 @@ export const NODE_WIDTH = 1024;
 const INDEX_BIN_BITS = 7;
 
 const OUT_WIDTH = 256;
+/** log2 of NODE_WIDTH and OUT_WIDTH: the shaders divide by shifts (nodes.glsl, merge.glsl). */
+const NODE_SHIFT = Math.log2(NODE_WIDTH);
+const OUT_SHIFT = Math.log2(OUT_WIDTH);
 
 const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
 const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (merge.glsl has the same)
@@ -207,7 +210,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     try {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
-          ...pass, ...sources[i], defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH, BLUR: opts.blur },
+          ...pass, ...sources[i],
+          defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, BLUR: opts.blur },
         });
       });
     } catch (error) {

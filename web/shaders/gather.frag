@@ -15,7 +15,8 @@ layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
 
 ivec2 boundary(int j) {
-  return ivec2(texelFetch(u_bins, ivec2((j + ANGLE_BINS) % ANGLE_BINS, 0), 0).xy);
+  int k = j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);  // j in [-1, ANGLE_BINS]
+  return ivec2(texelFetch(u_bins, ivec2(k, 0), 0).xy);
 }
 
 int crossB(int j, ivec2 t) {
@@ -51,13 +52,14 @@ void main() {
   if (sum == ivec2(0)) sum = g.xy;
   ivec2 t = ivec2(-sum.y, sum.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
-  int j = int(floor(phi / (360.0 / float(ANGLE_BINS)))) % ANGLE_BINS;
+  int j = int(floor(phi / (360.0 / float(ANGLE_BINS))));
+  j = j >= ANGLE_BINS ? 0 : j;  // (% ANGLE_BINS, as a select: divisions are dear)
   if (crossB(j, t) < 0) {
     j -= 1;
   } else if (crossB(j + 1, t) >= 0) {
     j += 1;
   }
-  j = (j + ANGLE_BINS) % ANGLE_BINS;
+  j = j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);
   o_node = ivec4(p, j, 0);
   o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }

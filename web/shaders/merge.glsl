@@ -16,7 +16,7 @@ int listCount() {
 }
 
 ivec2 listTexel(int i) {
-  return ivec2(i % u_outWidth, i / u_outWidth);
+  return ivec2(i & ((1 << OUT_SHIFT) - 1), i >> OUT_SHIFT);  // u_outWidth = 2^OUT_SHIFT
 }
 
 vec2 unitOf(vec4 e) {
@@ -103,7 +103,7 @@ const int LONG_CAP = 256;
 // two neighbours: a segment within 3° of that angle can be no longer.
 float dirLongest(sampler2D dirMax, float angle) {
   int k = dirBucket(angle);
-  int kp = (k + 1) % DIR_BUCKETS, km = (k + DIR_BUCKETS - 1) % DIR_BUCKETS;
+  int kp = (k + 1) & (DIR_BUCKETS - 1), km = (k + DIR_BUCKETS - 1) & (DIR_BUCKETS - 1);
   return max(laneOfF(texelFetch(dirMax, ivec2(k >> 2, 0), 0), k & 3),
              max(laneOfF(texelFetch(dirMax, ivec2(kp >> 2, 0), 0), kp & 3),
                  laneOfF(texelFetch(dirMax, ivec2(km >> 2, 0), 0), km & 3)));
