@@ -13,9 +13,10 @@ uniform int u_offsetCount;
 out ivec4 o_link;
 
 ivec2 successor(ivec2 p, int layer) {
+  ivec2 size = indexPixels(u_index);
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 q = p + texelFetch(u_offsets, ivec2(i, layer), 0).xy;
-    if (!insideIndex(u_index, q)) continue;
+    if (!insidePixels(q, size)) continue;
     ivec2 m = indexAt(u_index, q);
     if (inLayer(m.y, layer)) return ivec2(i + 1, m.x);
   }

@@ -49,9 +49,13 @@ ivec2 indexEntry(int v) {
   return ivec2(v >> INDEX_BIN_BITS, (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS));
 }
 
-// Whether pixel p lies inside the index map's texels (its pixels past the image hold -1).
-bool insideIndex(isampler2D index, ivec2 p) {
-  ivec2 size = textureSize(index, 0) * ivec2(4, 1);
+// The index map's size in pixels (four a texel), and whether pixel p lies inside it (its
+// pixels past the image hold -1). The searches take the size once, outside their loops.
+ivec2 indexPixels(isampler2D index) {
+  return textureSize(index, 0) * ivec2(4, 1);
+}
+
+bool insidePixels(ivec2 p, ivec2 size) {
   return all(greaterThanEqual(p, ivec2(0))) && all(lessThan(p, size));
 }
 

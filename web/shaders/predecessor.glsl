@@ -8,9 +8,10 @@ uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
 // 1 + the first offset i < count at which an atom of the layer lies whose successor is the
 // node at p by that same offset; 0 when there is none.
 int firstPredecessor(ivec2 p, int layer, int count) {
+  ivec2 size = indexPixels(u_index);
   for (int i = 0; i < count; i++) {
     ivec2 r = p - texelFetch(u_offsets, ivec2(i, layer), 0).xy;
-    if (!insideIndex(u_index, r)) continue;
+    if (!insidePixels(r, size)) continue;
     ivec2 m = indexAt(u_index, r);
     if (!inLayer(m.y, layer)) continue;
     ivec4 l = texelFetch(u_links, nodeTexel(m.x), 0);
