@@ -614,7 +614,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
       { ...u, u_stage: 1 });
     done('merge', m.dirMaxTarget);
-    // The long absorbers, listed (two stages again: per list row, then over the rows).
+    // The long absorbers and predecessors, listed (two stages again: per list row, then over
+    // the rows; stage 0 does not read u_longRows, bound to the other texture only because
+    // every input must be).
     passes['merge.long'].run(fit(m.longRowsTarget), { ...list, u_longRows: m.long }, { ...u, u_stage: 0 });
     passes['merge.long'].run(m.longTarget, { ...list, u_longRows: m.longRows }, { ...u, u_stage: 1 });
     done('merge', m.longTarget);

@@ -94,8 +94,9 @@ int dirBucket(float angle) {
   return clamp(int(floor(angle * (float(DIR_BUCKETS) / 360.0))), 0, DIR_BUCKETS - 1);
 }
 
-// merge.long lists the absorbers longer than LONG_SPLIT px (at most LONG_CAP of them; with
-// more, merge.absorb searches its whole cones, as without the list).
+// merge.long lists the segments longer than LONG_SPLIT px that may absorb or precede another
+// (at most LONG_CAP of them; with more, merge.absorb and merge.winner search their whole
+// cones, as without the list).
 const float LONG_SPLIT = 128.0;
 const int LONG_CAP = 256;
 

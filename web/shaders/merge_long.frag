@@ -1,9 +1,10 @@
 // @include histopyramid.glsl
 // @include merge.glsl
-// Pass "merge.long": the list of the long segments that can absorb another (start flag set,
-// longer than LONG_SPLIT px), for merge.absorb: their cones would reach far behind every
-// segment of their direction, so merge.absorb tests them all from this short list instead
-// and ends its cones where a segment of at most LONG_SPLIT px could still absorb.
+// Pass "merge.long": the list of the long segments that can absorb or precede another (start
+// flag set, longer than LONG_SPLIT px), for merge.absorb and merge.winner: as partners they
+// would make the cones of every segment of their direction reach far behind it, so those
+// passes test them all from this short list instead and end their cones where a partner of
+// at most LONG_SPLIT px could still start.
 // u_stage 0: fragment (0, r) counts them in row r of the line list (u_longRows).
 // u_stage 1: fragment k is the k-th of them in list order: (list index or -1, their total,
 // its length, its angle), so merge.absorb's test reads one texel a segment.
