@@ -152,7 +152,7 @@ const PASSES = [
   })),
 ];
 
-/** Capacity of merge.long's list of long absorbers (LONG_CAP in merge.glsl). */
+/** Capacity of merge.long's list of long absorbers and predecessors (a define: merge.glsl). */
 const LONG_CAP = 256;
 
 /** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
@@ -169,7 +169,11 @@ const NODE_SHIFT = Math.log2(NODE_WIDTH);
 const OUT_SHIFT = Math.log2(OUT_WIDTH);
 
 const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
-const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (merge.glsl has the same)
+const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (a define: merge.glsl), a power of 2
+// The layout constants every pass is compiled with (defines), so JS and GLSL share one value.
+const SHADER_CONSTANTS = Object.freeze({
+  NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, DIR_BUCKETS, LONG_CAP,
+});
 
 /**
  * Pointer-jumping steps that cover any run of up to W + H atoms: each step jumps twice, so the
@@ -211,7 +215,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
           ...pass, ...sources[i],
-          defines: { ANGLE_BINS: opts.angleBins, NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, BLUR: opts.blur },
+          defines: { ANGLE_BINS: opts.angleBins, BLUR: opts.blur, ...SHADER_CONSTANTS },
         });
       });
     } catch (error) {

@@ -17,10 +17,14 @@ ivec2 imageMax() {
   return ivec2(u_width, textureSize(u_gradient, 0).y) - 1;
 }
 
+// (gx, gy, |g|²) of a gradient g.
+ivec3 withMagnitude(ivec2 g) {
+  return ivec3(g, g.x * g.x + g.y * g.y);
+}
+
 // (gx, gy, |g|²) of pixel p.
 ivec3 magnitude(ivec2 p) {
-  ivec2 g = pixelPair(u_gradient, p);
-  return ivec3(g, g.x * g.x + g.y * g.y);
+  return withMagnitude(pixelPair(u_gradient, p));
 }
 
 // The neighbour offset across the edge: the gradient quantised to 4 directions by integer
@@ -64,8 +68,7 @@ ivec3 windowMagnitude(Window3 w, ivec2 p, ivec2 o) {
   bool first = (cx >> 2) == w.tx;
   ivec4 t = o.y < 0 ? (first ? w.a0 : w.b0) : (o.y == 0 ? (first ? w.a1 : w.b1)
                                                          : (first ? w.a2 : w.b2));
-  ivec2 g = unpack2(laneOf(t, cx & 3));
-  return ivec3(g, g.x * g.x + g.y * g.y);
+  return withMagnitude(unpack2(laneOf(t, cx & 3)));
 }
 
 // One row of the orientation sum: the pixels of the row's two texels that lie in the window.

@@ -1,4 +1,5 @@
 // @include histopyramid.glsl
+// @include nodes.glsl
 // @include packed.glsl
 // @include atom.glsl
 // Pass "gather": stream compaction of the line atoms. Node i of the dense node list (row-major
@@ -15,8 +16,7 @@ layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
 
 ivec2 boundary(int j) {
-  int k = j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);  // j in [-1, ANGLE_BINS]
-  return ivec2(texelFetch(u_bins, ivec2(k, 0), 0).xy);
+  return ivec2(texelFetch(u_bins, ivec2(wrapBin(j), 0), 0).xy);
 }
 
 int crossB(int j, ivec2 t) {
@@ -52,14 +52,13 @@ void main() {
   if (sum == ivec2(0)) sum = g.xy;
   ivec2 t = ivec2(-sum.y, sum.x);
   float phi = mod(degrees(atan(float(t.y), float(t.x))), 360.0);
-  int j = int(floor(phi / (360.0 / float(ANGLE_BINS))));
-  j = j >= ANGLE_BINS ? 0 : j;  // (% ANGLE_BINS, as a select: divisions are dear)
+  int j = wrapBin(int(floor(phi / (360.0 / float(ANGLE_BINS)))));
   if (crossB(j, t) < 0) {
     j -= 1;
   } else if (crossB(j + 1, t) >= 0) {
     j += 1;
   }
-  j = j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);
+  j = wrapBin(j);
   o_node = ivec4(p, j, 0);
   o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }

@@ -84,7 +84,6 @@ const float MERGE_SLACK = 8.0;
 const float MERGE_CONE = 0.06;  // > tan 3°: how fast a cone around a line widens, px per px
 
 // Direction buckets of merge.dirmax (angle in degrees, [0, 360)).
-const int DIR_BUCKETS = 64;
 // Component `lane` (0..3) of a texel, by selects (a dynamic index is slow on SwiftShader).
 float laneOfF(vec4 t, int lane) {
   return lane < 2 ? (lane == 0 ? t.x : t.y) : (lane == 2 ? t.z : t.w);
@@ -98,7 +97,20 @@ int dirBucket(float angle) {
 // (at most LONG_CAP of them; with more, merge.absorb and merge.winner search their whole
 // cones, as without the list).
 const float LONG_SPLIT = 128.0;
-const int LONG_CAP = 256;
+
+// The number of merge.long's entries, or -1 when it could not list them all (then the cones
+// must reach as far as before).
+int longListed(sampler2D longList) {
+  int n = int(texelFetch(longList, ivec2(0), 0).y);
+  return n <= LONG_CAP ? n : -1;
+}
+
+// Where a cone behind a start ends for partners that start at most `behind` px behind it along
+// their own direction (within 3° of this one: × 1.06), their start pixel within MERGE_SLACK of
+// their start, across the line within MERGE_ACROSS (+ 2 px against rounding).
+float coneEnd(float behind) {
+  return behind * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0;
+}
 
 // The longest segment of merge.dirmax (four buckets a texel) in the bucket of `angle` and its
 // two neighbours: a segment within 3° of that angle can be no longer.

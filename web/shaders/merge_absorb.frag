@@ -45,8 +45,8 @@ void main() {
   // The absorbers longer than LONG_SPLIT: all of them, from merge.long's list (the same test
   // for every fragment, so the loop costs little); the cone then only has to reach as far as
   // a shorter one could (with more than LONG_CAP long ones, the list is not used).
-  int longs = int(texelFetch(u_long, ivec2(0), 0).y);
-  if (longs <= LONG_CAP) {
+  int longs = longListed(u_long);
+  if (longs >= 0) {
     for (int k = 0; k < longs; k++) {
       vec4 entry = texelFetch(u_long, ivec2(k, 0), 0);  // (index, total, length, angle)
       int i = int(entry.x);
@@ -62,7 +62,7 @@ void main() {
     }
     longest = min(longest, LONG_SPLIT);
   }
-  band.u1 = min(band.u1, longest * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
+  band.u1 = min(band.u1, coneEnd(longest));
   ivec2 columns = bandColumns(band);
   for (int c = columns.x; c <= columns.y; c++) {
     ivec2 rows = bandRows(band, c);

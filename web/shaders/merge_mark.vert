@@ -6,16 +6,15 @@
 // points does not matter. Segments without a successor go outside the clip volume.
 uniform isampler2D u_links;
 uniform int u_maxSegments;
-uniform int u_outWidth;  // 2^OUT_SHIFT: shifts and masks, not divisions (dear on SwiftShader)
-uniform ivec2 u_size;  // the list's texture: u_outWidth × rows
+uniform ivec2 u_size;  // the list's texture: 2^OUT_SHIFT × rows
 
 void main() {
   int i = gl_VertexID;
   gl_PointSize = 1.0;
   gl_Position = vec4(2.0, 2.0, 0.0, 1.0);
   if (i >= min(pyramidTotal(), u_maxSegments)) return;
-  int next = texelFetch(u_links, ivec2(i & (u_outWidth - 1), i >> OUT_SHIFT), 0).x;
+  int next = texelFetch(u_links, ivec2(i & ((1 << OUT_SHIFT) - 1), i >> OUT_SHIFT), 0).x;
   if (next < 0) return;
-  vec2 texel = vec2(float(next & (u_outWidth - 1)), float(next >> OUT_SHIFT)) + 0.5;
+  vec2 texel = vec2(float(next & ((1 << OUT_SHIFT) - 1)), float(next >> OUT_SHIFT)) + 0.5;
   gl_Position = vec4(texel / vec2(u_size) * 2.0 - 1.0, 0.0, 1.0);
 }

@@ -37,14 +37,14 @@ void main() {
   // behind this start along its own direction (+ MERGE_SLACK for its start pixel): with
   // merge.long's list complete, the long ones are tested from it and the cone only has to
   // reach as far as a predecessor of at most LONG_SPLIT px (and of this direction) could.
-  int longs = int(texelFetch(u_long, ivec2(0), 0).y);
-  if (longs <= LONG_CAP) {
+  int longs = longListed(u_long);
+  if (longs >= 0) {
     for (int k = 0; k < longs; k++) {
       int i = int(texelFetch(u_long, ivec2(k, 0), 0).x);
       consider(i, j, b, vb, lb, best);
     }
     float longest = min(dirLongest(u_dirMax, shapeB.y), LONG_SPLIT);
-    band.u1 = min(band.u1, (longest + u_bridge) * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0);
+    band.u1 = min(band.u1, coneEnd(longest + u_bridge));
   }
   ivec2 columns = bandColumns(band);
   for (int c = columns.x; c <= columns.y; c++) {

@@ -14,16 +14,19 @@ ivec2 codeTexel(int code) {
   return ivec2(index & (NODE_WIDTH - 1), ((index >> NODE_SHIFT) << 1) + (code & 1));
 }
 
+// j mod ANGLE_BINS for j in [-ANGLE_BINS, 2·ANGLE_BINS), by selects.
+int wrapBin(int j) {
+  return j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);
+}
+
 // Layer k of the line segment map holds the atoms of bins k and k+1.
 bool inLayer(int bin, int layer) {
-  int d = bin - layer;  // both in [0, ANGLE_BINS): (bin - layer) mod ANGLE_BINS, by a select
-  return bin >= 0 && (d < 0 ? d + ANGLE_BINS : d) <= 1;
+  return bin >= 0 && wrapBin(bin - layer) <= 1;
 }
 
 // Slot 0 holds the layer of the atom's own bin, slot 1 the layer below (bin - 1).
 int slotLayer(int bin, int slot) {
-  int layer = bin - slot;  // bin in [-1, ANGLE_BINS), slot 0 or 1
-  return layer < 0 ? layer + ANGLE_BINS : layer;
+  return wrapBin(bin - slot);
 }
 
 // The line list's HistoPyramid runs over the node list in node order: its base texel c is node

@@ -20,7 +20,7 @@ bool isStart(ivec2 p, int layer, ivec4 a) {
   ivec2 e = texelFetch(u_nodes, nodeTexel(a.y >> 1), 0).xy - p;
   if (e.x * e.x + e.y * e.y < u_minLength2) return false;
   ivec2 c0 = ivec2(texelFetch(u_bins, ivec2(layer, 0), 0).zw);
-  ivec2 c1 = ivec2(texelFetch(u_bins, ivec2(layer + 1 < ANGLE_BINS ? layer + 1 : 0, 0), 0).zw);
+  ivec2 c1 = ivec2(texelFetch(u_bins, ivec2(wrapBin(layer + 1), 0), 0).zw);
   return c0.x * e.y - c0.y * e.x >= 0 && c1.x * e.y - c1.y * e.x < 0;
 }
 
