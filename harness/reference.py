@@ -412,18 +412,26 @@ class ScanState:
     cov: np.ndarray  # float32 HxWx2x3
 
 
-def scan_passes(width: int, height: int) -> int:
-    """Pointer-jumping passes: enough for a run of width + height atoms. Each pass jumps twice
-    (see ``scan_step``), so the runs grow threefold: the smallest k with 3^k ≥ width + height."""
-    return jump_passes(width + height)
+LEAP_JUMPS = 8  # jumps of a leap pass (scan.leap, merge.leap): the span grows ninefold
+SCAN_DOUBLINGS = 3  # passes of two jumps that the scan starts with
 
 
-def jump_passes(length: int) -> int:
-    """Passes of two jumps each (3^k coverage) for chains of ``length``: the smallest such k."""
-    steps, covered = 1, 3
-    while covered < length:
-        steps, covered = steps + 1, covered * 3
-    return steps
+def jump_schedule(length: int, doublings: float) -> list[int]:
+    """Jumps of each pointer-jumping pass for chains of ``length`` (as linemaps.js's
+    jumpSchedule): the first ``doublings`` passes jump twice (span ×3), the rest LEAP_JUMPS
+    times (×9), until the span covers ``length``; at least one pass."""
+    schedule: list[int] = []
+    covered = 1
+    while covered < length or not schedule:
+        jumps = 2 if len(schedule) < doublings else LEAP_JUMPS
+        schedule.append(jumps)
+        covered *= jumps + 1
+    return schedule
+
+
+def scan_schedule(width: int, height: int) -> list[int]:
+    """The segmented scan's schedule: enough for a run of width + height atoms."""
+    return jump_schedule(width + height, SCAN_DOUBLINGS)
 
 
 def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int) -> ScanState:
@@ -453,10 +461,14 @@ def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int
     return ScanState(nxt=nxt, last=last, n=n, mean=mean, cov=cov)
 
 
-def scan_step(state: ScanState, width: int) -> ScanState:
-    """One pointer-jumping pass: each run absorbs the run its pointer reaches and jumps, twice,
-    both times reading the runs of the state before the pass (as the GPU reads its textures)."""
-    return _absorb(_absorb(state, state, width), state, width)
+def scan_step(state: ScanState, width: int, jumps: int = 2) -> ScanState:
+    """One pointer-jumping pass: each run absorbs the run its pointer reaches and jumps,
+    ``jumps`` times, every time reading the runs of the state before the pass (as the GPU reads
+    its textures)."""
+    out = state
+    for _ in range(jumps):
+        out = _absorb(out, state, width)
+    return out
 
 
 def _absorb(state: ScanState, runs: ScanState, width: int) -> ScanState:
@@ -752,8 +764,9 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     weighted = (seg[:, fields["contrast"]] * seg[:, fields["length"]]).astype(f32)
     length = seg[:, fields["length"]].astype(f32)
     rms = seg[:, fields["rms"]].astype(f32)
-    # Pointer jumping as merge_step.frag: two jumps a pass, both read from the pass's start.
-    for _ in range(jump_passes(n + 1)):
+    # Pointer jumping as merge_step.frag: LEAP_JUMPS jumps a pass, all read from the pass's
+    # start.
+    for jumps in jump_schedule(n + 1, 0):
         a_atoms, a_score, a_weighted, a_length, a_rms, a_last, a_nxt = (
             atoms,
             score,
@@ -763,7 +776,7 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
             last,
             nxt,
         )
-        for _jump in range(2):
+        for _jump in range(jumps):
             has = nxt >= 0
             q = np.maximum(nxt, 0)
             atoms = np.where(has, atoms + a_atoms[q], atoms)
@@ -829,8 +842,8 @@ def from_atoms(
     succ = link(at, bins, gap)
     pred = winner(at, succ, bins, gap)
     state = scan_init(at, succ, pred, bins, gap)
-    for _ in range(scan_passes(w, h)):
-        state = scan_step(state, w)
+    for jumps in scan_schedule(w, h):
+        state = scan_step(state, w, jumps)
     start = starts(at, pred, state, bins, opts["minLength"])
     listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
     starts_xy = start_pixels(start, opts["maxSegments"])

@@ -92,6 +92,11 @@ const MERGE_INPUTS = {
   out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b', 'u_extra'],
 };
 
+/** Jumps of a "leap" pass (scan.leap, merge.leap): each multiplies the span a node holds by 9. */
+const LEAP_JUMPS = 8;
+/** Passes of two jumps (span ×3) that the scan starts with, before its leaps. */
+const SCAN_DOUBLINGS = 3;
+
 /** The passes, in the order of the talk. Each is one file in web/shaders/. */
 const PASSES = [
   { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
@@ -120,7 +125,11 @@ const PASSES = [
     name: 'scan.init', file: 'scan_init.frag',
     inputs: ['u_nodes', 'u_geometry', 'u_index', 'u_links', 'u_offsets'], counted: true,
   },
-  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true },
+  // Two jumps a pass, or LEAP_JUMPS (jumpSchedule): one file, compiled twice.
+  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true,
+    defines: { JUMPS: 2 } },
+  { name: 'scan.leap', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true,
+    defines: { JUMPS: LEAP_JUMPS } },
   {
     name: 'starts.flags', file: 'start_flags.frag',
     inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets', 'u_a', 'u_bins'],
@@ -149,6 +158,8 @@ const PASSES = [
     counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
+    // merge.step leaps (jumpSchedule with no doublings): most chains are a piece or two.
+    defines: step === 'step' ? { JUMPS: LEAP_JUMPS } : {},
   })),
 ];
 
@@ -176,18 +187,26 @@ const SHADER_CONSTANTS = Object.freeze({
 });
 
 /**
- * Pointer-jumping steps that cover any run of up to W + H atoms: each step jumps twice, so the
- * runs a node holds grow threefold per step (the smallest k with 3^k ≥ W + H).
+ * The pointer-jumping schedule for chains of up to `length` elements: the jumps of each pass
+ * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest
+ * LEAP_JUMPS times (×9), until the span covers `length`. A jump costs little once a node's run
+ * has ended (a branch around it), so the passes where most runs have ended leap: on the
+ * speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still hold an unfinished run
+ * after two passes, 18 % after three, 7 % after four.
  */
-export function scanSteps(width, height) {
-  return jumpSteps(width + height);
+export function jumpSchedule(length, doublings) {
+  const schedule = [];
+  for (let covered = 1; covered < length || schedule.length === 0;) {
+    const jumps = schedule.length < doublings ? 2 : LEAP_JUMPS;
+    schedule.push(jumps);
+    covered *= jumps + 1;
+  }
+  return schedule;
 }
 
-/** Pointer-jumping passes of two jumps each for chains of `length`: the smallest k, 3^k ≥ it. */
-export function jumpSteps(length) {
-  let steps = 1;
-  for (let covered = 3; covered < length; covered *= 3) steps += 1;
-  return steps;
+/** The segmented scan's schedule: it covers any run of up to W + H atoms. */
+export function scanSchedule(width, height) {
+  return jumpSchedule(width + height, SCAN_DOUBLINGS);
 }
 
 /**
@@ -215,7 +234,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       PASSES.forEach((pass, i) => {
         next[pass.name] = createPass(gl, {
           ...pass, ...sources[i],
-          defines: { ANGLE_BINS: opts.angleBins, BLUR: opts.blur, ...SHADER_CONSTANTS },
+          defines: { ANGLE_BINS: opts.angleBins, BLUR: opts.blur, ...SHADER_CONSTANTS,
+            ...pass.defines },
         });
       });
     } catch (error) {
@@ -554,10 +574,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('scan.init', nt.ping);
     let read = nt.ping;
     let write = nt.pong;
-    const steps = scanSteps(width, height);
-    for (let i = 0; i < steps; i++) {
+    for (const jumps of scanSchedule(width, height)) {
       const [a, b] = read.textures;
-      passes['scan.step'].run(codeRows(write, atomCount), { u_a: a, u_b: b });
+      passes[jumps === 2 ? 'scan.step' : 'scan.leap'].run(codeRows(write, atomCount),
+        { u_a: a, u_b: b });
       [read, write] = [write, read];
       done('scan.step', read);
     }
@@ -639,7 +659,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    for (let i = 0; i < jumpSteps(listCount + 1); i++) {
+    for (let i = 0; i < jumpSchedule(listCount + 1, 0).length; i++) {
       passes['merge.step'].run(fit(write), { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];
     }

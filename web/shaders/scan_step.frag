@@ -1,19 +1,20 @@
 // @include nodes.glsl
-// Pass "scan.step": one step of the segmented scan by pointer jumping, one fragment per node
-// and slot (codeTexel in nodes.glsl: no branch chooses a slot's texture). Each node
-// absorbs the run its pointer reaches (Chan's parallel formula for mean and centred moments)
-// and jumps to that run's pointer, twice: both runs are read from the previous step's state, so
-// a node's run grows threefold per step (fewer passes than one jump, for about the same texel
-// fetches). After ceil(log3(W + H)) steps every node holds the count,
-// centroid, second moments and last node of the run from it to the end of its segment: the
-// line segment map (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
+// Pass "scan.step" / "scan.leap": one pass of the segmented scan by pointer jumping, one
+// fragment per node and slot (codeTexel in nodes.glsl: no branch chooses a slot's texture).
+// Each node absorbs the run its pointer reaches (Chan's parallel formula for mean and centred
+// moments) and jumps to that run's pointer, JUMPS times (2 in "scan.step", 8 in "scan.leap"):
+// every run is read from the previous pass's state, so a node's run grows (JUMPS + 1)-fold per
+// pass. A node whose run has ended skips the rest (a branch: cheap where a 2×2 group's runs
+// have all ended, as in most groups of the later passes; see jumpSchedule in linemaps.js).
+// After the schedule's passes every node holds the count, centroid, second moments and last
+// node of the run from it to the end of its segment: the line segment map
+// (… 0 5 4 3 2 1 0 …, with a least-squares line attached).
 uniform isampler2D u_a;
 uniform isampler2D u_b;
 layout(location = 0) out ivec4 o_a;
 layout(location = 1) out ivec4 o_b;
 
 void absorb(inout ivec4 a, inout ivec4 b) {
-  if (a.x < 0) return;
   ivec2 q = codeTexel(a.x);
   ivec4 aq = texelFetch(u_a, q, 0);
   ivec4 bq = texelFetch(u_b, q, 0);
@@ -39,8 +40,10 @@ void main() {
   ivec2 t = ivec2(gl_FragCoord.xy);
   ivec4 a = texelFetch(u_a, t, 0);
   ivec4 b = texelFetch(u_b, t, 0);
-  absorb(a, b);
-  absorb(a, b);
+  for (int i = 0; i < JUMPS; i++) {
+    if (a.x < 0) break;
+    absorb(a, b);
+  }
   o_a = a;
   o_b = b;
 }
