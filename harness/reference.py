@@ -15,7 +15,7 @@ Stages, in the order of the talk:
 4. ``link``       fill-in and successor: each atom's next atom along its layer's direction,
                   bridging up to ``gap`` missing atoms; ``winner``: one predecessor per atom
                   (the GPU tests the same rule from the successor's side, in scan_init.frag
-                  and start_flags.frag: predecessor.glsl).
+                  and scan_last.frag: predecessor.glsl).
 5. ``scan``       segmented scan by pointer jumping: every atom of the line segment map gets
                   the moments and the end of the run from it to the end.
 6. ``starts``     segment starts (no predecessor, long enough, in the central half of their
@@ -419,13 +419,14 @@ SCAN_DOUBLINGS = 3  # passes of two jumps that the scan starts with
 def jump_schedule(length: int, doublings: float) -> list[int]:
     """Jumps of each pointer-jumping pass for chains of ``length`` (as linemaps.js's
     jumpSchedule): the first ``doublings`` passes jump twice (span ×3), the rest LEAP_JUMPS
-    times (×9), until the span covers ``length``; at least one pass."""
+    times (×9), until the span covers ``length``, and the last pass leaps; at least one pass."""
     schedule: list[int] = []
     covered = 1
     while covered < length or not schedule:
         jumps = 2 if len(schedule) < doublings else LEAP_JUMPS
         schedule.append(jumps)
         covered *= jumps + 1
+    schedule[-1] = LEAP_JUMPS  # the last pass leaps (scan_last.frag does)
     return schedule
 
 

@@ -8,9 +8,9 @@
 // The pipeline, in the order of the talk (one file per pass in ../shaders/):
 //   gradient.x, gradient.y (computed once) → atoms (the atom mask) → pyramid (compaction) →
 //   gather (dense node list; each atom's bin and sub-pixel offset) → blocks, rank (pixel →
-//   node map) → link (fill-in) → scan.init (one predecessor) → scan.step × ⌈log3(W+H)⌉
-//   (segmented scan) → starts.flags (per node), starts → pyramid (the starts' HistoPyramid, over the node
-//   list) → linelist (one traversal per output segment) → merge. Only the compact line list is
+//   node map) → link (fill-in) → scan.init (one predecessor) → scan.step, scan.leap, scan.last
+//   (segmented scan, jumpSchedule; the last pass flags the segment starts) → starts → pyramid
+//   (the starts' HistoPyramid, over the node list) → linelist (one traversal per output segment) → merge. Only the compact line list is
 //   read back; after the gather, every pass of the scan runs over atoms only.
 
 import {
@@ -131,9 +131,9 @@ const PASSES = [
   { name: 'scan.leap', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true,
     defines: { JUMPS: LEAP_JUMPS } },
   {
-    name: 'starts.flags', file: 'start_flags.frag',
-    inputs: ['u_nodes', 'u_index', 'u_links', 'u_offsets', 'u_a', 'u_bins'],
-    ints: ['u_minLength2', 'u_offsetCount'], counted: true,
+    name: 'scan.last', file: 'scan_last.frag',
+    inputs: ['u_a', 'u_b', 'u_nodes', 'u_index', 'u_links', 'u_offsets', 'u_bins'],
+    ints: ['u_minLength2', 'u_offsetCount'], counted: true, defines: { JUMPS: LEAP_JUMPS },
   },
   {
     name: 'starts', file: 'starts.frag', inputs: ['u_pyramid', 'u_flags'],
@@ -189,7 +189,8 @@ const SHADER_CONSTANTS = Object.freeze({
 /**
  * The pointer-jumping schedule for chains of up to `length` elements: the jumps of each pass
  * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest
- * LEAP_JUMPS times (×9), until the span covers `length`. A jump costs little once a node's run
+ * LEAP_JUMPS times (×9), until the span covers `length`; the last pass always leaps (the scan's,
+ * scan.last, also flags the segment starts). A jump costs little once a node's run
  * has ended (a branch around it), so the passes where most runs have ended leap: on the
  * speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still hold an unfinished run
  * after two passes, 18 % after three, 7 % after four.
@@ -201,6 +202,7 @@ export function jumpSchedule(length, doublings) {
     schedule.push(jumps);
     covered *= jumps + 1;
   }
+  schedule[schedule.length - 1] = LEAP_JUMPS; // the last pass leaps (scan.last does)
   return schedule;
 }
 
@@ -405,7 +407,6 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       nodes: t('nodes', 'rgba32i'),
       geometry: t('nodes.geometry', 'rgba32f'),
       links: t('links', 'rgba32i'),
-      startFlags: t('starts.flags', 'r32i'),
     };
     // The scan's state, one texel per node and slot (codeTexel in nodes.glsl): two rows per
     // row of nodes.
@@ -413,6 +414,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       NODE_WIDTH, 2 * capacity, 'rgba32i'));
     const ping = scanSet('ping');
     const pong = scanSet('pong');
+    // Per node code, whether it starts a segment: the third target of the scan's last pass.
+    tex.startFlags = createTexture(gl, 'starts.flags', NODE_WIDTH, 2 * capacity, 'r32i');
     // The line list's HistoPyramid runs over the node list in node order (the order of the
     // atoms' pyramid: Morton order of their pixels): its base texel c is node mortonKey(c)
     // (histopyramid.glsl), on a square base of at least the node capacity. Its level 1 is
@@ -423,9 +426,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       targets: {
         gather: createTarget(gl, 'gather', [tex.nodes, tex.geometry]),
         links: createTarget(gl, 'links', [tex.links]),
-        startFlags: createTarget(gl, 'starts.flags', [tex.startFlags]),
         ping: createTarget(gl, 'scan.ping', ping),
         pong: createTarget(gl, 'scan.pong', pong),
+        pingLast: createTarget(gl, 'scan.ping.last', [...ping, tex.startFlags]),
+        pongLast: createTarget(gl, 'scan.pong.last', [...pong, tex.startFlags]),
       },
     };
   }
@@ -574,20 +578,24 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('scan.init', nt.ping);
     let read = nt.ping;
     let write = nt.pong;
-    for (const jumps of scanSchedule(width, height)) {
+    const schedule = scanSchedule(width, height);
+    schedule.forEach((jumps, i) => {
       const [a, b] = read.textures;
-      passes[jumps === 2 ? 'scan.step' : 'scan.leap'].run(codeRows(write, atomCount),
-        { u_a: a, u_b: b });
+      if (i < schedule.length - 1) {
+        passes[jumps === 2 ? 'scan.step' : 'scan.leap'].run(codeRows(write, atomCount),
+          { u_a: a, u_b: b });
+        done('scan.step', write);
+      } else {
+        // 5. The line list: the last pass also flags the segment starts, then their
+        // HistoPyramid, one traversal per segment.
+        write = write === nt.ping ? nt.pingLast : nt.pongLast;
+        passes['scan.last'].run(codeRows(write, atomCount), { ...linkInputs, u_a: a, u_b: b },
+          { u_minLength2: (opts.minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
+        done('scan.last', write);
+      }
       [read, write] = [write, read];
-      done('scan.step', read);
-    }
+    });
     const scan = { u_a: read.textures[0], u_b: read.textures[1] };
-
-    // 5. The line list: segment starts, their HistoPyramid, one traversal per segment.
-    passes['starts.flags'].run(nodeRows(nt.startFlags, atomCount), {
-      ...linkInputs, ...scan,
-    }, { u_minLength2: (opts.minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
-    done('starts', nt.startFlags);
     const list = nodes.pyramid;
     passes.starts.run(list.framebuffers[1], { u_pyramid: pyramid.tex, u_flags: nodes.tex.startFlags },
       { u_levels: pyramid.levels, u_nodeCount: capacity });

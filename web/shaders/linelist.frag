@@ -14,7 +14,7 @@ uniform int u_outWidth;
 uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
-uniform isampler2D u_flags;  // per node: bit s = slot s starts a segment (starts.flags)
+uniform isampler2D u_flags;  // per node code: 1 = starts a segment (scan.last, startMask)
 uniform isampler2D u_a;  // the scan's state per node code (codeTexel)
 uniform isampler2D u_b;
 uniform sampler2D u_bins;
@@ -124,7 +124,7 @@ void main() {
   int rest;
   int node = mortonKey(pyramidFind(index, rest));
   ivec2 t = nodeTexel(node);
-  int mask = texelFetch(u_flags, t, 0).r;  // the node's start flags
+  int mask = startMask(u_flags, node);  // the node's start flags
   int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
   ivec3 pn = texelFetch(u_nodes, t, 0).xyz;  // (pixel, bin)
   ivec2 p = pn.xy;

@@ -32,3 +32,10 @@ int slotLayer(int bin, int slot) {
 // The line list's HistoPyramid runs over the node list in node order: its base texel c is node
 // mortonKey(c) (histopyramid.glsl), so a level-1 cell c holds nodes 4·mortonKey(c) .. +3, and a
 // traversal visits the nodes in index order (see starts.frag).
+
+// The start flags of node i ("scan.last" writes one texel per node code, 1 where that slot's
+// run starts a segment): bit s = slot s.
+int startMask(isampler2D flags, int node) {
+  return texelFetch(flags, codeTexel(node * 2), 0).r |
+         (texelFetch(flags, codeTexel(node * 2 + 1), 0).r << 1);
+}

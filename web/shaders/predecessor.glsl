@@ -1,4 +1,4 @@
-// The one-predecessor rule of the line segment map (passes "scan.init" and "starts.flags"):
+// The one-predecessor rule of the line segment map (passes "scan.init" and "scan.last"):
 // a node's predecessor in a layer is the first atom, in the layer's order of offsets, whose
 // successor ("link") it is. So runs never branch or merge. Needs nodes.glsl and packed.glsl.
 uniform isampler2D u_index;    // pixel -> (node, bin), -1 where there is no atom (indexAt)

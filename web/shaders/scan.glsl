@@ -1,0 +1,45 @@
+// One pass of the segmented scan by pointer jumping (prepended by the loader; passes
+// "scan.step", "scan.leap" and "scan.last"): the state of the previous pass, one texel per node
+// and slot (codeTexel in nodes.glsl, which must be included before this file).
+//   A = (next node code, last node code, atom count n, bits(mean x))
+//   B = bits(mean y, cov xx, cov xy, cov yy)
+uniform isampler2D u_a;
+uniform isampler2D u_b;
+
+// Absorbs the run that (a, b)'s pointer reaches (Chan's parallel formula for the mean and the
+// centred moments) and jumps to that run's pointer.
+void absorb(inout ivec4 a, inout ivec4 b) {
+  ivec2 q = codeTexel(a.x);
+  ivec4 aq = texelFetch(u_a, q, 0);
+  ivec4 bq = texelFetch(u_b, q, 0);
+  int n = a.z + aq.z;
+  float npf = float(a.z), nqf = float(aq.z), nf = float(max(n, 1));
+  vec2 mp = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
+  vec2 mq = vec2(intBitsToFloat(aq.w), intBitsToFloat(bq.x));
+  vec3 cp = intBitsToFloat(b.yzw);
+  vec3 cq = intBitsToFloat(bq.yzw);
+  float dmx = mq.x - mp.x;
+  float dmy = mq.y - mp.y;
+  float frac = nqf / nf;
+  float g = (npf * nqf) / nf;
+  vec2 mean = vec2(mp.x + dmx * frac, mp.y + dmy * frac);
+  vec3 cov = vec3((cp.x + cq.x) + (dmx * dmx) * g,
+                  (cp.y + cq.y) + (dmx * dmy) * g,
+                  (cp.z + cq.z) + (dmy * dmy) * g);
+  a = ivec4(aq.x, aq.y, n, floatBitsToInt(mean.x));
+  b = ivec4(floatBitsToInt(mean.y), floatBitsToInt(cov));
+}
+
+// This fragment's node code and its state after the pass: JUMPS jumps, every run read from
+// the previous pass's state, so a node's run grows (JUMPS + 1)-fold. A node whose run has
+// ended skips the rest (a branch: cheap where a 2×2 group's runs have all ended, as in most
+// groups of the later passes; see jumpSchedule in linemaps.js).
+void jump(out ivec4 a, out ivec4 b) {
+  ivec2 t = ivec2(gl_FragCoord.xy);
+  a = texelFetch(u_a, t, 0);
+  b = texelFetch(u_b, t, 0);
+  for (int i = 0; i < JUMPS; i++) {
+    if (a.x < 0) break;
+    absorb(a, b);
+  }
+}
