@@ -18,7 +18,7 @@ try {
 
 // Defines that some passes expect from the loader; values only need to be valid.
 const defines = {
-  ANGLE_BINS: 32, NODE_WIDTH: 1024, NODE_SHIFT: 10, OUT_SHIFT: 8, DIR_BUCKETS: 64, LONG_CAP: 256, BLUR: 2, JUMPS: 2,
+  ANGLE_BINS: 32, NODE_WIDTH: 1024, NODE_SHIFT: 10, OUT_SHIFT: 8, DIR_BUCKETS: 64, LONG_CAP: 256, BLUR: 2, JUMPS: 2, PYRAMID_ATLAS: 4,
 };
 let failed = 0;
 const files = readdirSync(root).filter((f) => Object.keys(stages).some((e) => f.endsWith(e)));

@@ -161,6 +161,31 @@ def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
         np.testing.assert_array_equal(np.array(js["centres"]), ref.bin_centres(bins))
 
 
+def test_pointer_jumping_schedules_are_the_same_in_javascript_and_python(
+    harness: Harness,
+) -> None:
+    # The float moments combine in the schedule's order, so parity needs the same schedule; and
+    # each must cover its longest chain, or a long run would come out cut.
+    sizes = [(1, 1), (2, 1), (5, 3), (16, 16), (37, 23), (640, 480), (1280, 720), (4096, 4096)]
+    lengths = [1, 2, 3, 4, 9, 10, 81, 82, 4097, 65537]
+    js = harness.evaluate(
+        """async ([sizes, lengths]) => {
+                const m = await import('./lib/linemaps.js');
+                return {scan: sizes.map(([w, h]) => m.scanSchedule(w, h)),
+                        merge: lengths.map((n) => m.jumpSchedule(n, 0))};
+            }""",
+        [sizes, lengths],
+    )
+    for (w, h), schedule in zip(sizes, js["scan"], strict=True):
+        assert schedule == ref.scan_schedule(w, h), (w, h)
+        assert int(np.prod(np.array(schedule) + 1)) >= w + h, (w, h, schedule)
+        assert schedule[-1] == ref.LEAP_JUMPS  # scan.last leaps and flags the starts
+    for n, schedule in zip(lengths, js["merge"], strict=True):
+        assert schedule == ref.jump_schedule(n, 0), n
+        assert int(np.prod(np.array(schedule) + 1)) >= n, (n, schedule)
+    assert ref.scan_schedule(640, 480) == [2, 2, 2, 8, 8]
+
+
 def test_an_edge_at_every_degree_is_one_accurate_segment(harness: Harness) -> None:
     failures = []
     for angle in range(360):

@@ -38,13 +38,14 @@ const COUNTED_VERTEX = {
   file: '(counted vertex)',
   prelude: '',
   body: `uniform isampler2D u_countPyramid;
-uniform int u_countLevel;  // its top mip level (1×1)
+uniform ivec2 u_countTop;  // its top texel (histopyramid.js: the pyramid's top)
+uniform int u_countLevel;  // and that texel's mip
 uniform int u_countCap;
 uniform int u_rowWidth;
 uniform int u_rowsPer;
 uniform int u_targetRows;  // the viewport's height
 void main() {
-  ivec4 top = texelFetch(u_countPyramid, ivec2(0), u_countLevel);
+  ivec4 top = texelFetch(u_countPyramid, u_countTop, u_countLevel);
   int count = min(top.x + top.y + top.z + top.w, u_countCap);
   int rows = min(max(1, (count + u_rowWidth - 1) / u_rowWidth) * u_rowsPer, u_targetRows);
   float h = float(rows) / float(u_targetRows);
@@ -55,7 +56,7 @@ void main() {
 }
 `,
 };
-const COUNT_INTS = ['u_countLevel', 'u_countCap', 'u_rowWidth', 'u_rowsPer', 'u_targetRows'];
+const COUNT_INTS = ['u_countTop', 'u_countLevel', 'u_countCap', 'u_rowWidth', 'u_rowsPer', 'u_targetRows'];
 
 export class ShaderError extends Error {
   constructor(message, details) {
@@ -241,9 +242,9 @@ export function deleteTarget(gl, target) {
  * instead clears the target's first buffer to `clear` (an Int32Array) and draws `points`
  * gl.POINTS (a scatter: the vertex shader places each point by gl_VertexID). A `counted` pass
  * draws only the rows of its target that hold the first elements of a list, as counted on the
- * GPU: its target must carry `count` = {pyramid (a HistoPyramid texture), level (its top mip),
- * cap, rowWidth, rowsPer} (rows drawn: ⌈min(count, cap) / rowWidth⌉ · rowsPer, at most the
- * target's height).
+ * GPU: its target must carry `count` = {pyramid (a HistoPyramid texture), top (its top texel:
+ * {x, y, lod}, see histopyramid.js), cap, rowWidth, rowsPer} (rows drawn:
+ * ⌈min(count, cap) / rowWidth⌉ · rowsPer, at most the target's height).
  */
 export function createPass(gl, {
   name, file, body, prelude = '', defines = {}, inputs = [], ints = [], arrays = [],
@@ -252,10 +253,14 @@ export function createPass(gl, {
   const program = createProgram(gl, name, file, body, defines, prelude,
     counted ? COUNTED_VERTEX : vertex);
   const arrayNames = new Set(arrays);
-  const samplerLocations = inputs.map((input) => gl.getUniformLocation(program, input));
-  const countSampler = counted ? gl.getUniformLocation(program, 'u_countPyramid') : null;
+  // Sampler i reads texture unit i, set once: a sampler uniform set on every draw makes the
+  // driver rebind the program's textures each time.
+  gl.useProgram(program);
+  inputs.forEach((input, unit) => gl.uniform1i(gl.getUniformLocation(program, input), unit));
+  if (counted) gl.uniform1i(gl.getUniformLocation(program, 'u_countPyramid'), inputs.length);
   const intNames = new Set(counted ? [...ints, ...COUNT_INTS] : ints);
   const uniformLocations = new Map();
+  const lastValues = new Map();
   const location = (uniform) => {
     if (!uniformLocations.has(uniform)) {
       uniformLocations.set(uniform, gl.getUniformLocation(program, uniform));
@@ -271,26 +276,31 @@ export function createPass(gl, {
       gl.bindFramebuffer(gl.FRAMEBUFFER, target ? target.framebuffer : null);
       const width = target ? target.width : gl.drawingBufferWidth;
       const height = target ? target.height : gl.drawingBufferHeight;
-      gl.viewport(0, 0, width, height);
+      // A target may be a rectangle of its framebuffer (x, y: a HistoPyramid's atlas).
+      gl.viewport(target && target.x ? target.x : 0, target && target.y ? target.y : 0, width,
+        height);
       inputs.forEach((input, unit) => {
         const tex = textures[input];
         if (!tex) throw new Error(`pass "${name}": input "${input}" is missing`);
         gl.activeTexture(gl.TEXTURE0 + unit);
         gl.bindTexture(gl.TEXTURE_2D, tex.texture);
-        gl.uniform1i(samplerLocations[unit], unit);
       });
       if (counted) {
         const c = target && target.count;
         if (!c) throw new Error(`pass "${name}": a counted pass needs target.count`);
         gl.activeTexture(gl.TEXTURE0 + inputs.length);
         gl.bindTexture(gl.TEXTURE_2D, c.pyramid.texture);
-        gl.uniform1i(countSampler, inputs.length);
-        uniforms = { ...uniforms, u_countLevel: c.level, u_countCap: c.cap,
+        uniforms = { ...uniforms, u_countTop: [c.top.x, c.top.y], u_countLevel: c.top.lod,
+          u_countCap: c.cap,
           u_rowWidth: c.rowWidth, u_rowsPer: c.rowsPer, u_targetRows: height };
       }
       for (const [uniform, value] of Object.entries(uniforms)) {
         const loc = location(uniform);
         if (loc === null) continue;
+        // A uniform keeps its value in the program: set it only when it changes.
+        const key = typeof value === 'number' ? value : Array.from(value).join();
+        if (lastValues.get(uniform) === key) continue;
+        lastValues.set(uniform, key);
         const isInt = intNames.has(uniform);
         if (arrayNames.has(uniform)) {
           gl.uniform1iv(loc, value);

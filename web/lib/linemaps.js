@@ -18,7 +18,7 @@ import {
   getContext, readTexture, rendererInfo,
 } from './gl.js';
 import {
-  createPyramid, deletePyramid, readTop, readTotal as readPyramidTotal,
+  createPyramid, deletePyramid, PYRAMID_DEFINES, readTop, readTotal as readPyramidTotal,
   reducePyramid as reducePyramidLevels, topCount,
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
@@ -104,6 +104,8 @@ const PASSES = [
   { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'] },
   { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient'], ints: ['u_threshold2', 'u_width'] },
   { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  { name: 'pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
+    ints: ['u_levels', 'u_atlasX'] },
   {
     name: 'gather', file: 'gather.frag',
     inputs: ['u_pyramid', 'u_gradient', 'u_bins'],
@@ -183,7 +185,7 @@ const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
 const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (a define: merge.glsl), a power of 2
 // The layout constants every pass is compiled with (defines), so JS and GLSL share one value.
 const SHADER_CONSTANTS = Object.freeze({
-  NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, DIR_BUCKETS, LONG_CAP,
+  NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, DIR_BUCKETS, LONG_CAP, ...PYRAMID_DEFINES,
 });
 
 /**
@@ -485,6 +487,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
+  const pyramidPasses = () => ({ level: passes.pyramid, top: passes['pyramid.top'] });
+
   /** The count at the top of a HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
   const readTotal = (p = pyramid) => readPyramidTotal(gl, p, syncPixel);
 
@@ -495,7 +499,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // the counts (both agree); `async` mode passes the capacity and lets the GPU decide.
   function countedRows(target, count, { p, cap, rowWidth, rowsPer = 1 }) {
     return { ...target, height: rowsPer * Math.max(1, Math.ceil(count / rowWidth)),
-      count: { pyramid: p.tex, level: p.levels - 1, cap, rowWidth, rowsPer } };
+      count: { pyramid: p.tex, top: p.top, cap, rowWidth, rowsPer } };
   }
 
   const nodeRows = (target, count) => countedRows(target, count,
@@ -538,7 +542,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
     const reduced = (target) => done('pyramid', target);
-    reducePyramidLevels(gl, pyramid, passes.pyramid, textures.base, reduced, 1, true);
+    reducePyramidLevels(gl, pyramid, pyramidPasses(), textures.base, reduced, 1, true);
     let atomCount;
     if (async) {
       ensureNodes(async.expectedAtoms);
@@ -601,7 +605,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       { u_levels: pyramid.levels, u_nodeCount: capacity });
     done('starts', list.framebuffers[1]);
     // Level 1 is drawn from the flags: no base mask.
-    reducePyramidLevels(gl, list, passes.pyramid, null, reduced, 2);
+    reducePyramidLevels(gl, list, pyramidPasses(), null, reduced, 2);
     const listInputs = { u_pyramid: list.tex };
     // Synchronous mode reads the list's length back (one pixel), so the line list and the merge
     // draw only the list's rows, and the merge jumps as often as chains of that length need;
@@ -863,7 +867,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
       outWidth: OUT_WIDTH, rows: output.rows, pyramid: nodes.pyramid.tex,
-      levels: nodes.pyramid.levels,
+      levels: nodes.pyramid.levels, top: nodes.pyramid.top,
     };
   }
 

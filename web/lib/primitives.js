@@ -14,7 +14,7 @@ import {
   fetchShader,
 } from './gl.js';
 import {
-  createPyramid, deletePyramid, readTotal as readPyramidTotal, reducePyramid,
+  createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal as readPyramidTotal, reducePyramid,
 } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 
@@ -76,7 +76,7 @@ export function validateKinds(kinds) {
 }
 
 const LIST = ['u_ends', 'u_shape', 'u_listPyramid'];
-const LIST_INTS = ['u_listLevel', 'u_maxSegments', 'u_outWidth'];
+const LIST_INTS = ['u_listTop', 'u_listLevel', 'u_maxSegments', 'u_outWidth', 'u_outShift'];
 const PYRAMID = ['u_base', 'u_pyramid'];
 
 const PASSES = [
@@ -92,6 +92,8 @@ const PASSES = [
   { name: 'parallel.out', file: 'parallel_out.frag',
     inputs: [...PYRAMID, ...LIST, 'u_partners'], ints: [...LIST_INTS, 'u_levels', 'u_maxParallel'] },
   { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
+    ints: ['u_levels', 'u_atlasX'] },
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
@@ -122,10 +124,12 @@ export async function createPrimitiveStage(gl) {
   const maxPointSize = gl.getParameter(gl.ALIASED_POINT_SIZE_RANGE)[1];
   const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
-    PASSES.forEach((pass, i) => { passes[pass.name] = createPass(gl, { ...pass, ...sources[i] }); });
+    PASSES.forEach((pass, i) => {
+      passes[pass.name] = createPass(gl, { ...pass, ...sources[i], defines: PYRAMID_DEFINES });
+    });
     // The two lookup maps: points from primitives_points.vert, no vertex buffer.
     passes.map = createPass(gl, { name: 'primitives.map', file: 'primitives_id.frag', ...idFrag,
-      vertex: { file: 'primitives_points.vert', ...vertex }, defines: { COVER_BLOCK: coverBlock },
+      vertex: { file: 'primitives_points.vert', ...vertex }, defines: { COVER_BLOCK: coverBlock, ...PYRAMID_DEFINES },
       inputs: LIST, ints: [...LIST_INTS, 'u_mode', 'u_quadrant', 'u_steps', 'u_size'] });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
@@ -200,7 +204,8 @@ export async function createPrimitiveStage(gl) {
   }
 
   function reduce(p) {
-    reducePyramid(gl, p, passes['primitives.pyramid'], p.base);
+    reducePyramid(gl, p, { level: passes['primitives.pyramid'], top: passes['primitives.pyramid.top'] },
+      p.base);
   }
 
 
@@ -253,8 +258,9 @@ export async function createPrimitiveStage(gl) {
     lastKinds = wanted;
     const tex = listed.tex;
     const inputs = { u_ends: list.ends, u_shape: list.shape, u_listPyramid: list.pyramid };
-    const ints = { u_listLevel: list.levels - 1, u_maxSegments: list.capacity,
-      u_outWidth: list.outWidth };
+    const ints = { u_listTop: [list.top.x, list.top.y], u_listLevel: list.top.lod,
+      u_maxSegments: list.capacity,
+      u_outWidth: list.outWidth, u_outShift: Math.log2(list.outWidth) };
     const n = Math.min(count, list.capacity);
     if (wanted.includes('quads')) {
       drawMap(sized.startsTarget, inputs, { ...ints, u_mode: 0, u_minLength: opts.minSide, u_steps: 1 },

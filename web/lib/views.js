@@ -11,6 +11,7 @@
 // 'pyramid' (a level of the atoms' HistoPyramid).
 
 import { createPass, fetchShader } from './gl.js';
+import { PYRAMID_DEFINES } from './histopyramid.js';
 import { NODE_WIDTH } from './linemaps.js';
 
 /** The views, in the order of the pipeline, with the detector textures each one reads. */
@@ -45,8 +46,8 @@ export async function createStageViews(detector) {
   const passes = {};
   names.forEach((name, i) => {
     passes[name] = createPass(gl, {
-      name: `view.${name}`, file: VIEWS[name].file, ...sources[i], defines: { NODE_WIDTH },
-      inputs: INPUTS[name], ints: ['u_size', 'u_bins', 'u_layer', 'u_level'],
+      name: `view.${name}`, file: VIEWS[name].file, ...sources[i], defines: { NODE_WIDTH, ...PYRAMID_DEFINES },
+      inputs: INPUTS[name], ints: ['u_size', 'u_bins', 'u_layer', 'u_level', 'u_levels'],
     });
   });
 
@@ -83,7 +84,8 @@ export async function createStageViews(detector) {
       passes[name].run(null, inputs, {
         u_size: [width, height], u_bins: bins,
         u_layer: ((Math.round(layer) % bins) + bins) % bins,
-        u_level: Math.max(0, Math.min(levels, Math.round(level))), u_scale: Math.max(1, scale),
+        u_level: Math.max(0, Math.min(levels, Math.round(level))), u_levels: levels,
+        u_scale: Math.max(1, scale),
       });
       return { width, height };
     },

@@ -5,8 +5,27 @@
 // cell c's four children at level l-1 (x, y, z, w: Morton order; see pyramid.frag), so one
 // fetch serves a step of a walk; u_levels is the top (1×1). One walk per output element: no
 // atomics, so the order is fixed (Morton order of the base cells, then slot).
+// Mips from PYRAMID_ATLAS on lie in an atlas right of mip 0 (histopyramid.js, filled by
+// pyramid_top.frag): pyramidTexel reads any of them.
 uniform isampler2D u_pyramid;
 uniform int u_levels;
+
+// Where mip m ≥ PYRAMID_ATLAS lies in mip 0: x = mip 0's width - (S >> (m - 1)), S the side
+// of a square mip 0 (2^(u_levels - 1)); its texels are an (S >> m)-square from there.
+int atlasX(int m) {
+  return textureSize(u_pyramid, 0).x - ((1 << (u_levels - 1)) >> (m - 1));
+}
+
+// Texel c of mip m (pyramid level m + 1): the counts of cell c's four children.
+ivec4 pyramidTexel(ivec2 c, int m) {
+  if (m >= PYRAMID_ATLAS) return texelFetch(u_pyramid, ivec2(atlasX(m) + c.x, c.y), 0);
+  return texelFetch(u_pyramid, c, m);
+}
+
+// The width of mip 0 without the atlas: the base cells' columns.
+int pyramidBaseWidth() {
+  return u_levels > PYRAMID_ATLAS ? atlasX(PYRAMID_ATLAS) : textureSize(u_pyramid, 0).x;
+}
 
 // The traversal order as a number: the bits of c.x and c.y interleaved, x lowest (Morton order,
 // as harness/reference.py's morton_order), c < 2^15. Children (0,0), (1,0), (0,1), (1,1) of a
@@ -25,13 +44,13 @@ int total4(ivec4 v) {
 }
 
 int pyramidTotal() {
-  return total4(texelFetch(u_pyramid, ivec2(0), u_levels - 1));
+  return total4(pyramidTexel(ivec2(0), u_levels - 1));
 }
 
 // The counts of the cells before cell c (of `level`) among its siblings: their parent's
 // texel, the components before c's (Morton order).
 int siblingsBefore(ivec2 c, int level) {
-  ivec4 v = texelFetch(u_pyramid, c >> 1, level);
+  ivec4 v = pyramidTexel(c >> 1, level);
   int self = (c.x & 1) + 2 * (c.y & 1);
   return v.x * int(self > 0) + v.y * int(self > 1) + v.z * int(self > 2);
 }
@@ -51,7 +70,12 @@ void descend(inout ivec2 node, inout int r, ivec4 v) {
 ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
-  for (int level = u_levels - 1; level >= 0; level--) {
+  // The atlas's mips (pyramidTexel), with the atlas's geometry taken once, not per level.
+  int end = textureSize(u_pyramid, 0).x, side = 1 << (u_levels - 1);
+  for (int level = u_levels - 1; level >= PYRAMID_ATLAS; level--) {
+    descend(node, r, texelFetch(u_pyramid, ivec2(end - (side >> (level - 1)) + node.x, node.y), 0));
+  }
+  for (int level = min(u_levels, PYRAMID_ATLAS) - 1; level >= 0; level--) {
     descend(node, r, texelFetch(u_pyramid, node, level));
   }
   rest = r;

@@ -1,22 +1,24 @@
 // Shared by the primitive passes (prepended by the loader: see "@include" in gl.js): the final
 // line list — merged when merging is on — as one segment per texel of the u_ends and u_shape
 // planes, row-major, u_outWidth wide. Its length is the top of the detector's HistoPyramid
-// (u_listPyramid at mip u_listLevel), capped at u_maxSegments; merged-away pieces have length 0
+// (u_listPyramid's texel u_listTop of mip u_listLevel: histopyramid.js's top), capped at u_maxSegments; merged-away pieces have length 0
 // and fail every length test below.
 uniform sampler2D u_ends;          // (x1, y1, x2, y2)
 uniform sampler2D u_shape;         // (length, angle°, bin, score)
 uniform isampler2D u_listPyramid;
+uniform ivec2 u_listTop;
 uniform int u_listLevel;
 uniform int u_maxSegments;
 uniform int u_outWidth;
+uniform int u_outShift;  // log2(u_outWidth), a power of two: SwiftShader divides lane by lane
 
 int listCount() {
-  ivec4 top = texelFetch(u_listPyramid, ivec2(0), u_listLevel);  // its children's counts
+  ivec4 top = texelFetch(u_listPyramid, u_listTop, u_listLevel);  // its children's counts
   return min(top.x + top.y + top.z + top.w, u_maxSegments);
 }
 
 ivec2 listTexel(int i) {
-  return ivec2(i % u_outWidth, i / u_outWidth);
+  return ivec2(i & (u_outWidth - 1), i >> u_outShift);
 }
 
 vec4 segmentEnds(int i) {

@@ -26,7 +26,7 @@ void main() {
   // The level-1 cells of pixels 4x, 4x+1 (c) and 4x+2, 4x+3 (c + (1, 0)): their texels of mip
   // 0 hold the four pixels' own masks (Morton order: the row's pair is x, y or z, w).
   ivec2 c = ivec2(2 * o.x, o.y >> 1);
-  ivec2 size = textureSize(u_pyramid, 0);
+  ivec2 size = ivec2(pyramidBaseWidth(), textureSize(u_pyramid, 0).y);  // not the atlas
   ivec4 k0 = texelFetch(u_pyramid, min(c, size - 1), 0);
   ivec4 k1 = texelFetch(u_pyramid, min(c + ivec2(1, 0), size - 1), 0) * int(c.x + 1 < size.x);
   bool odd = (o.y & 1) == 1;

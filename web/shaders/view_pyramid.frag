@@ -1,12 +1,12 @@
 // @include view.glsl
 // @include packed.glsl
+// @include histopyramid.glsl
 // View "pyramid": one level of the HistoPyramid (stage 5). Level l ≥ 1 is mip l-1 of the
-// count texture, whose texels hold their four children's counts; level 0 (each pixel's count)
+// count texture (pyramidTexel: the top mips lie in an atlas), whose texels hold their four children's counts; level 0 (each pixel's count)
 // is a component of mip 0; each cell of level l covers 2^l × 2^l pixels. It counts the atoms
 // (the segment starts have their own pyramid, over the node list). Counts on a log scale, 0
 // shows the dimmed luma.
 uniform sampler2D u_frame;
-uniform isampler2D u_pyramid;
 uniform int u_level;
 out vec4 o_colour;
 
@@ -18,7 +18,7 @@ void main() {
     // The pixel and its three siblings.
     count = laneOf(texelFetch(u_pyramid, p >> 1, 0), (p.x & 1) + 2 * (p.y & 1));
   } else {
-    ivec4 v = texelFetch(u_pyramid, c, u_level - 1);  // the counts of its four children
+    ivec4 v = pyramidTexel(c, u_level - 1);  // the counts of its four children
     count = v.x + v.y + v.z + v.w;
   }
   vec3 colour = vec3(0.2 * frameLuma(u_frame, p));
