@@ -251,7 +251,7 @@ def test_merge_finds_a_partner_that_starts_far_away(
 def test_merge_is_exact_with_more_long_segments_than_its_long_list_holds(
     harness: Harness,
 ) -> None:
-    # merge.long lists at most LONG_CAP (256) absorbers longer than LONG_SPLIT (128 px); with
+    # merge.reach lists at most LONG_CAP (256) absorbers longer than LONG_SPLIT (128 px); with
     # more, merge.absorb and merge.winner search their whole cones instead. Slightly tilted
     # stripes with noise give ~500 such edges (and short double reports along them).
     rng = np.random.default_rng(5)

@@ -77,13 +77,11 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 
 const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
 const MERGE_INPUTS = {
-  blockmax: ['u_pyramid', 'u_shape', ...MERGE_LOOKUP],
-  dirmax: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_starts'],
-  long: ['u_pyramid', 'u_shape', 'u_longRows', 'u_starts'],
+  reach: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_longRows', 'u_starts'],
   absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', 'u_long', ...MERGE_LOOKUP],
   link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
   mark: ['u_pyramid', 'u_links'],
-  blocks: ['u_pyramid', 'u_starts'],
+  blocks: ['u_pyramid', 'u_shape', 'u_starts'],
   winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', 'u_dirMax', 'u_long',
     ...MERGE_LOOKUP],
   init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
@@ -146,7 +144,7 @@ const PASSES = [
     inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
   },
-  ...['blocks', 'blockmax', 'dirmax', 'long', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
+  ...['blocks', 'reach', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
     'out'].map((step) => ({
     name: `merge.${step}`, file: `merge_${step}.frag`,
     inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
@@ -165,7 +163,7 @@ const PASSES = [
   })),
 ];
 
-/** Capacity of merge.long's list of long absorbers and predecessors (a define: merge.glsl). */
+/** Capacity of merge.reach's list of long absorbers and predecessors (a define: merge.glsl). */
 const LONG_CAP = 256;
 
 /** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
@@ -182,7 +180,7 @@ const NODE_SHIFT = Math.log2(NODE_WIDTH);
 const OUT_SHIFT = Math.log2(OUT_WIDTH);
 
 const NO_MARK = new Int32Array(4); // what merge.mark clears its target to
-const DIR_BUCKETS = 64; // direction buckets of merge.dirmax (a define: merge.glsl), a power of 2
+const DIR_BUCKETS = 64; // direction buckets of merge.reach (a define: merge.glsl), a power of 2
 // The layout constants every pass is compiled with (defines), so JS and GLSL share one value.
 const SHADER_CONSTANTS = Object.freeze({
   NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, DIR_BUCKETS, LONG_CAP, ...PYRAMID_DEFINES,
@@ -297,8 +295,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     if (!output) return;
     output.all.forEach((t) => deleteTexture(gl, t));
     [output.target, output.mergedTarget, output.merge.absorbedTarget, output.merge.linksTarget,
-      output.merge.winnersTarget, output.merge.marksTarget, output.merge.dirRowsTarget,
-      output.merge.dirMaxTarget, output.merge.longRowsTarget, output.merge.longTarget,
+      output.merge.winnersTarget, output.merge.marksTarget, output.merge.reachRowsTarget,
+      output.merge.reachTarget,
       output.merge.ping, output.merge.pong]
       .forEach((t) => deleteTarget(gl, t));
     output = null;
@@ -315,11 +313,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       absorbed: t('merge.absorbed', 'rgba32i'),
       links: t('merge.links', 'rgba32i'), winners: t('merge.winners', 'rgba32i'),
       marks: t('merge.marks', 'r32i'),
-      // Four direction buckets a texel (merge_dirmax.frag).
-      dirRows: createTexture(gl, 'merge.dirmax.rows', DIR_BUCKETS / 4, rows, 'rgba32f'),
-      dirMax: createTexture(gl, 'merge.dirmax', DIR_BUCKETS / 4, 1, 'rgba32f'),
-      longRows: createTexture(gl, 'merge.long.rows', 1, rows, 'r32f'),
-      long: createTexture(gl, 'merge.long', LONG_CAP, 1, 'rgba32f'),
+      // merge.reach's two stages write two targets of one size each: per list row, the
+      // direction maxima (four buckets a texel) and the count of long ones (column 0); then
+      // the maxima (the first DIR_BUCKETS / 4 texels) and the long list.
+      dirRows: createTexture(gl, 'merge.reach.dir.rows', DIR_BUCKETS / 4, rows, 'rgba32f'),
+      longRows: createTexture(gl, 'merge.reach.long.rows', DIR_BUCKETS / 4, rows, 'r32f'),
+      dirMax: createTexture(gl, 'merge.reach.dir', LONG_CAP, 1, 'rgba32f'),
+      long: createTexture(gl, 'merge.reach.long', LONG_CAP, 1, 'rgba32f'),
       a: [t('merge.ping.a', 'rgba32i'), t('merge.pong.a', 'rgba32i')],
       b: [t('merge.ping.b', 'rgba32f'), t('merge.pong.b', 'rgba32f')],
     };
@@ -335,10 +335,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         linksTarget: createTarget(gl, 'merge.links', [m.links]),
         winnersTarget: createTarget(gl, 'merge.winners', [m.winners]),
         marksTarget: createTarget(gl, 'merge.marks', [m.marks]),
-        dirRowsTarget: createTarget(gl, 'merge.dirmax.rows', [m.dirRows]),
-        dirMaxTarget: createTarget(gl, 'merge.dirmax', [m.dirMax]),
-        longRowsTarget: createTarget(gl, 'merge.long.rows', [m.longRows]),
-        longTarget: createTarget(gl, 'merge.long', [m.long]),
+        reachRowsTarget: createTarget(gl, 'merge.reach.rows', [m.dirRows, m.longRows]),
+        reachTarget: createTarget(gl, 'merge.reach', [m.dirMax, m.long]),
         ping: createTarget(gl, 'merge.ping', [m.a[0], m.b[0]]),
         pong: createTarget(gl, 'merge.pong', [m.a[1], m.b[1]]),
       },
@@ -354,13 +352,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const blockLevel = Math.min(BLOCK_LEVEL, p.levels);
     const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, p.paddedWidth >> blockLevel),
       Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
-    // Per block, the longest segment starting there (merge.blockmax), for merge.absorb.
+    // Per block, the longest segment starting there (merge.blocks), for merge.absorb.
     const maxTex = createTexture(gl, 'merge.blockmax', blockTex.width, blockTex.height, 'r32f');
     // Per block, the range of the line list that starts there (merge.blocks), for the merge.
     const listTex = createTexture(gl, 'merge.blocks', blockTex.width, blockTex.height, 'rg32i');
     return { ...p, blockLevel, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
-      listBlocks: createTarget(gl, 'merge.blocks', [listTex]),
-      blockMax: createTarget(gl, 'merge.blockmax', [maxTex]) };
+      listBlocks: createTarget(gl, 'merge.blocks', [listTex, maxTex]) };
   }
 
   // Allocate per size, never per frame.
@@ -450,8 +447,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     Object.values(textures).forEach((t) => deleteTexture(gl, t));
     if (pyramid) {
       deletePyramid(gl, pyramid);
-      [pyramid.blocks, pyramid.blockMax, pyramid.listBlocks].forEach((t) => {
-        deleteTexture(gl, t.textures[0]);
+      [pyramid.blocks, pyramid.listBlocks].forEach((t) => {
+        t.textures.forEach((tex) => deleteTexture(gl, tex));
         deleteTarget(gl, t);
       });
     }
@@ -637,26 +634,21 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_outWidth: OUT_WIDTH, u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
       u_imageSize: [size.width, size.height] };
     // Per block of pixels, the range of the line list starting there: the spatial lookup.
-    passes['merge.blocks'].run(pyramid.listBlocks, { ...pyramidInputs, u_starts: output.starts }, u);
+    passes['merge.blocks'].run(pyramid.listBlocks, { ...pyramidInputs, u_shape: shape,
+      u_starts: output.starts }, u);
     done('merge', pyramid.listBlocks);
+    const [blockRanges, blockMax] = pyramid.listBlocks.textures;
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
-      u_blocks: pyramid.listBlocks.textures[0], u_starts: output.starts };
-    passes['merge.blockmax'].run(pyramid.blockMax, list, u);
-    done('merge', pyramid.blockMax);
-    // Two stages of one pass: per list row, then over the rows (stage 0 does not read u_dirRows;
-    // it is bound to the other texture only because every input must be).
-    passes['merge.dirmax'].run(fit(m.dirRowsTarget), { ...list, u_dirRows: m.dirMax },
-      { ...u, u_stage: 0 });
-    passes['merge.dirmax'].run(m.dirMaxTarget, { ...list, u_dirRows: m.dirRows },
-      { ...u, u_stage: 1 });
-    done('merge', m.dirMaxTarget);
-    // The long absorbers and predecessors, listed (two stages again: per list row, then over
-    // the rows; stage 0 does not read u_longRows, bound to the other texture only because
-    // every input must be).
-    passes['merge.long'].run(fit(m.longRowsTarget), { ...list, u_longRows: m.long }, { ...u, u_stage: 0 });
-    passes['merge.long'].run(m.longTarget, { ...list, u_longRows: m.longRows }, { ...u, u_stage: 1 });
-    done('merge', m.longTarget);
-    passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: pyramid.blockMax.textures[0],
+      u_blocks: blockRanges, u_starts: output.starts };
+    // The cones' reach, two stages of one pass: per list row, then over the rows (stage 0 does
+    // not read u_dirRows and u_longRows; they are bound to the other stage's textures only
+    // because every input must be).
+    passes['merge.reach'].run(fit(m.reachRowsTarget), { ...list, u_dirRows: m.dirMax,
+      u_longRows: m.long }, { ...u, u_stage: 0 });
+    passes['merge.reach'].run(m.reachTarget, { ...list, u_dirRows: m.dirRows,
+      u_longRows: m.longRows }, { ...u, u_stage: 1 });
+    done('merge', m.reachTarget);
+    passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: blockMax,
       u_dirMax: m.dirMax, u_long: m.long }, u);
     done('merge', m.absorbedTarget);
     passes['merge.link'].run(fit(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);

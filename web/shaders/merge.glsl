@@ -83,7 +83,7 @@ uniform sampler2D u_starts;  // (start pixel x, y, flag, 0) per segment
 const float MERGE_SLACK = 8.0;
 const float MERGE_CONE = 0.06;  // > tan 3°: how fast a cone around a line widens, px per px
 
-// Direction buckets of merge.dirmax (angle in degrees, [0, 360)).
+// Direction buckets of merge.reach (angle in degrees, [0, 360)).
 // Component `lane` (0..3) of a texel, by selects (a dynamic index is slow on SwiftShader).
 float laneOfF(vec4 t, int lane) {
   return lane < 2 ? (lane == 0 ? t.x : t.y) : (lane == 2 ? t.z : t.w);
@@ -93,12 +93,12 @@ int dirBucket(float angle) {
   return clamp(int(floor(angle * (float(DIR_BUCKETS) / 360.0))), 0, DIR_BUCKETS - 1);
 }
 
-// merge.long lists the segments longer than LONG_SPLIT px that may absorb or precede another
+// merge.reach lists the segments longer than LONG_SPLIT px that may absorb or precede another
 // (at most LONG_CAP of them; with more, merge.absorb and merge.winner search their whole
 // cones, as without the list).
 const float LONG_SPLIT = 128.0;
 
-// The number of merge.long's entries, or -1 when it could not list them all (then the cones
+// The number of merge.reach's entries, or -1 when it could not list them all (then the cones
 // must reach as far as before).
 int longListed(sampler2D longList) {
   int n = int(texelFetch(longList, ivec2(0), 0).y);
@@ -112,7 +112,7 @@ float coneEnd(float behind) {
   return behind * 1.06 + MERGE_SLACK + MERGE_ACROSS + 2.0;
 }
 
-// The longest segment of merge.dirmax (four buckets a texel) in the bucket of `angle` and its
+// The longest segment of merge.reach (four buckets a texel) in the bucket of `angle` and its
 // two neighbours: a segment within 3° of that angle can be no longer.
 float dirLongest(sampler2D dirMax, float angle) {
   int k = dirBucket(angle);

@@ -6,8 +6,8 @@
 // of that cone are searched, and of those only the blocks whose longest segment (u_blockMax)
 // is at least as long as this one and long enough to reach it. Out: (1 when absorbed, 0, 0, 0).
 uniform sampler2D u_blockMax;
-uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.dirmax)
-uniform sampler2D u_long;    // the long absorbers (merge.long)
+uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.reach)
+uniform sampler2D u_long;    // the long absorbers (merge.reach)
 out ivec4 o_absorbed;
 
 // A segment a that absorbs b starts at most la + 1.5 px behind b's start along a's direction,
@@ -42,7 +42,7 @@ void main() {
   // most its length + 9.6 px behind this start (see mayHoldAbsorber): the cone ends there.
   float longest = dirLongest(u_dirMax, shapeB.y);
   if (longest < lb) return;
-  // The absorbers longer than LONG_SPLIT: all of them, from merge.long's list (the same test
+  // The absorbers longer than LONG_SPLIT: all of them, from merge.reach's list (the same test
   // for every fragment, so the loop costs little); the cone then only has to reach as far as
   // a shorter one could (with more than LONG_CAP long ones, the list is not used).
   int longs = longListed(u_long);

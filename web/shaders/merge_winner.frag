@@ -7,8 +7,8 @@
 // Out: (predecessor or -1, …).
 uniform isampler2D u_links;
 uniform isampler2D u_marks;
-uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.dirmax)
-uniform sampler2D u_long;    // the long segments (merge.long)
+uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.reach)
+uniform sampler2D u_long;    // the long segments (merge.reach)
 out ivec4 o_winner;
 
 // Segment i as a predecessor of j (b): kept when it is nearer (ties: the lower index).
@@ -35,7 +35,7 @@ void main() {
   Band band = coneBehind(b, vb);
   // A predecessor points the same way within 3° and starts at most its length + u_bridge
   // behind this start along its own direction (+ MERGE_SLACK for its start pixel): with
-  // merge.long's list complete, the long ones are tested from it and the cone only has to
+  // merge.reach's list complete, the long ones are tested from it and the cone only has to
   // reach as far as a predecessor of at most LONG_SPLIT px (and of this direction) could.
   int longs = longListed(u_long);
   if (longs >= 0) {
