@@ -87,7 +87,7 @@ const MERGE_INPUTS = {
   init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
     'u_extra'],
   step: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
-  out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b', 'u_extra'],
+  out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
 };
 
 /** Jumps of a "leap" pass (scan.leap, merge.leap): each multiplies the span a node holds by 9. */
@@ -158,8 +158,9 @@ const PASSES = [
     counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
-    // merge.step leaps (jumpSchedule with no doublings): most chains are a piece or two.
-    defines: step === 'step' ? { JUMPS: LEAP_JUMPS } : {},
+    // merge.step and merge.out leap (jumpSchedule with no doublings): most chains are a piece
+    // or two; merge.out is the last pass, which writes the merged list.
+    defines: ['step', 'out'].includes(step) ? { JUMPS: LEAP_JUMPS } : {},
   })),
 ];
 
@@ -663,13 +664,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    for (let i = 0; i < jumpSchedule(listCount + 1, 0).length; i++) {
+    const schedule = jumpSchedule(listCount + 1, 0);
+    for (let i = 0; i < schedule.length - 1; i++) {
       passes['merge.step'].run(fit(write), { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];
     }
-    done('merge', read);
+    // The last pass of jumps writes the merged list.
     passes['merge.out'].run(fit(output.mergedTarget), { ...list, u_a: read.textures[0],
-      u_b: read.textures[1], u_extra: extra }, { ...u, u_minScore: opts.minScore });
+      u_b: read.textures[1] }, { ...u, u_minScore: opts.minScore });
     done('merge', output.mergedTarget);
   }
 

@@ -1,12 +1,12 @@
 // @include histopyramid.glsl
 // @include merge.glsl
-// Pass "merge.out": the merged line list. A chain head reports from its own start to its
-// tail's end, with summed score and atoms, length-weighted contrast and the largest rms; the
-// other pieces of a chain write zeros (length 0) and are dropped when the list is read back,
-// as are chains whose summed score is below u_minScore.
-uniform isampler2D u_a;
-uniform sampler2D u_b;
-uniform sampler2D u_extra;
+// @include merge_chain.glsl
+// Pass "merge.out": the last pass of pointer jumping over the merged chains
+// (merge_chain.glsl), which writes the merged line list from each chain's final state (so no
+// pass reads the state again). A chain head reports from its own start to its tail's end, with
+// summed score and atoms, length-weighted contrast and the largest rms; the other pieces of a
+// chain write zeros (length 0) and are dropped when the list is read back, as are chains whose
+// summed score is below u_minScore.
 uniform float u_minScore;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
@@ -18,9 +18,10 @@ void main() {
   o_ends = o_shape = o_extra = vec4(0.0);
   int count = listCount();
   if (i >= count) return;
-  ivec4 a = texelFetch(u_a, t, 0);
+  ivec4 a;
+  vec4 b;
+  jump(a, b);
   if (a.w == 0) return;
-  vec4 b = texelFetch(u_b, t, 0);
   if (b.x < u_minScore) return;
   vec2 p1 = texelFetch(u_ends, t, 0).xy;
   vec2 p2 = texelFetch(u_ends, listTexel(a.y), 0).zw;
