@@ -5,6 +5,7 @@ import { readdirSync, readFileSync } from 'node:fs';
 import { dirname, join } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { shaderHeader, shaderIncludes } from '../web/lib/gl.js';
+import { PYRAMID_DEFINES } from '../web/lib/histopyramid.js';
 
 const root = join(dirname(fileURLToPath(import.meta.url)), '..', 'web', 'shaders');
 const stages = { '.frag': 'frag', '.vert': 'vert' };
@@ -18,7 +19,7 @@ try {
 
 // Defines that some passes expect from the loader; values only need to be valid.
 const defines = {
-  ANGLE_BINS: 32, NODE_WIDTH: 1024, NODE_SHIFT: 10, OUT_SHIFT: 8, DIR_BUCKETS: 64, LONG_CAP: 256, BLUR: 2, JUMPS: 2, PYRAMID_ATLAS: 4,
+  ANGLE_BINS: 32, NODE_WIDTH: 1024, NODE_SHIFT: 10, OUT_SHIFT: 8, DIR_BUCKETS: 64, LONG_CAP: 256, BLUR: 2, JUMPS: 2, ...PYRAMID_DEFINES,
 };
 let failed = 0;
 const files = readdirSync(root).filter((f) => Object.keys(stages).some((e) => f.endsWith(e)));

@@ -254,10 +254,13 @@ export function createPass(gl, {
     counted ? COUNTED_VERTEX : vertex);
   const arrayNames = new Set(arrays);
   // Sampler i reads texture unit i, set once: a sampler uniform set on every draw makes the
-  // driver rebind the program's textures each time.
+  // driver rebind the program's textures each time. (The caller's program is restored: the
+  // context may be the page's own.)
+  const callerProgram = gl.getParameter(gl.CURRENT_PROGRAM);
   gl.useProgram(program);
   inputs.forEach((input, unit) => gl.uniform1i(gl.getUniformLocation(program, input), unit));
   if (counted) gl.uniform1i(gl.getUniformLocation(program, 'u_countPyramid'), inputs.length);
+  gl.useProgram(callerProgram);
   const intNames = new Set(counted ? [...ints, ...COUNT_INTS] : ints);
   const uniformLocations = new Map();
   const lastValues = new Map();

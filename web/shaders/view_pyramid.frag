@@ -2,10 +2,10 @@
 // @include packed.glsl
 // @include histopyramid.glsl
 // View "pyramid": one level of the HistoPyramid (stage 5). Level l ≥ 1 is mip l-1 of the
-// count texture (pyramidTexel: the top mips lie in an atlas), whose texels hold their four children's counts; level 0 (each pixel's count)
-// is a component of mip 0; each cell of level l covers 2^l × 2^l pixels. It counts the atoms
-// (the segment starts have their own pyramid, over the node list). Counts on a log scale, 0
-// shows the dimmed luma.
+// count texture (pyramidTexel: the top mips lie in an atlas), whose texels hold their four
+// children's counts; level 0 (each pixel's count) is a component of mip 0; each cell of level
+// l covers 2^l × 2^l pixels. It counts the atoms (the segment starts have their own pyramid,
+// over the node list). Counts on a log scale, 0 shows the dimmed luma.
 uniform sampler2D u_frame;
 uniform int u_level;
 out vec4 o_colour;
