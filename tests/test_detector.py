@@ -355,6 +355,21 @@ def test_async_read_back_gives_the_same_line_list(harness: Harness) -> None:
         np.testing.assert_array_equal(first["segments"], expected["segments"])
 
 
+def test_async_merge_is_exact_when_a_frame_has_more_segments_than_the_last(
+    harness: Harness,
+) -> None:
+    # detectAsync scatters merge.mark's points only for as many segments as the last frame
+    # had (and a margin); a frame with many more must still merge exactly as detect() does.
+    big = photo("building.jpg")
+    small = np.full(big.shape[:2], 40, np.uint8)
+    small[200:240, 300:340] = 220  # one small square: four short segments
+    for image in (small, big, big, small):
+        want = harness.detect_raw(image)
+        got = harness.detect_raw(image, method="detectAsync")
+        assert got["truncated"] is False
+        np.testing.assert_array_equal(got["segments"], want["segments"])
+
+
 def test_image_larger_than_the_gpu_allows_is_a_clear_error(harness: Harness) -> None:
     limit = harness.info.max_texture_size
     with pytest.raises(HarnessError, match=rf"larger than this GPU's MAX_TEXTURE_SIZE \({limit}\)"):

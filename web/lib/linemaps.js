@@ -153,6 +153,7 @@ const PASSES = [
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
       .filter((input) => MERGE_INPUTS[step].includes(input)),
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_stage',
+      'u_marked',
       'u_imageSize'],
     // Over the line list's rows only, as many as its pyramid counts (see listRows).
     counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
@@ -617,7 +618,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount);
+    // merge.mark scatters a point per entry it covers: all of the list when its length is known,
+    // else as many as `async` bounds it by (what the winner search then relies on, see
+    // merge_winner.frag).
+    const marked = async ? Math.min(async.marked, opts.maxSegments) : listCount;
+    if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount, marked);
     return { timings, scan: read, atomCount, listTotal };
   }
 
@@ -626,7 +631,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * searching only the blocks near its line (the line list is in Morton order of the starts, so
    * each block's segments are one range of it), then pointer jumping over the chains.
    */
-  function runMerge(pyramidInputs, done, listCount) {
+  function runMerge(pyramidInputs, done, listCount, marked) {
     const m = output.merge;
     const rows = listRows(output.target, listCount).height;
     const fit = (target) => listRows(target, listCount);
@@ -655,10 +660,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     passes['merge.link'].run(fit(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
     passes['merge.mark'].run(fit(m.marksTarget), { ...pyramidInputs, u_links: m.links },
-      { ...u, u_size: [OUT_WIDTH, rows] }, { points: listCount, clear: NO_MARK });
+      { ...u, u_size: [OUT_WIDTH, rows] }, { points: marked, clear: NO_MARK });
     done('merge', m.marksTarget);
     passes['merge.winner'].run(fit(m.winnersTarget), { ...list, u_links: m.links, u_marks: m.marks,
-      u_dirMax: m.dirMax, u_long: m.long }, u);
+      u_dirMax: m.dirMax, u_long: m.long }, { ...u, u_marked: marked });
     done('merge', m.winnersTarget);
     passes['merge.init'].run(fit(m.ping), { ...list, u_links: m.links, u_winners: m.winners,
       u_absorbed: m.absorbed, u_extra: extra }, u);
@@ -781,6 +786,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   let last = null; // { scan target, atomCount } of the last frame
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
+  let markBound = Infinity; // the last frame's list and a margin: detectAsync's merge.mark points
 
   /** A four-pixels-per-texel texture (packed.glsl) in image space, `decode(v)` per pixel. */
   function unpackQuarter(tex, decode) {
@@ -909,7 +915,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const read = takeBuffer();
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
-    const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
+    // merge.mark's points: the last frame's list and a margin (the capacity's 4096 points cost
+    // ≈ 3 ms on SwiftShader); a longer list makes merge.winner search without the marks.
+    const { scan } = runPipeline(false, { buffer: read, expectedAtoms, marked: markBound });
     readTotalInto(read, 1, nodes.pyramid);
     readPlanesInto(read);
     const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
@@ -931,6 +939,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const atomTotal = topCount(header, 0);
     const total = topCount(header, 4);
     const count = Math.min(total, maxSegments);
+    markBound = Math.ceil(count * 1.25) + 64;
     const planes = [0, 1, 2].map((p) => {
       const plane = new Float32Array(count * 4);
       if (count) {

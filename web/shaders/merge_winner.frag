@@ -9,6 +9,10 @@ uniform isampler2D u_links;
 uniform isampler2D u_marks;
 uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.reach)
 uniform sampler2D u_long;    // the long segments (merge.reach)
+// merge.mark drew a point for the list's first u_marked entries: where the list is longer
+// (detectAsync bounds the points by the last frame's list), the marks may miss a predecessor,
+// and every segment searches.
+uniform int u_marked;
 out ivec4 o_winner;
 
 // Segment i as a predecessor of j (b): kept when it is nearer (ties: the lower index).
@@ -26,7 +30,7 @@ void main() {
   int j = int(gl_FragCoord.y) * u_outWidth + int(gl_FragCoord.x);
   o_winner = ivec4(-1, 0, 0, 0);
   int count = listCount();
-  if (j >= count || texelFetch(u_marks, listTexel(j), 0).x == 0) return;
+  if (j >= count || (count <= u_marked && texelFetch(u_marks, listTexel(j), 0).x == 0)) return;
   vec4 b = texelFetch(u_ends, listTexel(j), 0);
   vec2 vb = unitOf(b);
   vec4 shapeB = texelFetch(u_shape, listTexel(j), 0);
