@@ -462,7 +462,7 @@ def scan_init(at: Atoms, succ: np.ndarray, pred: np.ndarray, bins: int, gap: int
     return ScanState(nxt=nxt, last=last, n=n, mean=mean, cov=cov)
 
 
-def scan_step(state: ScanState, width: int, jumps: int = 2) -> ScanState:
+def scan_step(state: ScanState, width: int, jumps: int) -> ScanState:
     """One pointer-jumping pass: each run absorbs the run its pointer reaches and jumps,
     ``jumps`` times, every time reading the runs of the state before the pass (as the GPU reads
     its textures)."""

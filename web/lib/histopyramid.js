@@ -17,7 +17,10 @@
 export const ATLAS_MIP = 4;
 export const PYRAMID_DEFINES = Object.freeze({ PYRAMID_ATLAS: ATLAS_MIP });
 
-/** Allocates levels 1..L of the pyramid over a `width`×`height` base. */
+/**
+ * Allocates levels 1..L of the pyramid over a `width`×`height` base: a framebuffer for each of
+ * mips 0 .. ATLAS_MIP - 1, and the atlas (a rectangle of mip 0) for the rest.
+ */
 export function createPyramid(gl, name, width, height) {
   const pw = Math.max(2, 2 ** Math.ceil(Math.log2(width)));
   const ph = Math.max(2, 2 ** Math.ceil(Math.log2(height)));

@@ -10,10 +10,14 @@
 uniform isampler2D u_pyramid;
 uniform int u_levels;
 
-// Where mip m ≥ PYRAMID_ATLAS lies in mip 0: x = mip 0's width - (S >> (m - 1)), S the side
-// of a square mip 0 (2^(u_levels - 1)); its texels are an (S >> m)-square from there.
+// Where mip m ≥ PYRAMID_ATLAS lies in mip 0: x = mip 0's width `end` - (S >> (m - 1)), S the
+// side of a square mip 0 (2^(u_levels - 1)); its texels are an (S >> m)-square from there.
+int atlasColumn(int end, int side, int m) {
+  return end - (side >> (m - 1));
+}
+
 int atlasX(int m) {
-  return textureSize(u_pyramid, 0).x - ((1 << (u_levels - 1)) >> (m - 1));
+  return atlasColumn(textureSize(u_pyramid, 0).x, 1 << (u_levels - 1), m);
 }
 
 // Texel c of mip m (pyramid level m + 1): the counts of cell c's four children.
@@ -73,7 +77,7 @@ ivec2 pyramidFind(int index, out int rest) {
   // The atlas's mips (pyramidTexel), with the atlas's geometry taken once, not per level.
   int end = textureSize(u_pyramid, 0).x, side = 1 << (u_levels - 1);
   for (int level = u_levels - 1; level >= PYRAMID_ATLAS; level--) {
-    descend(node, r, texelFetch(u_pyramid, ivec2(end - (side >> (level - 1)) + node.x, node.y), 0));
+    descend(node, r, texelFetch(u_pyramid, ivec2(atlasColumn(end, side, level) + node.x, node.y), 0));
   }
   for (int level = min(u_levels, PYRAMID_ATLAS) - 1; level >= 0; level--) {
     descend(node, r, texelFetch(u_pyramid, node, level));

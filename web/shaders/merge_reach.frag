@@ -39,6 +39,14 @@ vec4 rowDirections(int g, int r, int count) {
   return longest;
 }
 
+// Stage 0 of the long list: the long ones in row r of the list.
+int rowLongs(int r, int count) {
+  int n = 0;
+  int end = min((r + 1) * u_outWidth, count);
+  for (int i = r * u_outWidth; i < end; i++) n += int(isLong(i));
+  return n;
+}
+
 // Stage 1 of the long list: the k-th long segment in list order, from the rows' counts.
 vec4 longEntry(int k, int rows, int count) {
   int total = 0, row = -1, before = 0;
@@ -74,12 +82,7 @@ void main() {
   o_dir = o_long = vec4(0.0);
   if (u_stage == 0) {
     o_dir = rowDirections(t.x, t.y, count);
-    if (t.x == 0) {
-      int n = 0;
-      int end = min((t.y + 1) * u_outWidth, count);
-      for (int i = t.y * u_outWidth; i < end; i++) n += int(isLong(i));
-      o_long.x = float(n);
-    }
+    if (t.x == 0) o_long.x = float(rowLongs(t.y, count));
     return;
   }
   if (t.x < DIR_BUCKETS / 4) {
