@@ -32,8 +32,8 @@ void main() {
   ivec2 hi = imageMax();
   int bits = 0;
   if (strong.x) bits |= atomBit(ivec2(column.x, o.y), ivec3(gx.x, gy.x, m.x), hi);
-  if (strong.y) bits |= atomBit(ivec2(column.y, o.y), ivec3(gx.y, gy.y, m.y), hi) << 1;
-  if (strong.z) bits |= atomBit(ivec2(column.z, o.y), ivec3(gx.z, gy.z, m.z), hi) << 2;
-  if (strong.w) bits |= atomBit(ivec2(column.w, o.y), ivec3(gx.w, gy.w, m.w), hi) << 3;
+  if (strong.y) bits |= atomBit(ivec2(column.y, o.y), ivec3(gx.y, gy.y, m.y), hi) * 2;
+  if (strong.z) bits |= atomBit(ivec2(column.z, o.y), ivec3(gx.z, gy.z, m.z), hi) * 4;
+  if (strong.w) bits |= atomBit(ivec2(column.w, o.y), ivec3(gx.w, gy.w, m.w), hi) * 8;
   o_mask = ivec4(bits, 0, 0, 0);
 }

@@ -35,12 +35,12 @@ int pyramidBaseWidth() {
 // as harness/reference.py's morton_order), c < 2^15. Children (0,0), (1,0), (0,1), (1,1) of a
 // cell are its keys ·4 + 0 .. 3.
 int mortonKey(ivec2 c) {
-  ivec2 v = c;
-  v = (v | (v << 8)) & 0x00ff00ff;
-  v = (v | (v << 4)) & 0x0f0f0f0f;
-  v = (v | (v << 2)) & 0x33333333;
-  v = (v | (v << 1)) & 0x55555555;
-  return v.x | (v.y << 1);
+  ivec2 v = c;  // multiplications, not shifts: cheaper on SwiftShader (packed.glsl)
+  v = (v | (v * 256)) & 0x00ff00ff;
+  v = (v | (v * 16)) & 0x0f0f0f0f;
+  v = (v | (v * 4)) & 0x33333333;
+  v = (v | (v * 2)) & 0x55555555;
+  return v.x | (v.y * 2);
 }
 
 int total4(ivec4 v) {
@@ -55,18 +55,18 @@ int pyramidTotal() {
 // texel, the components before c's (Morton order).
 int siblingsBefore(ivec2 c, int level) {
   ivec4 v = pyramidTexel(c >> 1, level);
-  int self = (c.x & 1) + 2 * (c.y & 1);
-  return v.x * int(self > 0) + v.y * int(self > 1) + v.z * int(self > 2);
+  int odd = c.y & 1;  // (1, 0): x; (0, 1): x + y; (1, 1): x + y + z (no shift, no division)
+  return (v.x + v.y) * odd + (c.x & 1) * (odd != 0 ? v.z : v.x);
 }
 
 // One step down: of the children (counts v.x, v.y, v.z and the rest) of the cell `node`, the
 // one holding element r, and r's rank inside it — without branches.
 void descend(inout ivec2 node, inout int r, ivec4 v) {
-  int s2 = v.x + v.y;
-  int b1 = int(r >= v.x), b2 = int(r >= s2), b3 = int(r >= s2 + v.z);
-  r -= b1 * v.x + b2 * v.y + b3 * v.z;
-  int c = b1 + b2 + b3;
-  node = node * 2 + ivec2(c & 1, c >> 1);
+  int s2 = v.x + v.y, s3 = s2 + v.z;
+  bool b1 = r >= v.x, b2 = r >= s2, b3 = r >= s3;
+  r -= b3 ? s3 : (b2 ? s2 : (b1 ? v.x : 0));
+  // The child is c = b1 + b2 + b3 (b3 implies b2, b2 implies b1): x bit c & 1, y bit c >> 1.
+  node = node + node + ivec2(int(b1 != b2 || b3), int(b2));
 }
 
 // The base pixel holding element `index` (< pyramidTotal()); `rest` is its rank among that
@@ -75,9 +75,13 @@ ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
   // The atlas's mips (pyramidTexel), with the atlas's geometry taken once, not per level.
-  int end = textureSize(u_pyramid, 0).x, side = 1 << (u_levels - 1);
+  // atlasColumn(end, side, level) = end - (side >> (level - 1)): that width doubles as the
+  // walk goes down a level (kept as a running value: a shift costs as much as seven additions).
+  int end = textureSize(u_pyramid, 0).x;
+  int width = 2;  // side >> (u_levels - 2), side = 2^(u_levels - 1)
   for (int level = u_levels - 1; level >= PYRAMID_ATLAS; level--) {
-    descend(node, r, texelFetch(u_pyramid, ivec2(atlasColumn(end, side, level) + node.x, node.y), 0));
+    descend(node, r, texelFetch(u_pyramid, ivec2(end - width + node.x, node.y), 0));
+    width += width;
   }
   for (int level = min(u_levels, PYRAMID_ATLAS) - 1; level >= 0; level--) {
     descend(node, r, texelFetch(u_pyramid, node, level));

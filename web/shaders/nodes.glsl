@@ -10,8 +10,7 @@ ivec2 nodeTexel(int index) {
 // c = i·2 + slot lives at (i % NODE_WIDTH, 2·(i / NODE_WIDTH) + slot), the slots' rows
 // interleaved, so a lookup needs no choice between textures.
 ivec2 codeTexel(int code) {
-  int index = code >> 1;
-  return ivec2(index & (NODE_WIDTH - 1), ((index >> NODE_SHIFT) << 1) + (code & 1));
+  return ivec2((code >> 1) & (NODE_WIDTH - 1), (code >> (NODE_SHIFT + 1)) * 2 + (code & 1));
 }
 
 // j mod ANGLE_BINS for j in [-ANGLE_BINS, 2·ANGLE_BINS), by selects.
@@ -37,5 +36,5 @@ int slotLayer(int bin, int slot) {
 // run starts a segment): bit s = slot s.
 int startMask(isampler2D flags, int node) {
   return texelFetch(flags, codeTexel(node * 2), 0).r |
-         (texelFetch(flags, codeTexel(node * 2 + 1), 0).r << 1);
+         (texelFetch(flags, codeTexel(node * 2 + 1), 0).r * 2);
 }

@@ -1,19 +1,22 @@
 // Four pixels per texel (prepended by the loader: see "@include" in gl.js). The gradient
 // passes keep a row's pixels 4x .. 4x+3 in the four components of one ivec4 texel, each a pair
-// of 16-bit signed halves: high << 16 | (low & 0xffff). The pairs fit: |half| < 2^15 by the
+// of 16-bit signed halves: high · 2^16 + (low & 0xffff). The pairs fit: |half| < 2^15 by the
 // bounds in gradient_x.frag and gradient_y.frag.
+// SwiftShader's JIT shifts each lane on its own: a shift costs about seven additions (an AND,
+// XOR or addition one, a multiplication two). So these pack by multiplying and sign-extend a
+// low half by masks, ((v & 0xffff) ^ 0x8000) - 0x8000; only a high half takes a shift.
 
 int pack2(int high, int low) {
-  return int((uint(high) << 16) | (uint(low) & 0xffffu));
+  return high * 65536 + (low & 0xffff);
 }
 
 ivec4 pack2(ivec4 high, ivec4 low) {
-  return ivec4((uvec4(high) << 16) | (uvec4(low) & 0xffffu));
+  return high * 65536 + (low & 0xffff);
 }
 
 // (high, low) of a packed pair, sign-extended.
 ivec2 unpack2(int v) {
-  return ivec2(v >> 16, (v << 16) >> 16);
+  return ivec2(v >> 16, ((v & 0xffff) ^ 0x8000) - 0x8000);
 }
 
 ivec4 high4(ivec4 v) {
@@ -21,7 +24,7 @@ ivec4 high4(ivec4 v) {
 }
 
 ivec4 low4(ivec4 v) {
-  return (v << 16) >> 16;
+  return ((v & 0xffff) ^ 0x8000) - 0x8000;
 }
 
 // Component `lane` (0..3) of a texel: selects, not a dynamic index (slow on SwiftShader).
@@ -35,18 +38,20 @@ ivec2 pixelPair(isampler2D tex, ivec2 p) {
 }
 
 // The node index map ("rank") keeps four pixels per texel too: lane c of texel (x, y) is pixel
-// (4x + c, y)'s node << 7 | bin (node < 2^24, bin < 64), or -1 where there is no atom. Both
-// fields decode by shifts alone: the node is v >> 7, the bin the sign-extended low 7 bits, so -1
-// decodes as (-1, -1) with no select.
+// (4x + c, y)'s node · 128 + bin (node < 2^24, bin < 64), or -1 where there is no atom. The
+// node decodes as v >> 7, the bin as the sign-extended low 7 bits, so -1 decodes as (-1, -1)
+// with no select.
 const int INDEX_BIN_BITS = 7;
+const int INDEX_BIN_MASK = (1 << INDEX_BIN_BITS) - 1;  // constants: no shift at run time
+const int INDEX_BIN_SIGN = 1 << (INDEX_BIN_BITS - 1);
 
 int indexEntryOf(int node, int bin) {
-  return node << INDEX_BIN_BITS | bin;
+  return node * (1 << INDEX_BIN_BITS) + bin;
 }
 
 // (node, bin) of an index map entry; (-1, -1) for none.
 ivec2 indexEntry(int v) {
-  return ivec2(v >> INDEX_BIN_BITS, (v << (32 - INDEX_BIN_BITS)) >> (32 - INDEX_BIN_BITS));
+  return ivec2(v >> INDEX_BIN_BITS, ((v & INDEX_BIN_MASK) ^ INDEX_BIN_SIGN) - INDEX_BIN_SIGN);
 }
 
 // The index map's size in pixels (four a texel), and whether pixel p lies inside it (its

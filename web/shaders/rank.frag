@@ -2,7 +2,7 @@
 // @include histopyramid.glsl
 // @include packed.glsl
 // Pass "rank": the node index map, pixel → (node index, bin), four pixels per fragment (the
-// target is ⌈W/4⌉ wide; lane c holds pixel 4x + c as node << 7 | bin, see indexEntry in
+// target is ⌈W/4⌉ wide; lane c holds pixel 4x + c as node · 128 + bin, see indexEntry in
 // packed.glsl). A pixel's node index is its rank in the HistoPyramid order: the counts of the
 // cells before it among its siblings, summed up the pyramid (one fetch a level: the parent's
 // texel) — inside its block, plus the block's prefix from "blocks". The fragment's four pixels
