@@ -69,17 +69,17 @@ function setLevelRange(gl, pyramid, base, max) {
 }
 
 /**
- * Reduces `base` (the level-0 mask texture) up the pyramid with `passes.level` (pyramid.frag)
- * and fills the atlas with `passes.top` (pyramid_top.frag); `done(framebuffer)` is called after
+ * Reduces `base` (the level-0 mask texture) up the pyramid: level 1 with `passes.base`, the
+ * levels above with `passes.level` (pyramid.frag compiled for its base, PYRAMID_BASE), then
+ * fills the atlas with `passes.top` (pyramid_top.frag); `done(framebuffer)` is called after
  * each (the detector's per-pass profiling). From `first` = 2, level 1 has been drawn already
- * (by a pass that counts without a base mask). A `packed` base holds four pixels per texel,
- * one bit each (the atoms' mask, atoms.frag).
+ * (by a pass that counts without a base mask).
  */
-export function reducePyramid(gl, pyramid, passes, base, done = null, first = 1, packed = false) {
+export function reducePyramid(gl, pyramid, passes, base, done = null, first = 1) {
   for (let l = first; l <= Math.min(pyramid.levels, ATLAS_MIP); l++) {
     if (l > 1) setLevelRange(gl, pyramid, l - 2, l - 2);
-    passes.level.run(pyramid.framebuffers[l], { u_below: l === 1 ? base : pyramid.tex },
-      { u_fromMask: l === 1 ? (packed ? 2 : 1) : 0 });
+    (l === 1 ? passes.base : passes.level).run(pyramid.framebuffers[l],
+      { u_below: l === 1 ? base : pyramid.tex });
     if (done) done(pyramid.framebuffers[l]);
   }
   if (pyramid.atlas) {

@@ -101,7 +101,9 @@ const PASSES = [
   { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
   { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'] },
   { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient'], ints: ['u_threshold2', 'u_width'] },
-  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
+  // Level 1 of the atoms' pyramid, from their mask of four pixels a texel (atoms.frag).
+  { name: 'pyramid.base', file: 'pyramid.frag', inputs: ['u_below'], defines: { PYRAMID_BASE: 2 } },
   { name: 'pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
     ints: ['u_levels', 'u_atlasX'] },
   {
@@ -486,7 +488,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
-  const pyramidPasses = () => ({ level: passes.pyramid, top: passes['pyramid.top'] });
+  const pyramidPasses = () => ({ base: passes['pyramid.base'], level: passes.pyramid,
+    top: passes['pyramid.top'] });
 
   /** The count at the top of a HistoPyramid (a 1-pixel read-back: it waits for the GPU). */
   const readTotal = (p = pyramid) => readPyramidTotal(gl, p, syncPixel);
@@ -541,7 +544,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
     const reduced = (target) => done('pyramid', target);
-    reducePyramidLevels(gl, pyramid, pyramidPasses(), textures.base, reduced, 1, true);
+    reducePyramidLevels(gl, pyramid, pyramidPasses(), textures.base, reduced, 1);
     let atomCount;
     if (async) {
       ensureNodes(async.expectedAtoms);

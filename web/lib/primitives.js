@@ -91,7 +91,9 @@ const PASSES = [
     ints: LIST_INTS },
   { name: 'parallel.out', file: 'parallel_out.frag',
     inputs: [...PYRAMID, ...LIST, 'u_partners'], ints: [...LIST_INTS, 'u_levels', 'u_maxParallel'] },
-  { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'], ints: ['u_fromMask'] },
+  { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
+  { name: 'primitives.pyramid.base', file: 'pyramid.frag', inputs: ['u_below'],
+    defines: { PYRAMID_BASE: 1 } }, // level 1, from a bit mask
   { name: 'primitives.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
     ints: ['u_levels', 'u_atlasX'] },
 ];
@@ -125,7 +127,8 @@ export async function createPrimitiveStage(gl) {
   const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
     PASSES.forEach((pass, i) => {
-      passes[pass.name] = createPass(gl, { ...pass, ...sources[i], defines: PYRAMID_DEFINES });
+      passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
+        defines: { ...PYRAMID_DEFINES, ...pass.defines } });
     });
     // The two lookup maps: points from primitives_points.vert, no vertex buffer.
     passes.map = createPass(gl, { name: 'primitives.map', file: 'primitives_id.frag', ...idFrag,
@@ -204,8 +207,8 @@ export async function createPrimitiveStage(gl) {
   }
 
   function reduce(p) {
-    reducePyramid(gl, p, { level: passes['primitives.pyramid'], top: passes['primitives.pyramid.top'] },
-      p.base);
+    reducePyramid(gl, p, { base: passes['primitives.pyramid.base'],
+      level: passes['primitives.pyramid'], top: passes['primitives.pyramid.top'] }, p.base);
   }
 
 

@@ -65,17 +65,22 @@ Window3 window3(ivec2 p) {
 // clamped column lies in texel tx or tx + 1.
 ivec3 windowMagnitude(Window3 w, ivec2 p, ivec2 o) {
   int cx = clamp(p.x + o.x, 0, u_width - 1);
-  bool first = (cx >> 2) == w.tx;
+  bool first = cx < w.tx * 4 + 4;  // cx >> 2 == w.tx, as cx ≥ 4·w.tx (no shift: packed.glsl)
   ivec4 t = o.y < 0 ? (first ? w.a0 : w.b0) : (o.y == 0 ? (first ? w.a1 : w.b1)
                                                          : (first ? w.a2 : w.b2));
   return withMagnitude(unpack2(laneOf(t, cx & 3)));
 }
 
-// One row of the orientation sum: the pixels of the row's two texels that lie in the window.
-ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec4 w1) {
-  ivec4 sx = high4(t0) * w0 + high4(t1) * w1;
-  ivec4 sy = low4(t0) * w0 + low4(t1) * w1;
-  return ivec2(sx.x + sx.y + sx.z + sx.w, sy.x + sy.y + sy.z + sy.w);
+// One row of the orientation sum: the pixels of the row's two texels that lie in the window
+// (of the second texel only lanes x and y can: the window ends at most 6 columns after the
+// first texel's first column).
+ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec2 w1) {
+  ivec4 sx = high4(t0) * w0;
+  ivec4 sy = low4(t0) * w0;
+  ivec2 sx1 = (t1.xy >> 16) * w1;
+  ivec2 sy1 = low4(t1).xy * w1;
+  return ivec2(sx.x + sx.y + sx.z + sx.w + sx1.x + sx1.y,
+               sy.x + sy.y + sy.z + sy.w + sy1.x + sy1.y);
 }
 
 // The gradient summed over the 3×3 pixels around p (pixels outside the image count 0), each
@@ -85,10 +90,10 @@ ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec4 w1) {
 ivec2 orientationSum(Window3 w, ivec2 p) {
   int first = p.x - ORIENTATION_RADIUS;
   ivec4 c0 = ivec4(w.tx * 4) + ivec4(0, 1, 2, 3);  // the columns of the first texel's lanes
-  ivec4 c1 = c0 + 4;
+  ivec2 c1 = c0.xy + 4;
   ivec4 end = ivec4(min(first + 2 * ORIENTATION_RADIUS, u_width - 1));  // the window's last column
   ivec4 w0 = ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThanEqual(c0, end));
-  ivec4 w1 = ivec4(lessThanEqual(c1, end));
+  ivec2 w1 = ivec2(lessThanEqual(c1, end.xy));
   int height = textureSize(u_gradient, 0).y;
   int rounding = 1 << (ORIENTATION_ROW_SHIFT - 1);
   ivec2 sum = ((windowRow(w.a0, w.b0, w0, w1) + rounding) >> ORIENTATION_ROW_SHIFT) *

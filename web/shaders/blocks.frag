@@ -9,8 +9,9 @@ void main() {
   ivec2 cell = ivec2(gl_FragCoord.xy);
   int prefix = 0;
   for (int level = u_blockLevel; level < u_levels; level++) {
-    prefix += siblingsBefore(cell, level);
-    cell >>= 1;
+    ivec2 parent = cell >> 1;
+    prefix += siblingsBefore(cell, parent, level);
+    cell = parent;
   }
   o_prefix = ivec4(prefix, 0, 0, 0);
 }

@@ -10,14 +10,11 @@
 uniform isampler2D u_pyramid;
 uniform int u_levels;
 
-// Where mip m ≥ PYRAMID_ATLAS lies in mip 0: x = mip 0's width `end` - (S >> (m - 1)), S the
-// side of a square mip 0 (2^(u_levels - 1)); its texels are an (S >> m)-square from there.
-int atlasColumn(int end, int side, int m) {
-  return end - (side >> (m - 1));
-}
-
+// Where mip m ≥ PYRAMID_ATLAS lies in mip 0: x = mip 0's width - (S >> (m - 1)), S the side
+// of a square mip 0 (2^(u_levels - 1)), that is width - 2^(u_levels - m); its texels are an
+// (S >> m)-square from there.
 int atlasX(int m) {
-  return atlasColumn(textureSize(u_pyramid, 0).x, 1 << (u_levels - 1), m);
+  return textureSize(u_pyramid, 0).x - (1 << (u_levels - m));
 }
 
 // Texel c of mip m (pyramid level m + 1): the counts of cell c's four children.
@@ -48,15 +45,23 @@ int total4(ivec4 v) {
 }
 
 int pyramidTotal() {
-  return total4(pyramidTexel(ivec2(0), u_levels - 1));
+  // The top, mip u_levels - 1: in the atlas it lies at atlasX = mip 0's width - 2.
+  int m = u_levels - 1;
+  if (m >= PYRAMID_ATLAS) return total4(texelFetch(u_pyramid, ivec2(textureSize(u_pyramid, 0).x - 2, 0), 0));
+  return total4(texelFetch(u_pyramid, ivec2(0), m));
 }
 
 // The counts of the cells before cell c (of `level`) among its siblings: their parent's
-// texel, the components before c's (Morton order).
-int siblingsBefore(ivec2 c, int level) {
-  ivec4 v = pyramidTexel(c >> 1, level);
+// texel (at `parent` = c >> 1, which a walk up may have at hand), the components before c's
+// (Morton order).
+int siblingsBefore(ivec2 c, ivec2 parent, int level) {
+  ivec4 v = pyramidTexel(parent, level);
   int odd = c.y & 1;  // (1, 0): x; (0, 1): x + y; (1, 1): x + y + z (no shift, no division)
   return (v.x + v.y) * odd + (c.x & 1) * (odd != 0 ? v.z : v.x);
+}
+
+int siblingsBefore(ivec2 c, int level) {
+  return siblingsBefore(c, c >> 1, level);
 }
 
 // One step down: of the children (counts v.x, v.y, v.z and the rest) of the cell `node`, the
@@ -75,10 +80,10 @@ ivec2 pyramidFind(int index, out int rest) {
   ivec2 node = ivec2(0);
   int r = index;
   // The atlas's mips (pyramidTexel), with the atlas's geometry taken once, not per level.
-  // atlasColumn(end, side, level) = end - (side >> (level - 1)): that width doubles as the
-  // walk goes down a level (kept as a running value: a shift costs as much as seven additions).
+  // atlasX(level) = end - 2^(u_levels - level): that width doubles as the walk goes down a
+  // level (a running value: a shift costs as much as seven additions, packed.glsl).
   int end = textureSize(u_pyramid, 0).x;
-  int width = 2;  // side >> (u_levels - 2), side = 2^(u_levels - 1)
+  int width = 2;  // 2^(u_levels - level) at the top, level = u_levels - 1
   for (int level = u_levels - 1; level >= PYRAMID_ATLAS; level--) {
     descend(node, r, texelFetch(u_pyramid, ivec2(end - width + node.x, node.y), 0));
     width += width;

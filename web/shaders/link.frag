@@ -14,13 +14,21 @@ out ivec4 o_link;
 
 ivec2 successor(ivec2 p, int layer) {
   ivec2 size = indexPixels(u_index);
+  int found = -1;  // the index map entry of the successor
+  int code = 0;
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 q = p + texelFetch(u_offsets, ivec2(i, layer), 0).xy;
     if (!insidePixels(q, size)) continue;
-    ivec2 m = indexAt(u_index, q);
-    if (inLayer(m.y, layer)) return ivec2(i + 1, m.x);
+    int v = indexValueAt(u_index, q);
+    if (inLayer(indexBin(v), layer)) {
+      found = v;
+      code = i + 1;
+      break;
+    }
   }
-  return ivec2(0, -1);
+  // Its node is decoded once, after the loop: every iteration runs all of the loop's body on
+  // SwiftShader (masked), and the decode is a shift (packed.glsl).
+  return ivec2(code, indexEntry(found).x);
 }
 
 void main() {

@@ -49,9 +49,14 @@ int indexEntryOf(int node, int bin) {
   return node * (1 << INDEX_BIN_BITS) + bin;
 }
 
+// The bin of an index map entry, -1 for none (the sign-extended low bits: no shift).
+int indexBin(int v) {
+  return ((v & INDEX_BIN_MASK) ^ INDEX_BIN_SIGN) - INDEX_BIN_SIGN;
+}
+
 // (node, bin) of an index map entry; (-1, -1) for none.
 ivec2 indexEntry(int v) {
-  return ivec2(v >> INDEX_BIN_BITS, ((v & INDEX_BIN_MASK) ^ INDEX_BIN_SIGN) - INDEX_BIN_SIGN);
+  return ivec2(v >> INDEX_BIN_BITS, indexBin(v));
 }
 
 // The index map's size in pixels (four a texel), and whether pixel p lies inside it (its
@@ -64,7 +69,12 @@ bool insidePixels(ivec2 p, ivec2 size) {
   return all(greaterThanEqual(p, ivec2(0))) && all(lessThan(p, size));
 }
 
+// The index map entry of pixel p, which must lie inside the index map's texels.
+int indexValueAt(isampler2D index, ivec2 p) {
+  return laneOf(texelFetch(index, ivec2(p.x >> 2, p.y), 0), p.x & 3);
+}
+
 // (node, bin) of pixel p, which must lie inside the index map's texels.
 ivec2 indexAt(isampler2D index, ivec2 p) {
-  return indexEntry(laneOf(texelFetch(index, ivec2(p.x >> 2, p.y), 0), p.x & 3));
+  return indexEntry(indexValueAt(index, p));
 }

@@ -34,12 +34,16 @@ void main() {
   o_index = ivec4(-1);
   if (all(equal(mask, ivec4(0)))) return;  // no atom among the four: two fetches and out
   // Rank of cell c: its siblings before it at levels 1 .. blockLevel-1 (at most three steps),
-  // then its block's prefix. Cell c + (1, 0) is c's next sibling: it follows c's count.
+  // then its block's prefix. Cell c + (1, 0) is c's next sibling: it follows c's count. The
+  // ancestors are shifted once each (a shift costs as much as seven additions, packed.glsl).
+  ivec2 c1 = c >> 1, c2 = c1 >> 1, c3 = c2 >> 1;
   int rank = 0;
-  if (u_blockLevel > 1) rank += siblingsBefore(c, 1);
-  if (u_blockLevel > 2) rank += siblingsBefore(c >> 1, 2);
-  if (u_blockLevel > 3) rank += siblingsBefore(c >> 2, 3);
-  rank += texelFetch(u_blockPrefix, c >> (u_blockLevel - 1), 0).r;
+  if (u_blockLevel > 1) rank += siblingsBefore(c, c1, 1);
+  if (u_blockLevel > 2) rank += siblingsBefore(c1, c2, 2);
+  if (u_blockLevel > 3) rank += siblingsBefore(c2, c3, 3);
+  // The block: c >> (u_blockLevel - 1), u_blockLevel ≤ 4.
+  ivec2 block = u_blockLevel > 3 ? c3 : (u_blockLevel > 2 ? c2 : (u_blockLevel > 1 ? c1 : c));
+  rank += texelFetch(u_blockPrefix, block, 0).r;
   int rank1 = rank + total4(k0);
   // Within a cell, the pixels before one: on an odd row, the whole even row of the cell first.
   ivec2 before = odd ? ivec2(k0.x + k0.y, k1.x + k1.y) : ivec2(0);
