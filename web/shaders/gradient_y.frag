@@ -26,8 +26,12 @@ void main() {
   ivec4 gy = KD4 * (high4(r4) - high4(r2)) + KD5 * (high4(r5) - high4(r1)) +
              KD6 * (high4(r6) - high4(r0));
   if (KERNEL_SHIFT > 0) {
-    gx = (gx + (1 << (KERNEL_SHIFT - 1))) >> KERNEL_SHIFT;
-    gy = (gy + (1 << (KERNEL_SHIFT - 1))) >> KERNEL_SHIFT;
+    // Rounded by a right shift; gx's folds into its packing, as ((x + h) >> s) · 2^16 =
+    // ((x + h) & -2^s) · 2^(16 - s): masks and a multiplication instead of a shift (packed.glsl).
+    const int half_ = 1 << (KERNEL_SHIFT - 1);
+    o_gradient = ((gx + half_) & -(1 << KERNEL_SHIFT)) * (65536 >> KERNEL_SHIFT) +
+                 (((gy + half_) >> KERNEL_SHIFT) & 0xffff);
+  } else {
+    o_gradient = pack2(gx, gy);
   }
-  o_gradient = pack2(gx, gy);
 }

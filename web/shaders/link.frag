@@ -16,11 +16,12 @@ ivec2 successor(ivec2 p, int layer) {
   ivec2 size = indexPixels(u_index);
   int found = -1;  // the index map entry of the successor
   int code = 0;
+  int second = wrapBin(layer + 1);
   for (int i = 0; i < u_offsetCount; i++) {
     ivec2 q = p + texelFetch(u_offsets, ivec2(i, layer), 0).xy;
     if (!insidePixels(q, size)) continue;
     int v = indexValueAt(u_index, q);
-    if (inLayer(indexBin(v), layer)) {
+    if (inLayer(indexBin(v), layer, second)) {
       found = v;
       code = i + 1;
       break;

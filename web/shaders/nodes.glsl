@@ -18,9 +18,10 @@ int wrapBin(int j) {
   return j < 0 ? j + ANGLE_BINS : (j >= ANGLE_BINS ? j - ANGLE_BINS : j);
 }
 
-// Layer k of the line segment map holds the atoms of bins k and k+1.
-bool inLayer(int bin, int layer) {
-  return bin >= 0 && wrapBin(bin - layer) <= 1;
+// Layer k of the line segment map holds the atoms of bins k and k+1: `second` is wrapBin(k + 1),
+// which a loop over one layer's candidates takes once (bin -1, no atom, is neither).
+bool inLayer(int bin, int layer, int second) {
+  return bin == layer || bin == second;
 }
 
 // Slot 0 holds the layer of the atom's own bin, slot 1 the layer below (bin - 1).

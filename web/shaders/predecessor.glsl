@@ -9,11 +9,12 @@ uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
 // node at p by that same offset; 0 when there is none.
 int firstPredecessor(ivec2 p, int layer, int count) {
   ivec2 size = indexPixels(u_index);
+  int second = wrapBin(layer + 1);
   for (int i = 0; i < count; i++) {
     ivec2 r = p - texelFetch(u_offsets, ivec2(i, layer), 0).xy;
     if (!insidePixels(r, size)) continue;
     ivec2 m = indexAt(u_index, r);
-    if (!inLayer(m.y, layer)) continue;
+    if (!inLayer(m.y, layer, second)) continue;
     ivec4 l = texelFetch(u_links, nodeTexel(m.x), 0);
     if ((m.y == layer ? l.x : l.y) == i + 1) return i + 1;
   }
