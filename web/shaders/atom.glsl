@@ -75,10 +75,10 @@ ivec3 windowMagnitude(Window3 w, ivec2 p, ivec2 o) {
 // (of the second texel only lanes x and y can: the window ends at most 6 columns after the
 // first texel's first column).
 ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec2 w1) {
-  ivec4 sx = high4(t0) * w0;
-  ivec4 sy = low4(t0) * w0;
-  ivec2 sx1 = (t1.xy >> 16) * w1;
-  ivec2 sy1 = low4(t1).xy * w1;
+  ivec4 sx = high4(t0) & w0;  // the masks are -1 or 0: an AND is cheaper than a product
+  ivec4 sy = low4(t0) & w0;
+  ivec2 sx1 = (t1.xy >> 16) & w1;
+  ivec2 sy1 = low4(t1).xy & w1;
   return ivec2(sx.x + sx.y + sx.z + sx.w + sx1.x + sx1.y,
                sy.x + sy.y + sy.z + sy.w + sy1.x + sy1.y);
 }
@@ -92,8 +92,8 @@ ivec2 orientationSum(Window3 w, ivec2 p) {
   ivec4 c0 = ivec4(w.tx * 4) + ivec4(0, 1, 2, 3);  // the columns of the first texel's lanes
   ivec2 c1 = c0.xy + 4;
   ivec4 end = ivec4(min(first + 2 * ORIENTATION_RADIUS, u_width - 1));  // the window's last column
-  ivec4 w0 = ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThanEqual(c0, end));
-  ivec2 w1 = ivec2(lessThanEqual(c1, end.xy));
+  ivec4 w0 = -(ivec4(greaterThanEqual(c0, ivec4(max(first, 0)))) * ivec4(lessThanEqual(c0, end)));
+  ivec2 w1 = -ivec2(lessThanEqual(c1, end.xy));
   int height = textureSize(u_gradient, 0).y;
   int rounding = 1 << (ORIENTATION_ROW_SHIFT - 1);
   ivec2 sum = ((windowRow(w.a0, w.b0, w0, w1) + rounding) >> ORIENTATION_ROW_SHIFT) *

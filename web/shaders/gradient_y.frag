@@ -7,6 +7,14 @@
 uniform isampler2D u_half;
 out ivec4 o_gradient;
 
+// high4(a) - high4(b) with one shift instead of two (a shift costs about seven additions on
+// SwiftShader, packed.glsl): v = (v >> 16) · 2^16 + (v & 0xffff) for every int v, so the
+// difference less that of the low halves is exactly (high4(a) - high4(b)) · 2^16 (< 2^31:
+// the s halves lie in [0, 2^14)).
+ivec4 highDifference(ivec4 a, ivec4 b) {
+  return ((a - b) - ((a & 0xffff) - (b & 0xffff))) >> 16;
+}
+
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   int y1 = textureSize(u_half, 0).y - 1;
@@ -23,8 +31,8 @@ void main() {
   // 16 bits of a sum are the sum of the low halves and |d| ≤ 20·255, so two fit; the s halves
   // subtract after their shift.
   ivec4 gx = KS0 * low4(r0 + r6) + KS1 * low4(r1 + r5) + KS2 * low4(r2 + r4) + KS3 * low4(r3);
-  ivec4 gy = KD4 * (high4(r4) - high4(r2)) + KD5 * (high4(r5) - high4(r1)) +
-             KD6 * (high4(r6) - high4(r0));
+  ivec4 gy = KD4 * highDifference(r4, r2) + KD5 * highDifference(r5, r1) +
+             KD6 * highDifference(r6, r0);
   if (KERNEL_SHIFT > 0) {
     // Rounded by a right shift; gx's folds into its packing, as ((x + h) >> s) · 2^16 =
     // ((x + h) & -2^s) · 2^(16 - s): masks and a multiplication instead of a shift (packed.glsl).

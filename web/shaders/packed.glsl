@@ -66,7 +66,7 @@ ivec2 indexPixels(isampler2D index) {
 }
 
 bool insidePixels(ivec2 p, ivec2 size) {
-  return all(greaterThanEqual(p, ivec2(0))) && all(lessThan(p, size));
+  return all(lessThan(uvec2(p), uvec2(size)));  // a negative coordinate is a huge uint
 }
 
 // The index map entry of pixel p, which must lie inside the index map's texels.
