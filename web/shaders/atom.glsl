@@ -13,18 +13,9 @@ const int ORIENTATION_RADIUS = 1;  // Window3 below holds exactly this 3×3 wind
 const int ORIENTATION_ROW_SHIFT = 2;  // each row's sum of 3 rounded by 1/4 …
 const int ORIENTATION_SHIFT = 3;  // … and the column's sum of them by 1/8: 1/32 in all
 
-ivec2 imageMax() {
-  return ivec2(u_width, textureSize(u_gradient, 0).y) - 1;
-}
-
 // (gx, gy, |g|²) of a gradient g.
 ivec3 withMagnitude(ivec2 g) {
   return ivec3(g, g.x * g.x + g.y * g.y);
-}
-
-// (gx, gy, |g|²) of pixel p.
-ivec3 magnitude(ivec2 p) {
-  return withMagnitude(pixelPair(u_gradient, p));
 }
 
 // The neighbour offset across the edge: the gradient quantised to 4 directions by integer
@@ -34,6 +25,17 @@ ivec2 acrossEdge(ivec3 g) {
   bool horizontal = ay * 32768 <= TAN_22_5 * ax;
   bool vertical = ay * 32768 >= TAN_67_5 * ax;
   return ivec2(vertical ? 0 : 1, horizontal ? 0 : (vertical ? 1 : (g.x * g.y > 0 ? 1 : -1)));
+}
+
+// acrossEdge's cases for four pixels at once (atoms.frag): d = (0, 1) where `vertical`, else
+// (1, 0) where `horizontal`, else (1, 1) where `rising`, else (1, -1). (Both tests hold only
+// for g = 0.)
+void acrossEdge4(ivec4 gx, ivec4 gy, out bvec4 horizontal, out bvec4 vertical,
+                 out bvec4 rising) {
+  ivec4 ax = abs(gx), ay = abs(gy);
+  horizontal = lessThanEqual(ay * 32768, TAN_22_5 * ax);
+  vertical = greaterThanEqual(ay * 32768, TAN_67_5 * ax);
+  rising = greaterThan(gx * gy, ivec4(0));
 }
 
 // The six gradient texels around p: rows p.y - 1 .. p.y + 1 (clamped to the image), each the
@@ -60,9 +62,9 @@ Window3 window3(ivec2 p) {
   return w;
 }
 
-// (gx, gy, |g|²) of pixel clamp(p + o) (|o| ≤ 1 per axis), from the window: the same value as
-// magnitude(clamp(p + o, 0, imageMax())). Row o.y's texels are those of the clamped row; the
-// clamped column lies in texel tx or tx + 1.
+// (gx, gy, |g|²) of pixel clamp(p + o) (|o| ≤ 1 per axis; clamped to the image), from the
+// window. Row o.y's texels are those of the clamped row; the clamped column lies in texel tx or
+// tx + 1.
 ivec3 windowMagnitude(Window3 w, ivec2 p, ivec2 o) {
   int cx = clamp(p.x + o.x, 0, u_width - 1);
   bool first = cx < w.tx * 4 + 4;  // cx >> 2 == w.tx, as cx ≥ 4·w.tx (no shift: packed.glsl)

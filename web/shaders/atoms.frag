@@ -10,12 +10,23 @@
 uniform int u_threshold2;     // ceil((16·threshold)²)
 out ivec4 o_mask;
 
-// Whether pixel p (gradient g, |g|² = g.z) is an atom, given that |g| reaches the threshold.
-int atomBit(ivec2 p, ivec3 g, ivec2 hi) {
-  ivec2 d = acrossEdge(g);
-  int mPlus = magnitude(clamp(p + d, ivec2(0), hi)).z;
-  int mMinus = magnitude(clamp(p - d, ivec2(0), hi)).z;
-  return int(g.z > mMinus && g.z >= mPlus);
+// |g|² of the four pixels of a gradient texel, and of one lane's pair (packed.glsl).
+ivec4 magnitudes(ivec4 t) {
+  ivec4 x = high4(t), y = low4(t);
+  return x * x + y * y;
+}
+
+int magnitudeOf(int v) {
+  ivec2 g = unpack2(v);
+  return g.x * g.x + g.y * g.y;
+}
+
+// The row's magnitudes one column to the right of each lane (column 4x + c + 1; `next` is
+// the right texel's first lane), clamped to the image: the last pixel's neighbour is itself.
+ivec4 rightOf(ivec4 row, int next, bvec4 last) {
+  ivec4 shifted = ivec4(row.yzw, next);
+  return ivec4(last.x ? row.x : shifted.x, last.y ? row.y : shifted.y,
+               last.z ? row.z : shifted.z, last.w ? row.w : shifted.w);
 }
 
 void main() {
@@ -28,12 +39,39 @@ void main() {
   bvec4 strong = bvec4(ivec4(greaterThanEqual(m, ivec4(u_threshold2))) *
                        ivec4(lessThan(column, ivec4(u_width))));
   o_mask = ivec4(0);
-  if (!any(strong)) return;  // most fragments leave here, after one fetch
-  ivec2 hi = imageMax();
-  int bits = 0;
-  if (strong.x) bits |= atomBit(ivec2(column.x, o.y), ivec3(gx.x, gy.x, m.x), hi);
-  if (strong.y) bits |= atomBit(ivec2(column.y, o.y), ivec3(gx.y, gy.y, m.y), hi) * 2;
-  if (strong.z) bits |= atomBit(ivec2(column.z, o.y), ivec3(gx.z, gy.z, m.z), hi) * 4;
-  if (strong.w) bits |= atomBit(ivec2(column.w, o.y), ivec3(gx.w, gy.w, m.w), hi) * 8;
-  o_mask = ivec4(bits, 0, 0, 0);
+  if (!any(strong)) return;  // most groups leave here: the fetches below are then skipped
+  // Non-maximum suppression for the four pixels at once (|g|² at clamp(p ± d), d from
+  // acrossEdge in atom.glsl): the neighbours across the edge of pixel 4x + c lie in rows
+  // y - 1 .. y + 1 and columns 4x + c - 1 .. 4x + c + 1, both clamped to the image — the
+  // texels above and below, and one lane of the texels left and right of each row. One set of
+  // vector operations instead of a test per pixel: SwiftShader runs every test's arithmetic
+  // for every group (masked), whichever pixels are strong.
+  ivec2 size = textureSize(u_gradient, 0);
+  int ym = max(o.y - 1, 0), yp = min(o.y + 1, size.y - 1);
+  int xl = max(o.x - 1, 0), xr = min(o.x + 1, size.x - 1);
+  ivec4 mu = magnitudes(texelFetch(u_gradient, ivec2(o.x, ym), 0));
+  ivec4 md = magnitudes(texelFetch(u_gradient, ivec2(o.x, yp), 0));
+  bool first = o.x == 0;  // column -1 clamps to column 0
+  ivec4 leftU = ivec4(first ? mu.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, ym), 0).w), mu.xyz);
+  ivec4 leftM = ivec4(first ? m.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, o.y), 0).w), m.xyz);
+  ivec4 leftD = ivec4(first ? md.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, yp), 0).w), md.xyz);
+  bvec4 last = equal(column, ivec4(u_width - 1));
+  ivec4 rightU = rightOf(mu, magnitudeOf(texelFetch(u_gradient, ivec2(xr, ym), 0).x), last);
+  ivec4 rightM = rightOf(m, magnitudeOf(texelFetch(u_gradient, ivec2(xr, o.y), 0).x), last);
+  ivec4 rightD = rightOf(md, magnitudeOf(texelFetch(u_gradient, ivec2(xr, yp), 0).x), last);
+  // d per lane (acrossEdge4). Where both tests hold (g = 0: never an atom, whichever
+  // neighbours it is compared with) the vertical one is taken.
+  bvec4 horizontal, vertical, rising;
+  acrossEdge4(gx, gy, horizontal, vertical, rising);
+  ivec4 plus, minus;  // the magnitudes at p + d and p - d
+  plus.x = vertical.x ? md.x : (horizontal.x ? rightM.x : (rising.x ? rightD.x : rightU.x));
+  plus.y = vertical.y ? md.y : (horizontal.y ? rightM.y : (rising.y ? rightD.y : rightU.y));
+  plus.z = vertical.z ? md.z : (horizontal.z ? rightM.z : (rising.z ? rightD.z : rightU.z));
+  plus.w = vertical.w ? md.w : (horizontal.w ? rightM.w : (rising.w ? rightD.w : rightU.w));
+  minus.x = vertical.x ? mu.x : (horizontal.x ? leftM.x : (rising.x ? leftU.x : leftD.x));
+  minus.y = vertical.y ? mu.y : (horizontal.y ? leftM.y : (rising.y ? leftU.y : leftD.y));
+  minus.z = vertical.z ? mu.z : (horizontal.z ? leftM.z : (rising.z ? leftU.z : leftD.z));
+  minus.w = vertical.w ? mu.w : (horizontal.w ? leftM.w : (rising.w ? leftU.w : leftD.w));
+  ivec4 atom = ivec4(strong) * ivec4(greaterThan(m, minus)) * ivec4(greaterThanEqual(m, plus));
+  o_mask = ivec4(atom.x + atom.y * 2 + atom.z * 4 + atom.w * 8, 0, 0, 0);
 }

@@ -32,10 +32,6 @@ int laneOf(ivec4 t, int lane) {
   return lane < 2 ? (lane == 0 ? t.x : t.y) : (lane == 2 ? t.z : t.w);
 }
 
-// The packed pair of pixel p in a four-pixels-per-texel texture.
-ivec2 pixelPair(isampler2D tex, ivec2 p) {
-  return unpack2(laneOf(texelFetch(tex, ivec2(p.x >> 2, p.y), 0), p.x & 3));
-}
 
 // The node index map ("rank") keeps four pixels per texel too: lane c of texel (x, y) is pixel
 // (4x + c, y)'s node · 128 + bin (node < 2^24, bin < 64), or -1 where there is no atom. The
