@@ -170,7 +170,10 @@ const PASSES = [
 /** Capacity of merge.reach's list of long absorbers and predecessors (a define: merge.glsl). */
 const LONG_CAP = 256;
 
-/** Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels). */
+/**
+ * Pyramid level of the blocks whose atom prefixes "blocks" computes (16×16 pixels); at most 4,
+ * the ancestors rank.frag takes a cell's block from.
+ */
 const BLOCK_LEVEL = 4;
 
 /** Width of the dense node list texture (node i at (i % NODE_WIDTH, i / NODE_WIDTH)). */

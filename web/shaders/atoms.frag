@@ -52,9 +52,12 @@ void main() {
   ivec4 mu = magnitudes(texelFetch(u_gradient, ivec2(o.x, ym), 0));
   ivec4 md = magnitudes(texelFetch(u_gradient, ivec2(o.x, yp), 0));
   bool first = o.x == 0;  // column -1 clamps to column 0
-  ivec4 leftU = ivec4(first ? mu.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, ym), 0).w), mu.xyz);
-  ivec4 leftM = ivec4(first ? m.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, o.y), 0).w), m.xyz);
-  ivec4 leftD = ivec4(first ? md.x : magnitudeOf(texelFetch(u_gradient, ivec2(xl, yp), 0).w), md.xyz);
+  int lu = magnitudeOf(texelFetch(u_gradient, ivec2(xl, ym), 0).w);
+  int lm = magnitudeOf(texelFetch(u_gradient, ivec2(xl, o.y), 0).w);
+  int ld = magnitudeOf(texelFetch(u_gradient, ivec2(xl, yp), 0).w);
+  ivec4 leftU = ivec4(first ? mu.x : lu, mu.xyz);
+  ivec4 leftM = ivec4(first ? m.x : lm, m.xyz);
+  ivec4 leftD = ivec4(first ? md.x : ld, md.xyz);
   bvec4 last = equal(column, ivec4(u_width - 1));
   ivec4 rightU = rightOf(mu, magnitudeOf(texelFetch(u_gradient, ivec2(xr, ym), 0).x), last);
   ivec4 rightM = rightOf(m, magnitudeOf(texelFetch(u_gradient, ivec2(xr, o.y), 0).x), last);

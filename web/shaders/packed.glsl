@@ -2,9 +2,10 @@
 // passes keep a row's pixels 4x .. 4x+3 in the four components of one ivec4 texel, each a pair
 // of 16-bit signed halves: high · 2^16 + (low & 0xffff). The pairs fit: |half| < 2^15 by the
 // bounds in gradient_x.frag and gradient_y.frag.
-// SwiftShader's JIT shifts each lane on its own: a shift costs about seven additions (an AND,
-// XOR or addition one, a multiplication two). So these pack by multiplying and sign-extend a
-// low half by masks, ((v & 0xffff) ^ 0x8000) - 0x8000; only a high half takes a shift.
+// SwiftShader's JIT shifts each lane on its own: a shift costs about seven additions (an AND
+// or XOR one, a multiplication three, a select four; docs/ALGORITHM.md). So these pack by
+// multiplying and sign-extend a low half by masks, ((v & 0xffff) ^ 0x8000) - 0x8000; only a
+// high half takes a shift.
 
 int pack2(int high, int low) {
   return high * 65536 + (low & 0xffff);
