@@ -21,20 +21,29 @@ try {
 const defines = {
   ANGLE_BINS: 32, NODE_WIDTH: 1024, NODE_SHIFT: 10, OUT_SHIFT: 8, DIR_BUCKETS: 64, LONG_CAP: 256, BLUR: 2, JUMPS: 2, ...PYRAMID_DEFINES,
 };
+// Files the loader compiles more than once, with a define choosing a path (`#if`): each variant
+// besides the default is checked too.
+const variants = {
+  'pyramid.frag': [{ PYRAMID_BASE: 1 }, { PYRAMID_BASE: 2 }],
+  'merge_reach.frag': [{ REACH_STAGE: 1 }],
+};
 let failed = 0;
 const files = readdirSync(root).filter((f) => Object.keys(stages).some((e) => f.endsWith(e)));
 for (const file of files.sort()) {
   const ext = file.slice(file.lastIndexOf('.'));
   const body = readFileSync(join(root, file), 'utf8');
   const prelude = shaderIncludes(body).map((name) => readFileSync(join(root, name), 'utf8'));
-  const source = shaderHeader(defines, prelude.join('\n')) + body;
-  const result = spawnSync('glslangValidator', ['--stdin', '-S', stages[ext]],
-    { input: source, encoding: 'utf8' });
-  if (result.status !== 0) {
-    failed += 1;
-    console.error(`${file}: FAILED\n${(result.stdout + result.stderr).replace(/stdin/g, file)}`);
-  } else {
-    console.log(`${file}: ok`);
+  for (const extra of [{}, ...(variants[file] || [])]) {
+    const label = Object.keys(extra).length ? `${file} (${JSON.stringify(extra)})` : file;
+    const source = shaderHeader({ ...defines, ...extra }, prelude.join('\n')) + body;
+    const result = spawnSync('glslangValidator', ['--stdin', '-S', stages[ext]],
+      { input: source, encoding: 'utf8' });
+    if (result.status !== 0) {
+      failed += 1;
+      console.error(`${label}: FAILED\n${(result.stdout + result.stderr).replace(/stdin/g, file)}`);
+    } else {
+      console.log(`${label}: ok`);
+    }
   }
 }
 if (files.length === 0) {

@@ -77,6 +77,7 @@ export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
 
 const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
 const MERGE_INPUTS = {
+  'reach.rows': ['u_pyramid', 'u_shape', 'u_starts'],
   reach: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_longRows', 'u_starts'],
   absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', 'u_long', ...MERGE_LOOKUP],
   link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
@@ -146,16 +147,17 @@ const PASSES = [
     inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_a', 'u_b', 'u_bins', 'u_frame'],
     ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
   },
-  ...['blocks', 'reach', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
-    'out'].map((step) => ({
-    name: `merge.${step}`, file: `merge_${step}.frag`,
+  // merge.reach.rows and merge.reach are the two stages of merge_reach.frag (REACH_STAGE 0, 1):
+  // one program each, as SwiftShader would run both stages' arithmetic in one.
+  ...['blocks', 'reach.rows', 'reach', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
+    'out'].map((pass) => ({ pass, step: pass.split('.')[0] })).map(({ pass, step }) => ({
+    name: `merge.${pass}`, file: `merge_${step}.frag`,
     inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
       'u_longRows', 'u_long',
       'u_absorbed', 'u_links', 'u_marks',
       'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
-      .filter((input) => MERGE_INPUTS[step].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_stage',
-      'u_marked',
+      .filter((input) => MERGE_INPUTS[pass].includes(input)),
+    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_marked',
       'u_imageSize'],
     // Over the line list's rows only, as many as its pyramid counts (see listRows).
     counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
@@ -163,7 +165,8 @@ const PASSES = [
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
     // merge.step and merge.out leap (jumpSchedule with no doublings): most chains are a piece
     // or two; merge.out is the last pass, which writes the merged list.
-    defines: ['step', 'out'].includes(step) ? { JUMPS: LEAP_JUMPS } : {},
+    defines: { ...(['step', 'out'].includes(step) ? { JUMPS: LEAP_JUMPS } : {}),
+      ...(step === 'reach' ? { REACH_STAGE: pass === 'reach' ? 1 : 0 } : {}) },
   })),
 ];
 
@@ -197,10 +200,10 @@ const SHADER_CONSTANTS = Object.freeze({
  * The pointer-jumping schedule for chains of up to `length` elements: the jumps of each pass
  * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest
  * LEAP_JUMPS times (×9), until the span covers `length`; the last pass always leaps (the scan's,
- * scan.last, also flags the segment starts). A jump costs little once a node's run
- * has ended (a branch around it), so the passes where most runs have ended leap: on the
- * speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still hold an unfinished run
- * after two passes, 18 % after three, 7 % after four.
+ * scan.last, also flags the segment starts). A jump costs little once the runs of a whole 2×2
+ * fragment group have ended (the loop stops: pointer_jump.glsl), so the passes where most runs
+ * have ended leap: on the speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still
+ * hold an unfinished run after two passes, 18 % after three, 7 % after four.
  */
 export function jumpSchedule(length, doublings) {
   const schedule = [];
@@ -360,7 +363,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const blockTex = createTexture(gl, 'pyramid.blocks', Math.max(1, p.paddedWidth >> blockLevel),
       Math.max(1, p.paddedHeight >> blockLevel), 'r32i');
     // Per block, the longest segment starting there (merge.blocks), for merge.absorb.
-    const maxTex = createTexture(gl, 'merge.blockmax', blockTex.width, blockTex.height, 'r32f');
+    const maxTex = createTexture(gl, 'merge.blocks.max', blockTex.width, blockTex.height, 'r32f');
     // Per block, the range of the line list that starts there (merge.blocks), for the merge.
     const listTex = createTexture(gl, 'merge.blocks', blockTex.width, blockTex.height, 'rg32i');
     return { ...p, blockLevel, blocks: createTarget(gl, 'pyramid.blocks', [blockTex]),
@@ -652,13 +655,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const [blockRanges, blockMax] = pyramid.listBlocks.textures;
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
       u_blocks: blockRanges, u_starts: output.starts };
-    // The cones' reach, two stages of one pass: per list row, then over the rows (stage 0 does
-    // not read u_dirRows and u_longRows; they are bound to the other stage's textures only
-    // because every input must be).
-    passes['merge.reach'].run(fit(m.reachRowsTarget), { ...list, u_dirRows: m.dirMax,
-      u_longRows: m.long }, { ...u, u_stage: 0 });
+    // The cones' reach, in two stages: per list row, then over the rows.
+    passes['merge.reach.rows'].run(fit(m.reachRowsTarget), list, u);
     passes['merge.reach'].run(m.reachTarget, { ...list, u_dirRows: m.dirRows,
-      u_longRows: m.longRows }, { ...u, u_stage: 1 });
+      u_longRows: m.longRows }, u);
     done('merge', m.reachTarget);
     passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: blockMax,
       u_dirMax: m.dirMax, u_long: m.long }, u);

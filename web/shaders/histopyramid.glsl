@@ -45,12 +45,7 @@ int total4(ivec4 v) {
 }
 
 int pyramidTotal() {
-  // The top, mip u_levels - 1: in the atlas it lies at atlasX = mip 0's width - 2.
-  int m = u_levels - 1;
-  if (m >= PYRAMID_ATLAS) {
-    return total4(texelFetch(u_pyramid, ivec2(textureSize(u_pyramid, 0).x - 2, 0), 0));
-  }
-  return total4(texelFetch(u_pyramid, ivec2(0), m));
+  return total4(pyramidTexel(ivec2(0), u_levels - 1));
 }
 
 // The counts of the cells before cell c (of `level`) among its siblings: their parent's

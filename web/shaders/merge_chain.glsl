@@ -7,6 +7,7 @@
 //   B = (score, contrast × length, length, rms)
 uniform isampler2D u_a;
 uniform sampler2D u_b;
+#define JUMP_B vec4  // the loop itself: pointer_jump.glsl, included after this file
 
 // Absorbs the previous pass's state of list position a.x into (a, b).
 void absorb(inout ivec4 a, inout vec4 b) {
@@ -15,15 +16,4 @@ void absorb(inout ivec4 a, inout vec4 b) {
   vec4 bq = texelFetch(u_b, q, 0);
   a = ivec4(aq.x, aq.y, a.z + aq.z, a.w);
   b = vec4(b.x + bq.x, b.y + bq.y, b.z + bq.z, max(b.w, bq.w));
-}
-
-// This fragment's state after the pass's jumps.
-void jump(out ivec4 a, out vec4 b) {
-  ivec2 t = ivec2(gl_FragCoord.xy);
-  a = texelFetch(u_a, t, 0);
-  b = texelFetch(u_b, t, 0);
-  for (int i = 0; i < JUMPS; i++) {
-    if (a.x < 0) break;
-    absorb(a, b);
-  }
 }

@@ -1,6 +1,7 @@
 // @include histopyramid.glsl
 // @include merge.glsl
 // @include merge_chain.glsl
+// @include pointer_jump.glsl
 // Pass "merge.out": the last pass of pointer jumping over the merged chains
 // (merge_chain.glsl), which writes the merged line list from each chain's final state (so no
 // pass reads the state again). A chain head reports from its own start to its tail's end, with

@@ -1,8 +1,10 @@
 // @include histopyramid.glsl
 // @include merge.glsl
 // Pass "merge.reach": what bounds the reach of merge.absorb's and merge.winner's cones, for
-// the segments that can absorb or precede another (start flag set), in two stages of one pass
-// (u_stage 0: per row of the line list, 1: over the rows).
+// the segments that can absorb or precede another (start flag set), in two stages (REACH_STAGE
+// 0, pass "merge.reach.rows": per row of the line list; 1, "merge.reach": over the rows).
+// One program a stage: SwiftShader runs every path's arithmetic, so a uniform choosing the
+// stage would pay for both.
 // - The longest segment per direction (dirLongest in merge.glsl): DIR_BUCKETS buckets of
 //   360° / DIR_BUCKETS by the segment's angle, four a texel (bucket k: texel k / 4, lane
 //   k % 4). Stage 0: fragment (g, r) takes row r for buckets 4g .. 4g + 3 (each row is read by
@@ -14,11 +16,11 @@
 //   LONG_SPLIT px could still start. Stage 0: fragment (0, r) counts them in row r
 //   (u_longRows); stage 1: fragment k is the k-th of them in list order: (list index or -1,
 //   their total, its length, its angle), so merge.absorb's test reads one texel a segment.
-// The two share a pass (two targets of one size each stage: a pass costs ≈ 0.15 ms however
-// small). A fixed order and no atomics, as everywhere.
-uniform int u_stage;
-uniform sampler2D u_dirRows;
-uniform sampler2D u_longRows;
+// The two share each stage's pass (two targets of one size each stage: a pass costs ≈ 0.15 ms
+// however small). A fixed order and no atomics, as everywhere.
+#ifndef REACH_STAGE
+#define REACH_STAGE 0
+#endif
 layout(location = 0) out vec4 o_dir;
 layout(location = 1) out vec4 o_long;
 
@@ -26,6 +28,7 @@ bool isLong(int i) {
   return lengthOf(i) > LONG_SPLIT && nearStart(i);
 }
 
+#if REACH_STAGE == 0
 // Stage 0 of the direction maxima: buckets 4g .. 4g + 3 over row r of the list.
 vec4 rowDirections(int g, int r, int count) {
   vec4 longest = vec4(0.0);
@@ -46,6 +49,10 @@ int rowLongs(int r, int count) {
   for (int i = r * u_outWidth; i < end; i++) n += int(isLong(i));
   return n;
 }
+
+#else
+uniform sampler2D u_dirRows;   // stage 0's targets
+uniform sampler2D u_longRows;
 
 // Stage 1 of the long list: the k-th long segment in list order, from the rows' counts.
 vec4 longEntry(int k, int rows, int count) {
@@ -74,19 +81,20 @@ vec4 longEntry(int k, int rows, int count) {
   vec4 shape = index >= 0 ? texelFetch(u_shape, listTexel(index), 0) : vec4(0.0);
   return vec4(float(index), float(total), shape.xy);  // indices < 2^24: exact
 }
+#endif
 
 void main() {
   ivec2 t = ivec2(gl_FragCoord.xy);
   int count = listCount();
   int rows = (count + u_outWidth - 1) >> OUT_SHIFT;  // the rows of the list, not its capacity
   o_dir = o_long = vec4(0.0);
-  if (u_stage == 0) {
-    o_dir = rowDirections(t.x, t.y, count);
-    if (t.x == 0) o_long.x = float(rowLongs(t.y, count));
-    return;
-  }
+#if REACH_STAGE == 0
+  o_dir = rowDirections(t.x, t.y, count);
+  if (t.x == 0) o_long.x = float(rowLongs(t.y, count));
+#else
   if (t.x < DIR_BUCKETS / 4) {
     for (int r = 0; r < rows; r++) o_dir = max(o_dir, texelFetch(u_dirRows, ivec2(t.x, r), 0));
   }
   o_long = longEntry(t.x, rows, count);
+#endif
 }

@@ -1,6 +1,7 @@
 // @include histopyramid.glsl
 // @include merge.glsl
 // @include merge_chain.glsl
+// @include pointer_jump.glsl
 // Pass "merge.step": a pass of pointer jumping over the merged chains (merge_chain.glsl); the
 // schedule's last pass is "merge.out", which writes the merged list instead of the state.
 layout(location = 0) out ivec4 o_a;

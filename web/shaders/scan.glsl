@@ -5,6 +5,7 @@
 //   B = bits(mean y, cov xx, cov xy, cov yy)
 uniform isampler2D u_a;
 uniform isampler2D u_b;
+#define JUMP_B ivec4  // the loop itself: pointer_jump.glsl, included after this file
 
 // Absorbs the run that (a, b)'s pointer reaches (Chan's parallel formula for the mean and the
 // centred moments) and jumps to that run's pointer.
@@ -30,16 +31,3 @@ void absorb(inout ivec4 a, inout ivec4 b) {
   b = ivec4(floatBitsToInt(mean.y), floatBitsToInt(cov));
 }
 
-// This fragment's node code and its state after the pass: JUMPS jumps, every run read from
-// the previous pass's state, so a node's run grows (JUMPS + 1)-fold. A node whose run has
-// ended skips the rest (a branch: cheap where a 2×2 group's runs have all ended, as in most
-// groups of the later passes; see jumpSchedule in linemaps.js).
-void jump(out ivec4 a, out ivec4 b) {
-  ivec2 t = ivec2(gl_FragCoord.xy);
-  a = texelFetch(u_a, t, 0);
-  b = texelFetch(u_b, t, 0);
-  for (int i = 0; i < JUMPS; i++) {
-    if (a.x < 0) break;
-    absorb(a, b);
-  }
-}

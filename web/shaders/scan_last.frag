@@ -2,6 +2,7 @@
 // @include packed.glsl
 // @include predecessor.glsl
 // @include scan.glsl
+// @include pointer_jump.glsl
 // Pass "scan.last": the segmented scan's last pass (a leap, as "scan.leap": scan.glsl), which
 // also decides, per node and slot, whether its run starts a segment — while it holds the run's
 // final state, so no pass reads the map again for it. A start is a run at least minLength long,

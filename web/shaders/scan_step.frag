@@ -1,5 +1,6 @@
 // @include nodes.glsl
 // @include scan.glsl
+// @include pointer_jump.glsl
 // Pass "scan.step" / "scan.leap": one pass of the segmented scan by pointer jumping, one
 // fragment per node and slot (codeTexel in nodes.glsl: no branch chooses a slot's texture),
 // JUMPS jumps (2 in "scan.step", 8 in "scan.leap"; scan.glsl). The schedule's last pass is
