@@ -1,18 +1,20 @@
 // One pass of the segmented scan by pointer jumping (prepended by the loader; passes
 // "scan.step", "scan.leap" and "scan.last"): the state of the previous pass, one texel per node
-// and slot (codeTexel in nodes.glsl, which must be included before this file).
+// and slot (codeTexel in nodes.glsl, which must be included before this file). The loop
+// itself, and the state's textures u_a and u_b, are pointer_jump.glsl's (included after this).
 //   A = (next node code, last node code, atom count n, bits(mean x))
 //   B = bits(mean y, cov xx, cov xy, cov yy)
-uniform isampler2D u_a;
-uniform isampler2D u_b;
-#define JUMP_B ivec4  // the loop itself: pointer_jump.glsl, included after this file
+#define JUMP_B ivec4
+#define JUMP_B_SAMPLER isampler2D
 
-// Absorbs the run that (a, b)'s pointer reaches (Chan's parallel formula for the mean and the
-// centred moments) and jumps to that run's pointer.
-void absorb(inout ivec4 a, inout ivec4 b) {
-  ivec2 q = codeTexel(a.x);
-  ivec4 aq = texelFetch(u_a, q, 0);
-  ivec4 bq = texelFetch(u_b, q, 0);
+// Where the state of node code `pointer` lies.
+ivec2 jumpTexel(int pointer) {
+  return codeTexel(pointer);
+}
+
+// Absorbs the run (aq, bq) that (a, b)'s pointer reaches (Chan's parallel formula for the mean
+// and the centred moments) and jumps to that run's pointer.
+void absorb(inout ivec4 a, inout ivec4 b, ivec4 aq, ivec4 bq) {
   int n = a.z + aq.z;
   float npf = float(a.z), nqf = float(aq.z), nf = float(max(n, 1));
   vec2 mp = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
