@@ -370,6 +370,24 @@ def test_async_merge_is_exact_when_a_frame_has_more_segments_than_the_last(
         np.testing.assert_array_equal(got["segments"], want["segments"])
 
 
+def test_detect_is_exact_after_smaller_frames(harness: Harness) -> None:
+    # detect() does not wait for the atom count on the way: it runs over the node list the
+    # frames before needed (and runs once more when this frame has more atoms), and scatters
+    # merge.mark's points for the last frame's list. A frame with many more atoms and segments
+    # than the one before must still give exactly what a fresh detector gives.
+    big = photo("building.jpg")
+    small = np.full(big.shape[:2], 40, np.uint8)
+    small[200:240, 300:340] = 220  # one small square: few atoms, four short segments
+    harness.call("recreate", {})
+    want = harness.detect_raw(big)
+    harness.call("recreate", {})
+    assert len(harness.detect_raw(small)["segments"]) == 4
+    got = harness.detect_raw(big)
+    assert got["atoms"] == want["atoms"] > 10 * 4 * 40
+    assert len(want["segments"]) > 500
+    np.testing.assert_array_equal(got["segments"], want["segments"])
+
+
 def test_image_larger_than_the_gpu_allows_is_a_clear_error(harness: Harness) -> None:
     limit = harness.info.max_texture_size
     with pytest.raises(HarnessError, match=rf"larger than this GPU's MAX_TEXTURE_SIZE \({limit}\)"):

@@ -81,6 +81,7 @@ async function start() {
       count: result.count,
       width: result.width,
       height: result.height,
+      atoms: result.atoms,
       ms: result.timings.upload + result.timings.pipeline, // upload to the 1-pixel sync
       timings: result.timings,
       ...primitivesOut(result),

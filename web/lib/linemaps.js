@@ -520,9 +520,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   /**
    * Runs every pass; with `profile`, waits after each and returns per-pass milliseconds.
-   * Synchronous mode reads the atom count back (one pixel) to size the node list exactly;
-   * `async` mode never waits: it runs over the node list as allocated, leaves out atoms beyond
-   * it, and queues the atom count for an asynchronous read so the next frame can grow it.
+   * Neither mode waits for a count on the way: the passes over the node list and the line list
+   * are counted (gl.js), drawn over what is allocated, and the GPU's counts decide how many
+   * rows they draw. Synchronous mode reads the atom count back (one pixel) only to size a node
+   * list that is not allocated yet, and at the end reads both counts (`atomTotal`,
+   * `listTotal`): a frame with more atoms than the node list holds is run again by detect().
+   * `async` mode never waits: it leaves out atoms beyond the node list and queues both counts
+   * for an asynchronous read, so the next frame can grow it.
    */
   function runPipeline(profile, async = null) {
     const timings = {};
@@ -551,16 +555,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // Stream compaction of the atoms into the dense node list, and its inverse map.
     const reduced = (target) => done('pyramid', target);
     reducePyramidLevels(gl, pyramid, pyramidPasses(), textures.base, reduced, 1);
-    let atomCount;
     if (async) {
       ensureNodes(async.expectedAtoms);
       readTotalInto(async.buffer, 0);
-      atomCount = nodes.rows * NODE_WIDTH;
-    } else {
-      atomCount = readTotal();
-      ensureNodes(atomCount);
+    } else if (!nodes) {
+      ensureNodes(readTotal()); // the first frame: a node list of the size it needs
     }
     const capacity = nodes.rows * NODE_WIDTH;
+    const atomCount = capacity; // counted passes: the GPU's count decides what they draw
     const nt = nodes.targets;
     const pyramidInputs = { u_pyramid: pyramid.tex };
     passes.gather.run(nodeRows(nt.gather, atomCount),
@@ -615,11 +617,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // Level 1 is drawn from the flags: no base mask.
     reducePyramidLevels(gl, list, pyramidPasses(), null, reduced, 2);
     const listInputs = { u_pyramid: list.tex };
-    // Synchronous mode reads the list's length back (one pixel), so the line list and the merge
-    // draw only the list's rows, and the merge jumps as often as chains of that length need;
-    // `async` mode never waits: it runs over the whole capacity.
-    const listTotal = async ? null : readTotal(list);
-    const listCount = async ? opts.maxSegments : Math.min(listTotal, opts.maxSegments);
+    // The line list and the merge are counted passes too: drawn over the list's capacity, they
+    // draw only the list's rows, and the merge jumps as often as the longest possible chain
+    // needs (further passes change nothing once every chain is covered).
+    const listCount = opts.maxSegments;
     passes.linelist.run(listRows(output.target, listCount), {
       ...listInputs, u_flags: nodes.tex.startFlags,
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry,
@@ -627,12 +628,16 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    // merge.mark scatters a point per entry it covers: all of the list when its length is known,
-    // else as many as `async` bounds it by (what the winner search then relies on, see
-    // merge_winner.frag).
-    const marked = async ? Math.min(async.marked, opts.maxSegments) : listCount;
+    // merge.mark scatters a point per entry it covers: as many as the last frame's list and a
+    // margin (markBound), since the length is not known yet; on a longer list merge.winner
+    // searches without the marks (exact either way, see merge_winner.frag).
+    const marked = Math.min(async ? async.marked : markBound, opts.maxSegments);
     if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount, marked);
-    return { timings, scan: read, atomCount, listTotal };
+    if (async) return { timings, scan: read };
+    // The pipeline's end: the first 1-pixel read-back waits for the GPU.
+    const atomTotal = readTotal();
+    const listTotal = readTotal(list);
+    return { timings, scan: read, atomTotal, atomCount: Math.min(atomTotal, capacity), listTotal };
   }
 
   /**
@@ -792,7 +797,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   let last = null; // { scan target, atomCount } of the last frame
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
-  let markBound = Infinity; // the last frame's list and a margin: detectAsync's merge.mark points
+  let markBound = Infinity; // the last frame's list and a margin: merge.mark's points
 
   /** A four-pixels-per-texel texture (packed.glsl) in image space, `decode(v)` per pixel. */
   function unpackQuarter(tex, decode) {
@@ -1043,11 +1048,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       const t0 = performance.now();
       const { width, height } = upload(source);
       const t1 = performance.now();
-      const { timings, scan, atomCount, listTotal: total } = runPipeline(profile);
+      let run = runPipeline(profile);
+      if (run.atomTotal > run.atomCount) { // more atoms than the node list holds: once more
+        ensureNodes(run.atomTotal);
+        const { timings: first } = run;
+        run = runPipeline(profile);
+        Object.entries(first).forEach(([k, v]) => { run.timings[k] = (run.timings[k] || 0) + v; });
+      }
+      const { timings, scan, atomCount, listTotal: total } = run;
       last = { scan, atomCount };
       expectAtoms = Math.max(expectAtoms, atomCount);
-      sync(finalTarget()); // the pipeline's end: a 1-pixel read-back waits for the GPU
       const count = Math.min(total, opts.maxSegments);
+      markBound = Math.ceil(count * 1.25) + 64;
       const t2 = performance.now();
       const segments = readSegments(count);
       const t3 = performance.now();

@@ -10,7 +10,7 @@ uniform isampler2D u_marks;
 uniform sampler2D u_dirMax;  // the longest segment per direction bucket (merge.reach)
 uniform sampler2D u_long;    // the long segments (merge.reach)
 // merge.mark drew a point for the list's first u_marked entries: where the list is longer
-// (detectAsync bounds the points by the last frame's list), the marks may miss a predecessor,
+// (the points are bounded by the last frame's list), the marks may miss a predecessor,
 // and every segment searches.
 uniform int u_marked;
 out ivec4 o_winner;
