@@ -832,8 +832,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const rows = Math.max(1, Math.ceil(n / NODE_WIDTH));
     const read = (tex) => readTexture(gl, tex, 0, 0, NODE_WIDTH, rows);
     const node = read(nodes.tex.nodes);
+    // A node code is the address of its state's texel (nodeCode in nodes.glsl): row 2r + slot
+    // of node row r, column c.
+    const codeNode = (c) => (c >> (NODE_SHIFT + 1)) * NODE_WIDTH + (c & (NODE_WIDTH - 1));
     const pixelCode = (c) => (c < 0 ? -1
-      : (node[(c >> 1) * 4 + 1] * width + node[(c >> 1) * 4]) * 2 + (c & 1));
+      : (node[codeNode(c) * 4 + 1] * width + node[codeNode(c) * 4]) * 2 + ((c >> NODE_SHIFT) & 1));
     const isA = name === 'scan.a0' || name === 'scan.a1';
     // The scan's state: slot s of row r of nodes is row 2r + s (codeTexel in nodes.glsl).
     const slotRows = (tex, slot) => {
@@ -1003,8 +1006,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * at texel (i % NODE_WIDTH, i / NODE_WIDTH); `index` maps each pixel to (node, bin), four
      * pixels per RGBA32I texel: component c of texel (x, y) is pixel (4x + c, y)'s
      * node << 7 | bin, -1 where there is no atom; `readStage('index')` unpacks it). `lineSegmentMap` is the segmented scan's result, two RGBA32I
-     * textures `a` and `b` with one texel per node code c = node·2 + slot (slot 0: layer =
-     * bin; slot 1: layer = bin - 1) at (node % NODE_WIDTH, 2·⌊node / NODE_WIDTH⌋ + slot):
+     * textures `a` and `b` with one texel per node and slot (slot 0: layer = bin; slot 1:
+     * layer = bin - 1) at (node % NODE_WIDTH, 2·⌊node / NODE_WIDTH⌋ + slot), whose node code
+     * is that texel's address (row · NODE_WIDTH + column):
      * a = (next code, last node code, atom count, bits(mean x)), b = bits(mean y, cxx, cxy,
      * cyy), the run from each atom to the end of its segment. `pyramid` is the atoms'
      * HistoPyramid (levels 1.. as mip levels, each texel the counts of its four children;

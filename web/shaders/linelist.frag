@@ -128,8 +128,9 @@ void main() {
   int slot = mask == 3 ? rest : (mask == 1 ? 0 : 1);
   ivec3 pn = texelFetch(u_nodes, t, 0).xyz;  // (pixel, bin)
   ivec2 p = pn.xy;
-  ivec4 a = texelFetch(u_a, codeTexel(node * 2 + slot), 0);
-  ivec4 b = texelFetch(u_b, codeTexel(node * 2 + slot), 0);
+  ivec2 code = codeTexel(nodeCode(node, slot));
+  ivec4 a = texelFetch(u_a, code, 0);
+  ivec4 b = texelFetch(u_b, code, 0);
   int layer = slotLayer(pn.z, slot);
   vec3 cov = intBitsToFloat(b.yzw);
   vec2 v = fittedDirection(cov, texelFetch(u_bins, ivec2(layer, 1), 0).xy);
@@ -137,7 +138,7 @@ void main() {
   ivec2 hi = textureSize(u_frame, 0) - 1;
   vec2 c = vec2(intBitsToFloat(a.w), intBitsToFloat(b.x));
   vec2 s = vec2(p) + texelFetch(u_geometry, t, 0).xy;
-  ivec2 lt = nodeTexel(a.y >> 1);
+  ivec2 lt = codeNodeTexel(a.y);
   vec2 e = vec2(texelFetch(u_nodes, lt, 0).xy) + texelFetch(u_geometry, lt, 0).xy;
   float a1 = (s.x - c.x) * v.x + (s.y - c.y) * v.y;
   float a2 = (e.x - c.x) * v.x + (e.y - c.y) * v.y;

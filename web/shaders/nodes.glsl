@@ -1,16 +1,29 @@
 // Shared by the passes over the dense node list (prepended by the loader).
-// Node i lives at texel (i % NODE_WIDTH, i / NODE_WIDTH); a node code is i·2 + slot.
+// Node i lives at texel (i % NODE_WIDTH, i / NODE_WIDTH); a node code names node i's slot
+// (nodeCode below).
 // NODE_WIDTH = 2^NODE_SHIFT: masks and shifts, since SwiftShader divides an int by a constant
 // with a real division, lane by lane (so do the selects below instead of % ANGLE_BINS).
 ivec2 nodeTexel(int index) {
   return ivec2(index & (NODE_WIDTH - 1), index >> NODE_SHIFT);
 }
 
-// The segmented scan's state (the line segment map) has one texel per node and slot: node code
-// c = i·2 + slot lives at (i % NODE_WIDTH, 2·(i / NODE_WIDTH) + slot), the slots' rows
-// interleaved, so a lookup needs no choice between textures.
+// The segmented scan's state (the line segment map) has one texel per node and slot: slot s of
+// node i lives at (i % NODE_WIDTH, 2·(i / NODE_WIDTH) + s), the slots' rows interleaved, so a
+// lookup needs no choice between textures. A node code is that texel's address, row ·
+// NODE_WIDTH + column: a pointer jump finds its texel with one shift (a shift is dear on
+// SwiftShader, packed.glsl), and node i's code for slot s is i + (i & ~(NODE_WIDTH - 1)) +
+// s · NODE_WIDTH, with no shift.
+int nodeCode(int index, int slot) {
+  return index + (index & ~(NODE_WIDTH - 1)) + slot * NODE_WIDTH;
+}
+
 ivec2 codeTexel(int code) {
-  return ivec2((code >> 1) & (NODE_WIDTH - 1), (code >> (NODE_SHIFT + 1)) * 2 + (code & 1));
+  return ivec2(code & (NODE_WIDTH - 1), code >> NODE_SHIFT);
+}
+
+// The texel of the node (in the node list's textures) that node code `code` names.
+ivec2 codeNodeTexel(int code) {
+  return ivec2(code & (NODE_WIDTH - 1), code >> (NODE_SHIFT + 1));
 }
 
 // j mod ANGLE_BINS for j in [-ANGLE_BINS, 2·ANGLE_BINS), by selects.
@@ -36,6 +49,6 @@ int slotLayer(int bin, int slot) {
 // The start flags of node i ("scan.last" writes one texel per node code, 1 where that slot's
 // run starts a segment): bit s = slot s.
 int startMask(isampler2D flags, int node) {
-  return texelFetch(flags, codeTexel(node * 2), 0).r |
-         (texelFetch(flags, codeTexel(node * 2 + 1), 0).r * 2);
+  ivec2 t = codeTexel(nodeCode(node, 0));
+  return texelFetch(flags, t, 0).r | (texelFetch(flags, t + ivec2(0, 1), 0).r * 2);
 }

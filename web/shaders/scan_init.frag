@@ -10,7 +10,8 @@
 // Per node code, two targets:
 //   A = (next node code, last node code, atom count n, bits(mean x))
 //   B = bits(mean y, cov xx, cov xy, cov yy)
-// Node code = node·2 + slot, -1 = none; the mean is in image coordinates.
+// Node code: nodeCode in nodes.glsl, the address of its texel; -1 = none. The mean is in image
+// coordinates.
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 layout(location = 0) out ivec4 o_a;
@@ -26,7 +27,7 @@ void main() {
     o_b = ivec4(0);
     return;
   }
-  int self = (t.y * int(NODE_WIDTH) + t.x) * 2 + slot;
+  int self = c.y * int(NODE_WIDTH) + c.x;  // this texel's address: its node code
   ivec4 l = texelFetch(u_links, t, 0);
   int succ = slot == 0 ? l.x : l.y;
   int next = -1;
@@ -34,7 +35,7 @@ void main() {
     int q = slot == 0 ? l.z : l.w;
     int layer = slotLayer(node.z, slot);
     ivec4 qn = texelFetch(u_nodes, nodeTexel(q), 0);
-    if (firstPredecessor(qn.xy, layer, succ - 1) == 0) next = q * 2 + (qn.z == layer ? 0 : 1);
+    if (firstPredecessor(qn.xy, layer, succ - 1) == 0) next = nodeCode(q, qn.z == layer ? 0 : 1);
   }
   vec2 mean = vec2(node.xy) + texelFetch(u_geometry, t, 0).xy;
   o_a = ivec4(next, self, 1, floatBitsToInt(mean.x));

@@ -21,7 +21,7 @@ layout(location = 1) out ivec4 o_b;
 layout(location = 2) out ivec4 o_start;
 
 bool isStart(ivec2 p, int layer, ivec4 a) {
-  ivec2 e = texelFetch(u_nodes, nodeTexel(a.y >> 1), 0).xy - p;
+  ivec2 e = texelFetch(u_nodes, codeNodeTexel(a.y), 0).xy - p;
   if (e.x * e.x + e.y * e.y < u_minLength2) return false;
   ivec2 c0 = ivec2(texelFetch(u_bins, ivec2(layer, 0), 0).zw);
   ivec2 c1 = ivec2(texelFetch(u_bins, ivec2(wrapBin(layer + 1), 0), 0).zw);

@@ -19,7 +19,7 @@ void main() {
   if (first >= nodes) return;
   // NODE_WIDTH is a multiple of 4: the four share a row of nodes, and so two rows of flags
   // (one per slot: codeTexel).
-  ivec2 t0 = codeTexel(first * 2), t1 = t0 + ivec2(0, 1);
+  ivec2 t0 = codeTexel(nodeCode(first, 0)), t1 = t0 + ivec2(0, 1);
   ivec4 slot0 = ivec4(texelFetch(u_flags, t0, 0).r, texelFetch(u_flags, t0 + ivec2(1, 0), 0).r,
                       texelFetch(u_flags, t0 + ivec2(2, 0), 0).r,
                       texelFetch(u_flags, t0 + ivec2(3, 0), 0).r);
