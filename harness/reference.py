@@ -412,22 +412,29 @@ class ScanState:
     cov: np.ndarray  # float32 HxWx2x3
 
 
-LEAP_JUMPS = 8  # jumps of a leap pass (scan.leap, merge.leap): the span grows ninefold
+LEAP_JUMPS = 8  # jumps of a leap pass (scan.leap, scan.last): the span grows ninefold
 SCAN_DOUBLINGS = 3  # passes of two jumps that the scan starts with
+MERGE_JUMPS = 64  # jumps of each pass over the merge's chains (merge.step, merge.out)
 
 
-def jump_schedule(length: int, doublings: float) -> list[int]:
+def jump_schedule(length: int, doublings: float, leap: int = LEAP_JUMPS) -> list[int]:
     """Jumps of each pointer-jumping pass for chains of ``length`` (as linemaps.js's
-    jumpSchedule): the first ``doublings`` passes jump twice (span ×3), the rest LEAP_JUMPS
-    times (×9), until the span covers ``length``, and the last pass leaps; at least one pass."""
+    jumpSchedule): the first ``doublings`` passes jump twice (span ×3), the rest ``leap``
+    times (LEAP_JUMPS: ×9), until the span covers ``length``, and the last pass leaps; at
+    least one pass."""
     schedule: list[int] = []
     covered = 1
     while covered < length or not schedule:
-        jumps = 2 if len(schedule) < doublings else LEAP_JUMPS
+        jumps = 2 if len(schedule) < doublings else leap
         schedule.append(jumps)
         covered *= jumps + 1
-    schedule[-1] = LEAP_JUMPS  # the last pass leaps (scan_last.frag does)
+    schedule[-1] = leap  # the last pass leaps (scan_last.frag does)
     return schedule
+
+
+def merge_schedule(length: int) -> list[int]:
+    """The merge's schedule for a list of ``length`` entries (as linemaps.js's mergeSchedule)."""
+    return jump_schedule(length, 0, MERGE_JUMPS)
 
 
 def scan_schedule(width: int, height: int) -> list[int]:
@@ -765,9 +772,9 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     weighted = (seg[:, fields["contrast"]] * seg[:, fields["length"]]).astype(f32)
     length = seg[:, fields["length"]].astype(f32)
     rms = seg[:, fields["rms"]].astype(f32)
-    # Pointer jumping as merge_step.frag: LEAP_JUMPS jumps a pass, all read from the pass's
+    # Pointer jumping as merge_step.frag: MERGE_JUMPS jumps a pass, all read from the pass's
     # start.
-    for jumps in jump_schedule(n + 1, 0):
+    for jumps in merge_schedule(n + 1):
         a_atoms, a_score, a_weighted, a_length, a_rms, a_last, a_nxt = (
             atoms,
             score,
@@ -779,6 +786,8 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
         )
         for _jump in range(jumps):
             has = nxt >= 0
+            if not has.any():
+                break  # every chain is covered: the GPU's further jumps change nothing
             q = np.maximum(nxt, 0)
             atoms = np.where(has, atoms + a_atoms[q], atoms)
             score = np.where(has, score + a_score[q], score)

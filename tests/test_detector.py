@@ -172,7 +172,7 @@ def test_pointer_jumping_schedules_are_the_same_in_javascript_and_python(
         """async ([sizes, lengths]) => {
                 const m = await import('./lib/linemaps.js');
                 return {scan: sizes.map(([w, h]) => m.scanSchedule(w, h)),
-                        merge: lengths.map((n) => m.jumpSchedule(n, 0))};
+                        merge: lengths.map((n) => m.mergeSchedule(n))};
             }""",
         [sizes, lengths],
     )
@@ -181,9 +181,10 @@ def test_pointer_jumping_schedules_are_the_same_in_javascript_and_python(
         assert int(np.prod(np.array(schedule) + 1)) >= w + h, (w, h, schedule)
         assert schedule[-1] == ref.LEAP_JUMPS  # scan.last leaps and flags the starts
     for n, schedule in zip(lengths, js["merge"], strict=True):
-        assert schedule == ref.jump_schedule(n, 0), n
+        assert schedule == ref.merge_schedule(n), n
         assert int(np.prod(np.array(schedule) + 1)) >= n, (n, schedule)
     assert ref.scan_schedule(640, 480) == [2, 2, 2, 8, 8]
+    assert ref.merge_schedule(4097) == [64, 64]  # merge.step, merge.out
 
 
 def test_an_edge_at_every_degree_is_one_accurate_segment(harness: Harness) -> None:

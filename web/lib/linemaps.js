@@ -93,6 +93,11 @@ const MERGE_INPUTS = {
 
 /** Jumps of a "leap" pass (scan.leap, merge.leap): each multiplies the span a node holds by 9. */
 const LEAP_JUMPS = 8;
+/**
+ * Jumps of each pass of the merge's chains (mergeSchedule): most chains are a piece or two, so
+ * a pass costs little more than its first jump, and two passes cover a list of 4096.
+ */
+const MERGE_JUMPS = 64;
 /** Passes of two jumps (span ×3) that the scan starts with, before its leaps. */
 const SCAN_DOUBLINGS = 3;
 
@@ -163,9 +168,9 @@ const PASSES = [
     counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
     // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
     vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
-    // merge.step and merge.out leap (jumpSchedule with no doublings): most chains are a piece
+    // merge.step and merge.out make MERGE_JUMPS jumps (mergeSchedule): most chains are a piece
     // or two; merge.out is the last pass, which writes the merged list.
-    defines: { ...(['step', 'out'].includes(step) ? { JUMPS: LEAP_JUMPS } : {}),
+    defines: { ...(['step', 'out'].includes(step) ? { JUMPS: MERGE_JUMPS } : {}),
       ...(step === 'reach' ? { REACH_STAGE: pass === 'reach' ? 1 : 0 } : {}) },
   })),
 ];
@@ -198,22 +203,27 @@ const SHADER_CONSTANTS = Object.freeze({
 
 /**
  * The pointer-jumping schedule for chains of up to `length` elements: the jumps of each pass
- * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest
- * LEAP_JUMPS times (×9), until the span covers `length`; the last pass always leaps (the scan's,
- * scan.last, also flags the segment starts). A jump costs little once the runs of a whole 2×2
+ * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest `leap`
+ * times (LEAP_JUMPS: ×9), until the span covers `length`; the last pass always leaps (the
+ * scan's, scan.last, also flags the segment starts). A jump costs little once the runs of a whole 2×2
  * fragment group have ended (the loop stops: pointer_jump.glsl), so the passes where most runs
  * have ended leap: on the speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still
  * hold an unfinished run after two passes, 18 % after three, 7 % after four.
  */
-export function jumpSchedule(length, doublings) {
+export function jumpSchedule(length, doublings, leap = LEAP_JUMPS) {
   const schedule = [];
   for (let covered = 1; covered < length || schedule.length === 0;) {
-    const jumps = schedule.length < doublings ? 2 : LEAP_JUMPS;
+    const jumps = schedule.length < doublings ? 2 : leap;
     schedule.push(jumps);
     covered *= jumps + 1;
   }
-  schedule[schedule.length - 1] = LEAP_JUMPS; // the last pass leaps (scan.last does)
+  schedule[schedule.length - 1] = leap; // the last pass leaps (scan.last does)
   return schedule;
+}
+
+/** The merge's schedule for a list of `length` entries: passes of MERGE_JUMPS jumps. */
+export function mergeSchedule(length) {
+  return jumpSchedule(length, 0, MERGE_JUMPS);
 }
 
 /** The segmented scan's schedule: it covers any run of up to W + H atoms. */
@@ -680,7 +690,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    const schedule = jumpSchedule(listCount + 1, 0);
+    const schedule = mergeSchedule(listCount + 1);
     for (let i = 0; i < schedule.length - 1; i++) {
       passes['merge.step'].run(fit(write), { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];

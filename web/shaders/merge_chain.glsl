@@ -1,8 +1,9 @@
 // Pointer jumping over the merged chains (prepended by the loader; passes "merge.step" and
 // "merge.out"), as the scan's over the atoms: each segment absorbs the sums of the chain its
-// pointer reaches and jumps on, JUMPS (8) times, all from the previous pass's state, so a
-// chain's covered length grows ninefold per pass. Most chains are one or two pieces long: a
-// pass costs little more than one jump. Needs merge.glsl (listTexel) included before it.
+// pointer reaches and jumps on, JUMPS (64, mergeSchedule in linemaps.js) times, all from the
+// previous pass's state, so a chain's covered length grows 65-fold per pass. Most chains are
+// one or two pieces long: a pass costs little more than one jump. Needs merge.glsl
+// (listTexel) included before it.
 // The loop itself, and the state's textures u_a and u_b, are pointer_jump.glsl's (included
 // after this file).
 //   A = (next or -1, last, atoms, head: 1 when no predecessor)
