@@ -91,7 +91,7 @@ const MERGE_INPUTS = {
   out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
 };
 
-/** Jumps of a "leap" pass (scan.leap, merge.leap): each multiplies the span a node holds by 9. */
+/** Jumps of a "leap" pass (scan.leap, scan.last): each multiplies the span a node holds by 9. */
 const LEAP_JUMPS = 8;
 /**
  * Jumps of each pass of the merge's chains (mergeSchedule): most chains are a piece or two, so
@@ -205,10 +205,10 @@ const SHADER_CONSTANTS = Object.freeze({
  * The pointer-jumping schedule for chains of up to `length` elements: the jumps of each pass
  * (at least one pass). The first `doublings` passes jump twice (span ×3), the rest `leap`
  * times (LEAP_JUMPS: ×9), until the span covers `length`; the last pass always leaps (the
- * scan's, scan.last, also flags the segment starts). A jump costs little once the runs of a whole 2×2
- * fragment group have ended (the loop stops: pointer_jump.glsl), so the passes where most runs
- * have ended leap: on the speed frame at 640×480, 42 % of the scan's 2×2 fragment groups still
- * hold an unfinished run after two passes, 18 % after three, 7 % after four.
+ * scan's, scan.last, also flags the segment starts). A jump costs little once the runs of a
+ * whole 2×2 fragment group have ended (the loop stops: pointer_jump.glsl), so the passes where
+ * most runs have ended leap: on the speed frame at 640×480, 42 % of the scan's 2×2 fragment
+ * groups still hold an unfinished run after two passes, 18 % after three, 7 % after four.
  */
 export function jumpSchedule(length, doublings, leap = LEAP_JUMPS) {
   const schedule = [];
