@@ -4,8 +4,9 @@
 // (slot 0: layer = its bin, slot 1: bin - 1). Per slot, the successor is the first atom of the
 // same layer among the layer's forward offsets, in their fixed order of preference; offsets
 // beyond ring 1 bridge up to `gap` missing atoms (the fill-in).
-// Out: (successor offset code slot 0, slot 1, successor node slot 0, slot 1);
-// code 0 = none, i+1 = offset i of the layer's list.
+// Out: (successor offset code slot 0, slot 1, successor node code slot 0, slot 1);
+// offset code 0 = none, i+1 = offset i of the layer's list; node code -1 = none, else the
+// successor's slot in this layer (nodeCode in nodes.glsl), which scan.init takes as it is.
 uniform isampler2D u_nodes;
 uniform isampler2D u_index;    // pixel -> (node, bin), -1 where there is no atom (indexAt)
 uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
@@ -27,9 +28,11 @@ ivec2 successor(ivec2 p, int layer) {
       break;
     }
   }
-  // Its node is decoded once, after the loop: every iteration runs all of the loop's body on
-  // SwiftShader (masked), and the decode is a shift (packed.glsl).
-  return ivec2(code, indexEntry(found).x);
+  // Its node code is worked out once, after the loop: every iteration runs all of the loop's
+  // body on SwiftShader (masked), and the decode is a shift (packed.glsl). Its bin is the
+  // layer's first (slot 0) or second (slot 1).
+  ivec2 entry = indexEntry(found);
+  return ivec2(code, found < 0 ? -1 : nodeCode(entry.x, entry.y == layer ? 0 : 1));
 }
 
 void main() {

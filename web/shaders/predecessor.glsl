@@ -2,7 +2,7 @@
 // a node's predecessor in a layer is the first atom, in the layer's order of offsets, whose
 // successor ("link") it is. So runs never branch or merge. Needs nodes.glsl and packed.glsl.
 uniform isampler2D u_index;    // pixel -> (node, bin), -1 where there is no atom (indexAt)
-uniform isampler2D u_links;    // per node: successor offset codes and nodes ("link")
+uniform isampler2D u_links;    // per node: successor offset codes and node codes ("link")
 uniform isampler2D u_offsets;  // (i, layer) -> (dx, dy)
 
 // 1 + the first offset i < count at which an atom of the layer lies whose successor is the

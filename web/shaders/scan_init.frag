@@ -30,12 +30,13 @@ void main() {
   int self = c.y * int(NODE_WIDTH) + c.x;  // this texel's address: its node code
   ivec4 l = texelFetch(u_links, t, 0);
   int succ = slot == 0 ? l.x : l.y;
-  int next = -1;
-  if (succ != 0) {
-    int q = slot == 0 ? l.z : l.w;
+  int next = slot == 0 ? l.z : l.w;  // the successor's node code (link), -1 for none
+  // A successor at the first offset has no offset before it to test (as most have): only the
+  // others take the successor's pixel, this node's plus the offset.
+  if (succ > 1) {
     int layer = slotLayer(node.z, slot);
-    ivec4 qn = texelFetch(u_nodes, nodeTexel(q), 0);
-    if (firstPredecessor(qn.xy, layer, succ - 1) == 0) next = nodeCode(q, qn.z == layer ? 0 : 1);
+    ivec2 q = node.xy + texelFetch(u_offsets, ivec2(succ - 1, layer), 0).xy;
+    if (firstPredecessor(q, layer, succ - 1) != 0) next = -1;
   }
   vec2 mean = vec2(node.xy) + texelFetch(u_geometry, t, 0).xy;
   o_a = ivec4(next, self, 1, floatBitsToInt(mean.x));
