@@ -16,9 +16,12 @@ uniform int u_capacity;  // nodes the node list can hold; atoms beyond it are le
 out ivec4 o_index;
 
 // Lane c's entry for the atom of rank r (mask 1), or -1 (mask 0, or beyond the node list).
+// The bin is fetched behind the test: SwiftShader skips a fetch that no fragment of a 2×2
+// group needs (its arithmetic runs anyway), and atoms are sparse.
 int entry(int mask, int r) {
-  int bin = texelFetch(u_nodes, nodeTexel(min(r, u_capacity - 1)), 0).z;
-  return mask != 0 && r < u_capacity ? indexEntryOf(r, bin) : -1;
+  int v = -1;
+  if (mask != 0 && r < u_capacity) v = indexEntryOf(r, texelFetch(u_nodes, nodeTexel(r), 0).z);
+  return v;
 }
 
 void main() {
