@@ -532,9 +532,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * Runs every pass; with `profile`, waits after each and returns per-pass milliseconds.
    * Neither mode waits for a count on the way: the passes over the node list and the line list
    * are counted (gl.js), drawn over what is allocated, and the GPU's counts decide how many
-   * rows they draw. Synchronous mode reads the atom count back (one pixel) only to size a node
-   * list that is not allocated yet, and at the end reads both counts (`atomTotal`,
-   * `listTotal`): a frame with more atoms than the node list holds is run again by detect().
+   * rows they draw. Synchronous mode reads the atom count back (one pixel) on the way only for
+   * a frame larger than any before (to size the node list for it rather than run it twice),
+   * and at the end reads both counts (`atomTotal`, `listTotal`): a frame with more atoms than
+   * the node list holds is run again by detect().
    * `async` mode never waits: it leaves out atoms beyond the node list and queues both counts
    * for an asynchronous read, so the next frame can grow it.
    */
@@ -568,8 +569,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     if (async) {
       ensureNodes(async.expectedAtoms);
       readTotalInto(async.buffer, 0);
-    } else if (!nodes) {
-      ensureNodes(readTotal()); // the first frame: a node list of the size it needs
+    } else if (!nodes || width * height > largestFrame) {
+      largestFrame = width * height; // a larger frame than before: a node list of its size
+      ensureNodes(readTotal());
     }
     const capacity = nodes.rows * NODE_WIDTH;
     const atomCount = capacity; // counted passes: the GPU's count decides what they draw
@@ -808,6 +810,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   let last = null; // { scan target, atomCount } of the last frame
   let expectAtoms = 0; // the most atoms seen: detectAsync sizes the node list by it
   let markBound = Infinity; // the last frame's list and a margin: merge.mark's points
+  let largestFrame = 0; // pixels of the largest frame detect() has sized the node list for
 
   /** A four-pixels-per-texel texture (packed.glsl) in image space, `decode(v)` per pixel. */
   function unpackQuarter(tex, decode) {
