@@ -195,6 +195,19 @@ def test_merge_joins_collinear_pieces_and_only_those() -> None:
     np.testing.assert_array_equal(ref.merge_segments(seg, bridge=-1), seg)
 
 
+def test_merge_joins_a_chain_longer_than_one_pass_of_jumps() -> None:
+    # 100 pieces of 20 px, 1 px apart (under a tenth of 20 px): one chain, longer than the 64
+    # jumps of one pass (merge_schedule), so the second pass has to carry it to the end.
+    pieces = 100
+    assert ref.merge_schedule(pieces + 1) == [ref.MERGE_JUMPS, ref.MERGE_JUMPS]
+    assert pieces > ref.MERGE_JUMPS + 1
+    seg = np.array([record(10 + 21 * k, 10, 30 + 21 * k, 10) for k in range(pieces)], np.float32)
+    merged = ref.merge_segments(seg, bridge=4)
+    assert len(merged) == 1
+    np.testing.assert_allclose(merged[0][:4], [10, 10, 30 + 21 * (pieces - 1), 10], atol=1e-3)
+    assert merged[0][ref.FIELDS.index("atoms")] == 20 * pieces
+
+
 def test_merge_absorbs_a_double_report_inside_a_longer_segment() -> None:
     seg = np.array(
         [
