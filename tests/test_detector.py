@@ -249,6 +249,24 @@ def test_merge_finds_a_partner_that_starts_far_away(
     assert error(merged) < 2.0, f"no segment spans the notched edge {edge}: {merged[:, :4]}"
 
 
+def test_merge_joins_chains_longer_than_one_pass_of_jumps(harness: Harness) -> None:
+    # A bar cut every 32 px by a 2 px gap (Sobel, no fill-in): each of its long edges is 70
+    # pieces, more than one pass of the merge's pointer jumping reaches (65), so its second
+    # pass must carry every chain to its end.
+    image = np.full((60, 2300), 40, np.uint8)
+    image[20:40, 20:2280] = 200
+    for x in range(40, 2280, 32):
+        image[16:44, x : x + 2] = 40
+    options = {"gap": 0, "blur": 0}
+    pieces = harness.detect(image, {**options, "mergeGap": -1}).segments
+    assert (pieces[:, 4] >= 25).sum() == 2 * 70
+    merged = harness.detect(image, options).segments
+    assert_same_segments(merged, ref.detect(image, options), "cut bar")
+    long = merged[merged[:, 4] > 2000]
+    assert len(long) == 2, merged[:, :5]  # the bar's top and bottom edges, whole
+    np.testing.assert_allclose(np.sort(long[:, [0, 2]], axis=1), [[19.5, 2279.5]] * 2, atol=1.0)
+
+
 def test_merge_is_exact_with_more_long_segments_than_its_long_list_holds(
     harness: Harness,
 ) -> None:
