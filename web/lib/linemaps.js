@@ -511,21 +511,19 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const readTotal = (p = pyramid) => readPyramidTotal(gl, p, syncPixel);
 
 
-  // The targets of the passes over the node list and the line list: restricted to the rows that
-  // hold the first `count` elements, and carrying the pyramid whose top counts them, so that a
-  // `counted` pass (gl.js) draws only as many rows as the GPU counted. Synchronous mode knows
-  // the counts (both agree); `async` mode passes the capacity and lets the GPU decide.
-  function countedRows(target, count, { p, cap, rowWidth, rowsPer = 1 }) {
-    return { ...target, height: rowsPer * Math.max(1, Math.ceil(count / rowWidth)),
-      count: { pyramid: p.tex, top: p.top, cap, rowWidth, rowsPer } };
+  // The targets of the passes over the node list and the line list (allocated for their
+  // capacity), carrying the pyramid whose top counts their elements, so that a `counted` pass
+  // (gl.js) draws only as many rows as the GPU counted: no pass waits for a count.
+  function countedRows(target, { p, cap, rowWidth, rowsPer = 1 }) {
+    return { ...target, count: { pyramid: p.tex, top: p.top, cap, rowWidth, rowsPer } };
   }
 
-  const nodeRows = (target, count) => countedRows(target, count,
+  const nodeRows = (target) => countedRows(target,
     { p: pyramid, cap: nodes.rows * NODE_WIDTH, rowWidth: NODE_WIDTH });
   // The scan's targets hold two rows (the two slots) per row of nodes: codeTexel in nodes.glsl.
-  const codeRows = (target, count) => countedRows(target, count,
+  const codeRows = (target) => countedRows(target,
     { p: pyramid, cap: nodes.rows * NODE_WIDTH, rowWidth: NODE_WIDTH, rowsPer: 2 });
-  const listRows = (target, count) => countedRows(target, count,
+  const listRows = (target) => countedRows(target,
     { p: nodes.pyramid, cap: opts.maxSegments, rowWidth: OUT_WIDTH });
 
   /**
@@ -574,10 +572,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       ensureNodes(readTotal());
     }
     const capacity = nodes.rows * NODE_WIDTH;
-    const atomCount = capacity; // counted passes: the GPU's count decides what they draw
     const nt = nodes.targets;
     const pyramidInputs = { u_pyramid: pyramid.tex };
-    passes.gather.run(nodeRows(nt.gather, atomCount),
+    passes.gather.run(nodeRows(nt.gather),
       { ...pyramidInputs, ...gradientInputs, ...common },
       { u_levels: pyramid.levels, u_width: width });
     done('gather', nt.gather);
@@ -592,14 +589,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     // 3. Fill-in and successors, one predecessor per node.
     const nodeInputs = { u_nodes: nodes.tex.nodes, u_index: tex.index, ...common };
-    passes.link.run(nodeRows(nt.links, atomCount), nodeInputs,
+    passes.link.run(nodeRows(nt.links), nodeInputs,
       { u_offsetCount: tables.offsetCount });
     done('link', nt.links);
 
     // 4. The segmented scan, by pointer jumping; its start keeps a successor only where this
     // node is the successor's one predecessor.
     const linkInputs = { ...nodeInputs, u_links: nodes.tex.links };
-    passes['scan.init'].run(codeRows(nt.ping, atomCount),
+    passes['scan.init'].run(codeRows(nt.ping),
       { ...linkInputs, u_geometry: nodes.tex.geometry });
     done('scan.init', nt.ping);
     let read = nt.ping;
@@ -608,14 +605,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     schedule.forEach((jumps, i) => {
       const [a, b] = read.textures;
       if (i < schedule.length - 1) {
-        passes[jumps === 2 ? 'scan.step' : 'scan.leap'].run(codeRows(write, atomCount),
+        passes[jumps === 2 ? 'scan.step' : 'scan.leap'].run(codeRows(write),
           { u_a: a, u_b: b });
         done('scan.step', write);
       } else {
         // 5. The line list: the last pass also flags the segment starts, then their
         // HistoPyramid, one traversal per segment.
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
-        passes['scan.last'].run(codeRows(write, atomCount), { ...linkInputs, u_a: a, u_b: b },
+        passes['scan.last'].run(codeRows(write), { ...linkInputs, u_a: a, u_b: b },
           { u_minLength2: (opts.minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
         done('scan.last', write);
       }
@@ -629,23 +626,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // Level 1 is drawn from the flags: no base mask.
     reducePyramidLevels(gl, list, pyramidPasses(), null, reduced, 2);
     const listInputs = { u_pyramid: list.tex };
-    // The line list and the merge are counted passes too: drawn over the list's capacity, they
-    // draw only the list's rows, and the merge jumps as often as the longest possible chain
-    // needs (further passes change nothing once every chain is covered).
-    const listCount = opts.maxSegments;
-    passes.linelist.run(listRows(output.target, listCount), {
+    passes.linelist.run(listRows(output.target), {
       ...listInputs, u_flags: nodes.tex.startFlags,
       u_nodes: nodes.tex.nodes, u_geometry: nodes.tex.geometry,
       ...scan, ...common, u_frame: tex.frame,
     }, { u_levels: list.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     done('linelist', output.target);
-    // merge.mark scatters a point per entry it covers: as many as the last frame's list and a
-    // margin (markBound), since the length is not known yet; on a longer list merge.winner
-    // searches without the marks (exact either way, see merge_winner.frag).
-    const marked = Math.min(async ? async.marked : markBound, opts.maxSegments);
-    if (opts.mergeGap >= 0) runMerge(listInputs, done, listCount, marked);
-    if (async) return { timings, scan: read };
+    if (opts.mergeGap >= 0) runMerge(listInputs, done);
+    if (async) {
+      readTotalInto(async.buffer, 1, list);
+      return { timings, scan: read };
+    }
     // The pipeline's end: the first 1-pixel read-back waits for the GPU.
     const atomTotal = readTotal();
     const listTotal = readTotal(list);
@@ -657,10 +649,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * searching only the blocks near its line (the line list is in Morton order of the starts, so
    * each block's segments are one range of it), then pointer jumping over the chains.
    */
-  function runMerge(pyramidInputs, done, listCount, marked) {
+  function runMerge(pyramidInputs, done) {
     const m = output.merge;
-    const rows = listRows(output.target, listCount).height;
-    const fit = (target) => listRows(target, listCount);
+    const { rows } = output;
+    // merge.mark scatters a point per entry it covers: as many as the last frame's list and a
+    // margin (markBound), since the length is not known yet (the capacity's 4096 points cost
+    // ≈ 3 ms on SwiftShader); on a longer list merge.winner searches without the marks (exact
+    // either way, see merge_winner.frag).
+    const marked = Math.min(markBound, opts.maxSegments);
     const [ends, shape, extra] = output.textures;
     const u = { u_levels: nodes.pyramid.levels, u_maxSegments: opts.maxSegments,
       u_outWidth: OUT_WIDTH, u_bridge: opts.mergeGap, u_blockLevel: pyramid.blockLevel,
@@ -673,32 +669,35 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const list = { ...pyramidInputs, u_ends: ends, u_shape: shape,
       u_blocks: blockRanges, u_starts: output.starts };
     // The cones' reach, in two stages: per list row, then over the rows.
-    passes['merge.reach.rows'].run(fit(m.reachRowsTarget), list, u);
+    passes['merge.reach.rows'].run(m.reachRowsTarget, list, u);
     passes['merge.reach'].run(m.reachTarget, { ...list, u_dirRows: m.dirRows,
       u_longRows: m.longRows }, u);
     done('merge', m.reachTarget);
-    passes['merge.absorb'].run(fit(m.absorbedTarget), { ...list, u_blockMax: blockMax,
+    passes['merge.absorb'].run(listRows(m.absorbedTarget), { ...list, u_blockMax: blockMax,
       u_dirMax: m.dirMax, u_long: m.long }, u);
     done('merge', m.absorbedTarget);
-    passes['merge.link'].run(fit(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);
+    passes['merge.link'].run(listRows(m.linksTarget), { ...list, u_absorbed: m.absorbed }, u);
     done('merge', m.linksTarget);
-    passes['merge.mark'].run(fit(m.marksTarget), { ...pyramidInputs, u_links: m.links },
+    passes['merge.mark'].run(m.marksTarget, { ...pyramidInputs, u_links: m.links },
       { ...u, u_size: [OUT_WIDTH, rows] }, { points: marked, clear: NO_MARK });
     done('merge', m.marksTarget);
-    passes['merge.winner'].run(fit(m.winnersTarget), { ...list, u_links: m.links, u_marks: m.marks,
-      u_dirMax: m.dirMax, u_long: m.long }, { ...u, u_marked: marked });
+    passes['merge.winner'].run(listRows(m.winnersTarget), { ...list, u_links: m.links,
+      u_marks: m.marks, u_dirMax: m.dirMax, u_long: m.long }, { ...u, u_marked: marked });
     done('merge', m.winnersTarget);
-    passes['merge.init'].run(fit(m.ping), { ...list, u_links: m.links, u_winners: m.winners,
+    passes['merge.init'].run(listRows(m.ping), { ...list, u_links: m.links, u_winners: m.winners,
       u_absorbed: m.absorbed, u_extra: extra }, u);
     let read = m.ping;
     let write = m.pong;
-    const schedule = mergeSchedule(listCount + 1);
+    // As often as the longest chain the list can hold needs (a pass changes nothing once every
+    // chain is covered).
+    const schedule = mergeSchedule(opts.maxSegments + 1);
     for (let i = 0; i < schedule.length - 1; i++) {
-      passes['merge.step'].run(fit(write), { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
+      passes['merge.step'].run(listRows(write),
+        { ...list, u_a: read.textures[0], u_b: read.textures[1] }, u);
       [read, write] = [write, read];
     }
     // The last pass of jumps writes the merged list.
-    passes['merge.out'].run(fit(output.mergedTarget), { ...list, u_a: read.textures[0],
+    passes['merge.out'].run(listRows(output.mergedTarget), { ...list, u_a: read.textures[0],
       u_b: read.textures[1] }, { ...u, u_minScore: opts.minScore });
     done('merge', output.mergedTarget);
   }
@@ -848,8 +847,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     // A node code is the address of its state's texel (nodeCode in nodes.glsl): row 2r + slot
     // of node row r, column c.
     const codeNode = (c) => (c >> (NODE_SHIFT + 1)) * NODE_WIDTH + (c & (NODE_WIDTH - 1));
-    const pixelCode = (c) => (c < 0 ? -1
-      : (node[codeNode(c) * 4 + 1] * width + node[codeNode(c) * 4]) * 2 + ((c >> NODE_SHIFT) & 1));
+    const pixelCode = (c) => {
+      if (c < 0) return -1;
+      const i = codeNode(c) * 4;
+      return (node[i + 1] * width + node[i]) * 2 + ((c >> NODE_SHIFT) & 1);
+    };
     const isA = name === 'scan.a0' || name === 'scan.a1';
     // The scan's state: slot s of row r of nodes is row 2r + s (codeTexel in nodes.glsl).
     const slotRows = (tex, slot) => {
@@ -942,10 +944,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const read = takeBuffer();
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(expectAtoms, Math.ceil((width * height) / 16));
-    // merge.mark's points: the last frame's list and a margin (the capacity's 4096 points cost
-    // ≈ 3 ms on SwiftShader); a longer list makes merge.winner search without the marks.
-    const { scan } = runPipeline(false, { buffer: read, expectedAtoms, marked: markBound });
-    readTotalInto(read, 1, nodes.pyramid);
+    const { scan } = runPipeline(false, { buffer: read, expectedAtoms });
     readPlanesInto(read);
     const bound = request && primitiveBound && primitiveBound.size === `${width}x${height}`
       ? primitiveBound : { count: maxSegments, longest: null };

@@ -17,16 +17,18 @@ ivec4 magnitudes(ivec4 t) {
 }
 
 int magnitudeOf(int v) {
-  ivec2 g = unpack2(v);
-  return g.x * g.x + g.y * g.y;
+  return withMagnitude(unpack2(v)).z;
+}
+
+// Per lane, a where c holds, else b (selects: GLSL ES 3.00's mix takes no ints).
+ivec4 choose(bvec4 c, ivec4 a, ivec4 b) {
+  return ivec4(c.x ? a.x : b.x, c.y ? a.y : b.y, c.z ? a.z : b.z, c.w ? a.w : b.w);
 }
 
 // The row's magnitudes one column to the right of each lane (column 4x + c + 1; `next` is
 // the right texel's first lane), clamped to the image: the last pixel's neighbour is itself.
 ivec4 rightOf(ivec4 row, int next, bvec4 last) {
-  ivec4 shifted = ivec4(row.yzw, next);
-  return ivec4(last.x ? row.x : shifted.x, last.y ? row.y : shifted.y,
-               last.z ? row.z : shifted.z, last.w ? row.w : shifted.w);
+  return choose(last, row, ivec4(row.yzw, next));
 }
 
 void main() {
@@ -66,15 +68,9 @@ void main() {
   // neighbours it is compared with) the vertical one is taken.
   bvec4 horizontal, vertical, rising;
   acrossEdge4(gx, gy, horizontal, vertical, rising);
-  ivec4 plus, minus;  // the magnitudes at p + d and p - d
-  plus.x = vertical.x ? md.x : (horizontal.x ? rightM.x : (rising.x ? rightD.x : rightU.x));
-  plus.y = vertical.y ? md.y : (horizontal.y ? rightM.y : (rising.y ? rightD.y : rightU.y));
-  plus.z = vertical.z ? md.z : (horizontal.z ? rightM.z : (rising.z ? rightD.z : rightU.z));
-  plus.w = vertical.w ? md.w : (horizontal.w ? rightM.w : (rising.w ? rightD.w : rightU.w));
-  minus.x = vertical.x ? mu.x : (horizontal.x ? leftM.x : (rising.x ? leftU.x : leftD.x));
-  minus.y = vertical.y ? mu.y : (horizontal.y ? leftM.y : (rising.y ? leftU.y : leftD.y));
-  minus.z = vertical.z ? mu.z : (horizontal.z ? leftM.z : (rising.z ? leftU.z : leftD.z));
-  minus.w = vertical.w ? mu.w : (horizontal.w ? leftM.w : (rising.w ? leftU.w : leftD.w));
+  // The magnitudes at p + d and p - d.
+  ivec4 plus = choose(vertical, md, choose(horizontal, rightM, choose(rising, rightD, rightU)));
+  ivec4 minus = choose(vertical, mu, choose(horizontal, leftM, choose(rising, leftU, leftD)));
   ivec4 atom = ivec4(strong) * ivec4(greaterThan(m, minus)) * ivec4(greaterThanEqual(m, plus));
   o_mask = ivec4(atom.x + atom.y * 2 + atom.z * 4 + atom.w * 8, 0, 0, 0);
 }

@@ -49,16 +49,12 @@ int pyramidTotal() {
 }
 
 // The counts of the cells before cell c (of `level`) among its siblings: their parent's
-// texel (at `parent` = c >> 1, which a walk up may have at hand), the components before c's
-// (Morton order).
+// texel (at `parent` = c >> 1, which the caller's walk up has at hand), the components before
+// c's (Morton order).
 int siblingsBefore(ivec2 c, ivec2 parent, int level) {
   ivec4 v = pyramidTexel(parent, level);
   int odd = c.y & 1;  // (1, 0): x; (0, 1): x + y; (1, 1): x + y + z (no shift, no division)
   return (v.x + v.y) * odd + (c.x & 1) * (odd != 0 ? v.z : v.x);
-}
-
-int siblingsBefore(ivec2 c, int level) {
-  return siblingsBefore(c, c >> 1, level);
 }
 
 // One step down: of the children (counts v.x, v.y, v.z and the rest) of the cell `node`, the
