@@ -2,6 +2,7 @@
 # Sets up what the project needs on a fresh Debian/Ubuntu machine, then runs one job:
 #   scripts/dev.sh serve [server.py options]   serve the demo and print its URL
 #   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator) and all tests
+#                                              (with the bench extra, OpenCV, installed)
 # Set-up is idempotent and quick when nothing changed: a virtualenv in .venv with the pip
 # packages, npm dev packages in node_modules, and Debian's chromium and glslang-tools.
 set -euo pipefail
@@ -71,7 +72,9 @@ case "$job" in
     ;;
   test)
     ensure_system python3-venv nodejs chromium glslang-tools
-    ensure_python test
+    # The bench extra (OpenCV) too: tests/test_markers.py proves the shipped marker
+    # dictionaries equal to OpenCV's tables, and that proof must run in CI, not skip there.
+    ensure_python test,bench
     ensure_npm
     say "ruff"
     .venv/bin/ruff check .
