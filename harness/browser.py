@@ -32,6 +32,7 @@ from aiohttp import web
 
 import server
 
+from .markers_decode import Markers
 from .primitives import Parallels, Quads
 from .result import Detection
 
@@ -354,19 +355,26 @@ class AsyncHarness:
         method: str = "detect",
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> dict:
         """Runs the detector on one image; segments as an (N, stride) float32 array.
 
         ``method="detectAsync"`` uses the page's non-blocking read-back (fence + PBO) instead.
         ``primitives`` (``["quads", "parallel"]``) also runs the primitive stage: the result
-        then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`).
+        then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`); ``"markers"``
+        decodes the quads with ``marker_options`` (``dictionary``, ``size``, ``camera``, …) into
+        ``markers`` (:class:`harness.markers_decode.Markers`).
         """
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         request = (
             None
             if primitives is None
-            else {"kinds": list(primitives), "options": primitive_options or {}}
+            else {
+                "kinds": list(primitives),
+                "options": primitive_options or {},
+                "markerOptions": marker_options or {},
+            }
         )
         result = await self.call(method, self._blob(rgba), width, height, options or {}, request)
         stride = int(result["stride"])
@@ -376,6 +384,8 @@ class AsyncHarness:
             result["quads"] = _decode_quads(result["quads"])
         if "parallel" in result:
             result["parallel"] = _decode_parallel(result["parallel"])
+        if "markers" in result:
+            result["markers"] = _decode_markers(result["markers"])
         return result
 
     async def stages(
@@ -419,10 +429,15 @@ class AsyncHarness:
         options: dict[str, Any] | None = None,
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         """The line list of one image (and the primitives asked for), as a :class:`Detection`."""
         raw = await self.detect_raw(
-            image, options, primitives=primitives, primitive_options=primitive_options
+            image,
+            options,
+            primitives=primitives,
+            primitive_options=primitive_options,
+            marker_options=marker_options,
         )
         return Detection(
             width=int(raw["width"]),
@@ -433,6 +448,7 @@ class AsyncHarness:
             timings={k: float(v) for k, v in raw.get("timings", {}).items()},
             quads=raw.get("quads"),
             parallel=raw.get("parallel"),
+            markers=raw.get("markers"),
         )
 
     async def primitive_maps(
@@ -479,6 +495,22 @@ def _decode_quads(raw: dict[str, Any]) -> Quads:
         sense=decode(raw["sense"], np.int32).astype(np.int64),
         score=decode(raw["score"], np.float32),
     )
+
+
+def _decode_markers(raw: dict[str, Any]) -> Markers:
+    n = int(raw["count"])
+    out = Markers(
+        dictionary=str(raw["dictionary"]),
+        ids=decode(raw["ids"], np.int32).astype(np.int64),
+        corners=decode(raw["corners"], np.float32).reshape(n, 4, 2),
+        hamming=decode(raw["hamming"], np.int32).astype(np.int64),
+        quads=decode(raw["quads"], np.int32).astype(np.int64),
+    )
+    if "rotation" in raw:
+        out.rotation = decode(raw["rotation"], np.float64).reshape(n, 3, 3)
+        out.translation = decode(raw["translation"], np.float64).reshape(n, 3)
+        out.reprojection = decode(raw["reprojection"], np.float64)
+    return out
 
 
 def _decode_parallel(raw: dict[str, Any]) -> Parallels:
@@ -594,6 +626,7 @@ class Harness:
         method: str = "detect",
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> dict:
         return self._run(
             self._async.detect_raw(
@@ -602,6 +635,7 @@ class Harness:
                 method=method,
                 primitives=primitives,
                 primitive_options=primitive_options,
+                marker_options=marker_options,
             )
         )
 
@@ -611,8 +645,11 @@ class Harness:
         options: dict[str, Any] | None = None,
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
-        return self._run(self._async.detect(image, options, primitives, primitive_options))
+        return self._run(
+            self._async.detect(image, options, primitives, primitive_options, marker_options)
+        )
 
     def stages(
         self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None

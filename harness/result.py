@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 if TYPE_CHECKING:
+    from .markers_decode import Markers
     from .primitives import Parallels, Quads
 
 
@@ -26,6 +27,7 @@ class Detection:
     timings: dict[str, float] = field(default_factory=dict)
     quads: Quads | None = None  # when the primitive stage ran (see harness/primitives.py)
     parallel: Parallels | None = None
+    markers: Markers | None = None  # when markers were asked for (harness/markers_decode.py)
 
     def __len__(self) -> int:
         return int(self.segments.shape[0])
@@ -87,4 +89,6 @@ class Detection:
                 }
                 for k in range(len(p))
             ]
+        if self.markers is not None:
+            out["markers"] = self.markers.records()
         return out

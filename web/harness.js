@@ -2,8 +2,8 @@
 //   state: 'loading' | 'ready' | 'error', error: message when state is 'error';
 //   info() → renderer strings; luminance(key, w, h) → base64 of the luma bytes;
 //   detect(key, w, h, options, primitives) → {segments: base64 Float32Array, stride, count, ms,
-//     timings}; with primitives = {kinds: ['quads', 'parallel'], options} also quads / parallel
-//     (their typed arrays as base64);
+//     timings}; with primitives = {kinds: ['quads', 'parallel', 'markers'], options,
+//     markerOptions} also quads / parallel / markers (their typed arrays as base64);
 //   detectAsync(key, w, h, options, primitives) → the same as detect, read back behind a fence;
 //   stages(key, w, h, options, names) → base64 of intermediate textures (image space);
 //   benchmark(key, w, h, options, frames, profile, primitives, method) → [timings of each
@@ -27,7 +27,7 @@ async function fetchBytes(key) {
 /** The primitive lists of a detect() result, typed arrays as base64 (undefined when none). */
 function primitivesOut(result) {
   const out = {};
-  for (const kind of ['quads', 'parallel']) {
+  for (const kind of ['quads', 'parallel', 'markers']) {
     if (!result[kind]) continue;
     out[kind] = Object.fromEntries(Object.entries(result[kind]).map(([k, v]) =>
       [k, ArrayBuffer.isView(v) ? toBase64(v) : v]));
@@ -36,8 +36,8 @@ function primitivesOut(result) {
 }
 
 function primitiveArgs(primitives) {
-  return primitives ? { primitives: primitives.kinds, primitiveOptions: primitives.options || {} }
-    : {};
+  return primitives ? { primitives: primitives.kinds, primitiveOptions: primitives.options || {},
+    markerOptions: primitives.markerOptions || {} } : {};
 }
 
 function toBase64(view) {

@@ -26,11 +26,15 @@ import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries, unpackPair } from './tables.js';
 // Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
+import { validateMarkerOptions } from './markers.js';
 
 export { CapabilityError, ShaderError } from './gl.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
 } from './primitives.js';
+export {
+  cameraFromFov, MARKER_DEFAULTS, MARKER_DICTIONARIES, validateMarkerOptions,
+} from './markers.js';
 
 /** The columns of one segment record in `detect().segments` (stride = their count). */
 export const SEGMENT_FIELDS = Object.freeze([
@@ -895,16 +899,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const planes = opts.mergeGap >= 0 ? output.merged : output.textures;
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
+      frame: textures.frame, // the markers' decode samples the frame's luma
       outWidth: OUT_WIDTH, rows: output.rows, pyramid: nodes.pyramid.tex,
       levels: nodes.pyramid.levels, top: nodes.pyramid.top,
     };
   }
 
   /** Validates a primitive request up front: null when none was asked for. */
-  function primitiveRequest(kinds, options) {
+  function primitiveRequest(kinds, options, markerOptions = {}) {
     const checked = validatePrimitiveOptions(options); // a bad option throws even without kinds
+    const markers = validateMarkerOptions(markerOptions);
     if (kinds === null || kinds === undefined) return null;
-    return { kinds: validateKinds(kinds), options: checked };
+    return { kinds: validateKinds(kinds), options: checked, markerOptions: markers };
   }
 
   /** The longest segment of records `segments` (0 when there are none). */
@@ -922,7 +928,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    */
   function queuePrimitives(request, width, height, count, longest = null) {
     primitiveStage.run(lineList(), request.kinds, request.options,
-      { width, height, count, longest });
+      { width, height, count, longest, markerOptions: request.markerOptions });
   }
 
   // detectAsync queues the primitives before this frame's list is known, so it bounds their
@@ -1054,8 +1060,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * The line list of one frame (synchronous read-back). `timings.total` covers upload to
      * read-back; with `{profile: true}` each pass is timed (each then waits for the GPU).
      */
-    detect(source, { profile = false, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
+    detect(source, { profile = false, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       if (primitivesInFlight) {
         throw new Error('detect(): a detectAsync() call with primitives is still in flight; ' +
           'await it first (its line list and primitive textures are shared)');
@@ -1101,8 +1108,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * `truncated` when the node list was too small for this frame's atoms (it grows for the
      * next frame; detect() never truncates).
      */
-    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions); // primitives: see above
+    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       while (primitivesInFlight) await primitivesInFlight;
       if (!request) return queueAndRead(source, null, timeout);
       let finished;

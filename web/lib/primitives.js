@@ -5,6 +5,7 @@
 //   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out
 //   parallel: primitives.map (coverage map, points) → parallel.partner → parallel.mutual →
 //             pyramid → parallel.out
+//   markers:  the quads (with markerOptions' wider turn range) → markers.js
 //
 // The stage runs on the detector's GL context after the line list exists; only the compact
 // primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
@@ -16,9 +17,10 @@ import {
 import {
   createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal as readPyramidTotal, reducePyramid,
 } from './histopyramid.js';
+import { createMarkerStage, validateMarkerOptions } from './markers.js';
 import { validateAgainst } from './options.js';
 
-export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
+export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel', 'markers']);
 
 /** Default primitive options, in one place (harness/primitives.py has the same table). */
 export const PRIMITIVE_DEFAULTS = Object.freeze({
@@ -117,9 +119,10 @@ function deleteListPyramid(gl, p) {
  * `lineList`); `read(kinds)` reads the compact lists back (synchronously).
  */
 export async function createPrimitiveStage(gl) {
-  const [sources, vertex, idFrag] = await Promise.all([
+  const [sources, vertex, idFrag, markerStage] = await Promise.all([
     Promise.all(PASSES.map((p) => fetchShader(p.file))),
     fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
+    createMarkerStage(gl),
   ]);
   const passes = {};
   // Coverage points per sprite: a block of b points spans up to b + 2 px (with the margin).
@@ -136,6 +139,7 @@ export async function createPrimitiveStage(gl) {
       inputs: LIST, ints: [...LIST_INTS, 'u_mode', 'u_quadrant', 'u_steps', 'u_size'] });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
+    markerStage.dispose();
     throw error;
   }
 
@@ -252,9 +256,15 @@ export async function createPrimitiveStage(gl) {
    * bounds the points drawn per segment into the coverage map, else max(W, H) + 4. Any bounds
    * at or above the true ones give the same result.
    */
-  function run(list, kinds, options, { width, height, count = list.capacity, longest = null }) {
+  function run(list, kinds, options, { width, height, count = list.capacity, longest = null,
+    markerOptions = {} }) {
     opts = validatePrimitiveOptions(options);
     const wanted = validateKinds(kinds);
+    const markers = wanted.includes('markers') ? validateMarkerOptions(markerOptions) : null;
+    if (markers) { // the marker search's quads: a wider turn range, shorter sides
+      opts = validatePrimitiveOptions({ ...opts, minAngle: markers.minAngle,
+        maxAngle: markers.maxAngle, minSide: markers.minSide });
+    }
     ensureSized(width, height);
     ensureListed(list);
     lastList = list;
@@ -265,7 +275,7 @@ export async function createPrimitiveStage(gl) {
       u_maxSegments: list.capacity,
       u_outWidth: list.outWidth, u_outShift: Math.log2(list.outWidth) };
     const n = Math.min(count, list.capacity);
-    if (wanted.includes('quads')) {
+    if (wanted.includes('quads') || markers) {
       drawMap(sized.startsTarget, inputs, { ...ints, u_mode: 0, u_minLength: opts.minSide, u_steps: 1 },
         n, [0, 1, 2, 3]);
       passes['quads.next'].run(listed.targets.next, { ...inputs, u_starts: sized.starts },
@@ -277,6 +287,10 @@ export async function createPrimitiveStage(gl) {
       passes['quads.out'].run(listed.targets.quads, {
         ...inputs, u_base: p.base, u_pyramid: p.tex, u_cw: tex.cw, u_ccw: tex.ccw,
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
+      if (markers) {
+        markerStage.run({ c01: tex.quads[0], c23: tex.quads[1], ids: tex.quads[2],
+          width: list.outWidth, rows: listed.qRows, capacity: opts.maxQuads }, list.frame, markers);
+      }
     }
     if (wanted.includes('parallel')) {
       let points = Math.max(width, height) + 4;
@@ -322,7 +336,7 @@ export async function createPrimitiveStage(gl) {
     const out = {};
     const rank = readRanks(Math.min(count, lastList.capacity));
     const w = lastList.outWidth;
-    if (lastKinds.includes('quads')) {
+    if (lastKinds.includes('quads') || lastKinds.includes('markers')) {
       const total = readTotal(listed.quadPyramid);
       const n = Math.min(total, opts.maxQuads);
       const rows = Math.ceil(n / w);
@@ -339,7 +353,12 @@ export async function createPrimitiveStage(gl) {
         quads.sense[k] = info[q * 4 + 1];
         quads.score[k] = info[q * 4];
       });
-      out.quads = quads;
+      if (lastKinds.includes('quads')) out.quads = quads;
+      if (lastKinds.includes('markers')) { // quad-list position → reported quad index
+        const quadRank = new Int32Array(opts.maxQuads).fill(-1);
+        order.forEach((q, k) => { quadRank[q] = k; });
+        out.markers = markerStage.read(quadRank);
+      }
     }
     if (lastKinds.includes('parallel')) {
       const total = readTotal(listed.pairPyramid);
@@ -371,7 +390,8 @@ export async function createPrimitiveStage(gl) {
     get textures() {
       if (!listed || !sized) return {};
       return { starts: sized.starts, cover: sized.cover, ...listed.tex,
-        quadPyramid: listed.quadPyramid.tex, pairPyramid: listed.pairPyramid.tex };
+        quadPyramid: listed.quadPyramid.tex, pairPyramid: listed.pairPyramid.tex,
+        markers: markerStage.textures };
     },
     run,
     read,
@@ -381,6 +401,7 @@ export async function createPrimitiveStage(gl) {
       deleteTarget(gl, shapeTarget);
       shapeTarget = null;
       Object.values(passes).forEach((p) => p.dispose());
+      markerStage.dispose();
     },
   };
 }

@@ -1,0 +1,367 @@
+// Markers from the quadrilaterals: each quad of the quad list is read as a square fiducial
+// marker on the GPU (one thread per quad: markers.decode samples its cell grid through the
+// quad's homography, thresholds it by the quad's own border contrast and matches the code in
+// all four rotations against a dictionary within a Hamming bound), the decoded ones are
+// compacted by a HistoPyramid (markers.out), and only that list is read back. On the CPU,
+// the same marker found twice is reported once and, with a camera, each marker's pose is
+// solved (pose.js). harness/markers_decode.py applies the same rules in NumPy.
+//
+//   quads.out (corners, ids) + frame → markers.decode → pyramid → markers.out → read back
+
+import {
+  createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
+} from './gl.js';
+import {
+  createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal, reducePyramid,
+} from './histopyramid.js';
+import { validateAgainst } from './options.js';
+import { markerPose } from './pose.js';
+
+/** The dictionaries shipped in ./dictionaries/ (see its NOTICE), in the demo picker's order. */
+export const MARKER_DICTIONARIES = Object.freeze([
+  '4X4_50', '5X5_100', '6X6_250', 'ARUCO_ORIGINAL', 'APRILTAG_36h11', 'ARUCO_MIP_36h12',
+]);
+
+/**
+ * Default marker options, in one place (harness/markers_decode.py has the same table).
+ * `maxHamming` -1 takes OpenCV's default bound: ⌊0.6 · the dictionary's maxCorrectionBits⌋
+ * (its errorCorrectionRate). While markers are searched, the quad search uses this table's
+ * turn range and side length, wide enough for a square seen at a steep tilt.
+ */
+export const MARKER_DEFAULTS = Object.freeze({
+  maxHamming: -1, // bits; -1: the dictionary's OpenCV default
+  minContrast: 20, // luma levels between the border's black and the white around it
+  borderErrorRate: 0.35, // border cells that may read white, as a fraction (OpenCV's)
+  minAngle: 30, // degrees: the quad search's turn from one side to the next, at least …
+  maxAngle: 150, // … and at most
+  minSide: 10, // px: the quad search's shortest side
+});
+
+const MARKER_LIMITS = {
+  maxHamming: [-1, 18, true],
+  minContrast: [0, 255, false],
+  borderErrorRate: [0, 1, false],
+  minAngle: [0, 180, false],
+  maxAngle: [0, 180, false],
+  minSide: [2, 100000, false],
+};
+
+/**
+ * Validated marker options: `{dictionary, size, camera, …MARKER_DEFAULTS}`. `dictionary` is a
+ * name of MARKER_DICTIONARIES; `size` the marker's side (any unit: the translation comes in
+ * it; default 1); `camera` {fx, fy, cx, cy} in pixels, or null for no pose.
+ */
+export function validateMarkerOptions(options = {}) {
+  if (options === null || typeof options !== 'object') {
+    throw new TypeError(`markerOptions must be an object, got ${options === null ? 'null' : typeof options}`);
+  }
+  const { dictionary = '4X4_50', size = 1, camera = null, ...rest } = options;
+  if (!MARKER_DICTIONARIES.includes(dictionary)) {
+    throw new RangeError(`marker option "dictionary": unknown dictionary ${JSON.stringify(dictionary)} (known: ${MARKER_DICTIONARIES.join(', ')})`);
+  }
+  if (typeof size !== 'number' || !Number.isFinite(size) || size <= 0) {
+    throw new RangeError(`marker option "size" must be a positive number, got ${JSON.stringify(size)}`);
+  }
+  let cam = null;
+  if (camera !== null) {
+    if (typeof camera !== 'object') {
+      throw new TypeError(`marker option "camera" must be {fx, fy, cx, cy}, got ${JSON.stringify(camera)}`);
+    }
+    for (const key of Object.keys(camera)) {
+      if (!['fx', 'fy', 'cx', 'cy'].includes(key)) {
+        throw new RangeError(`marker option "camera": unknown key "${key}" (known: fx, fy, cx, cy)`);
+      }
+    }
+    for (const key of ['fx', 'fy', 'cx', 'cy']) {
+      const v = camera[key];
+      if (typeof v !== 'number' || !Number.isFinite(v) || (key[0] === 'f' && v <= 0)) {
+        throw new RangeError(`marker option "camera.${key}" must be a ${key[0] === 'f' ? 'positive ' : ''}number, got ${JSON.stringify(v)}`);
+      }
+    }
+    cam = { fx: camera.fx, fy: camera.fy, cx: camera.cx, cy: camera.cy };
+  }
+  const merged = validateAgainst(rest, MARKER_DEFAULTS, MARKER_DEFAULTS, MARKER_LIMITS,
+    'marker option');
+  if (merged.minAngle > merged.maxAngle) {
+    throw new RangeError(`marker option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
+  }
+  return { dictionary, size, camera: cam, ...merged };
+}
+
+/** A camera guessed from a horizontal field of view (degrees) for a width×height frame. */
+export function cameraFromFov(width, height, fovDegrees = 60) {
+  const f = (width / 2) / Math.tan((fovDegrees * Math.PI) / 360);
+  return { fx: f, fy: f, cx: (width - 1) / 2, cy: (height - 1) / 2 };
+}
+
+/** The four rotations of a code (hex string) as (lo, hi) 32-bit words each: OpenCV's order. */
+export function codeRotations(hex, n) {
+  const bits = [];
+  const value = BigInt(`0x${hex}`);
+  const total = n * n;
+  for (let k = 0; k < total; k++) bits.push(Number((value >> BigInt(total - 1 - k)) & 1n));
+  const out = [];
+  let grid = bits;
+  for (let r = 0; r < 4; r++) {
+    let lo = 0;
+    let hi = 0;
+    for (let k = 0; k < total; k++) {
+      const b = total - 1 - k;
+      if (grid[k]) {
+        if (b < 32) lo = (lo | (1 << b)) >>> 0; else hi = (hi | (1 << (b - 32))) >>> 0;
+      }
+    }
+    out.push(lo, hi);
+    // turn the grid a quarter counter-clockwise (numpy.rot90): new[i][j] = old[j][n-1-i]
+    const next = new Array(total);
+    for (let i = 0; i < n; i++) for (let j = 0; j < n; j++) next[i * n + j] = grid[j * n + (n - 1 - i)];
+    grid = next;
+  }
+  return out;
+}
+
+const dictionaryCache = new Map();
+
+/** Fetches a shipped dictionary's JSON (cached): {name, markerSize, maxCorrectionBits, codes}. */
+export async function fetchDictionary(name) {
+  if (!dictionaryCache.has(name)) {
+    const url = new URL(`./dictionaries/${name}.json`, import.meta.url).href;
+    dictionaryCache.set(name, fetch(url).then(async (response) => {
+      if (!response.ok) throw new Error(`cannot load marker dictionary ${name}: HTTP ${response.status}`);
+      return response.json();
+    }).catch((error) => {
+      dictionaryCache.delete(name);
+      throw error;
+    }));
+  }
+  return dictionaryCache.get(name);
+}
+
+const PASSES = [
+  { name: 'markers.decode', file: 'markers_decode.frag',
+    inputs: ['u_c01', 'u_c23', 'u_ids', 'u_frame', 'u_dictionary'],
+    ints: ['u_outWidth', 'u_markerSize', 'u_dictionarySize', 'u_maxHamming', 'u_borderErrors'] },
+  { name: 'markers.out', file: 'markers_out.frag',
+    inputs: ['u_base', 'u_pyramid', 'u_c01', 'u_c23', 'u_ids', 'u_code'],
+    ints: ['u_outWidth', 'u_levels', 'u_maxMarkers'] },
+  { name: 'markers.pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
+  { name: 'markers.pyramid.base', file: 'pyramid.frag', inputs: ['u_below'],
+    defines: { PYRAMID_BASE: 1 } },
+  { name: 'markers.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
+    ints: ['u_levels', 'u_atlasX'] },
+];
+
+/**
+ * The same marker found twice (two quads of one border): of markers whose centres lie within
+ * a quarter of the smaller one's side (or half of it, for the same id), the one with the
+ * fewest corrected bits is kept (ties: the larger, then the earlier). Returns kept indices in
+ * list order.
+ */
+export function dedupeMarkers(corners, ids, hamming) {
+  const n = ids.length;
+  const centre = [];
+  const side = [];
+  for (let k = 0; k < n; k++) {
+    const c = corners.subarray(k * 8, k * 8 + 8);
+    centre.push([(c[0] + c[2] + c[4] + c[6]) / 4, (c[1] + c[3] + c[5] + c[7]) / 4]);
+    let area = 0;
+    for (let i = 0; i < 4; i++) {
+      const j = (i + 1) % 4;
+      area += c[2 * i] * c[2 * j + 1] - c[2 * j] * c[2 * i + 1];
+    }
+    side.push(Math.sqrt(Math.abs(area) / 2));
+  }
+  const order = [...Array(n).keys()].sort((a, b) => (hamming[a] - hamming[b]) ||
+    (side[b] - side[a]) || (a - b));
+  const kept = [];
+  for (const k of order) {
+    const twin = kept.some((j) => {
+      const d = Math.hypot(centre[k][0] - centre[j][0], centre[k][1] - centre[j][1]);
+      const s = Math.min(side[k], side[j]);
+      return d < (ids[k] === ids[j] ? 0.5 : 0.25) * s;
+    });
+    if (!twin) kept.push(k);
+  }
+  return kept.sort((a, b) => a - b);
+}
+
+/** Creates the marker stage on a detector's context; resolves once its passes compiled. */
+export async function createMarkerStage(gl) {
+  const [sources, dictionaries] = await Promise.all([
+    Promise.all(PASSES.map((p) => fetchShader(p.file))),
+    Promise.all(MARKER_DICTIONARIES.map(fetchDictionary)),
+  ]);
+  const passes = {};
+  try {
+    PASSES.forEach((pass, i) => {
+      passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
+        defines: { ...PYRAMID_DEFINES, ...pass.defines } });
+    });
+  } catch (error) {
+    Object.values(passes).forEach((p) => p.dispose());
+    throw error;
+  }
+  const tables = new Map(); // dictionary name → {texture, size, count, maxCorrection}
+  function table(name) {
+    if (tables.has(name)) return tables.get(name);
+    const d = dictionaries[MARKER_DICTIONARIES.indexOf(name)];
+    const count = d.codes.length;
+    const words = new Uint32Array(count * 8);
+    d.codes.forEach((hex, m) => {
+      const r = codeRotations(hex, d.markerSize);
+      words.set(r.slice(0, 4), m * 4); // row 0: rotations 0, 1
+      words.set(r.slice(4, 8), (count + m) * 4); // row 1: rotations 2, 3
+    });
+    const tex = createTexture(gl, `markers.dictionary.${name}`, count, 2, 'rgba32ui');
+    gl.bindTexture(gl.TEXTURE_2D, tex.texture);
+    gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, count, 2, gl.RGBA_INTEGER, gl.UNSIGNED_INT, words);
+    gl.bindTexture(gl.TEXTURE_2D, null);
+    const entry = { texture: tex, size: d.markerSize, count, maxCorrection: d.maxCorrectionBits };
+    tables.set(name, entry);
+    return entry;
+  }
+
+  let listed = null; // per quad-list shape
+  function ensureListed(width, rows) {
+    const key = `${width}/${rows}`;
+    if (listed && listed.key === key) return;
+    releaseListed();
+    const t = (name, format) => createTexture(gl, name, width, rows, format);
+    const pyramid = { ...createPyramid(gl, 'markers.pyramid', width, rows),
+      base: t('markers.pyramid.base', 'r32i') };
+    const code = t('markers.code', 'rgba32i');
+    const out = [t('markers.c01', 'rgba32f'), t('markers.c23', 'rgba32f'),
+      t('markers.list', 'rgba32i')];
+    listed = { key, width, rows, pyramid, code, out,
+      decodeTarget: createTarget(gl, 'markers.decode', [pyramid.base, code]),
+      outTarget: createTarget(gl, 'markers.out', out) };
+  }
+  function releaseListed() {
+    if (!listed) return;
+    deleteTarget(gl, listed.decodeTarget);
+    deleteTarget(gl, listed.outTarget);
+    [listed.code, ...listed.out, listed.pyramid.base].forEach((t) => deleteTexture(gl, t));
+    deletePyramid(gl, listed.pyramid);
+    listed = null;
+  }
+
+  let last = null; // {opts, capacity} of the last run
+
+  /**
+   * Queues the decode for quad list `quads` ({c01, c23, ids} textures, `width` texels a row,
+   * `rows` rows, `capacity` entries) of frame texture `frame`; nothing is read back.
+   */
+  function run(quads, frame, opts) {
+    const d = table(opts.dictionary);
+    ensureListed(quads.width, quads.rows);
+    const maxHamming = opts.maxHamming >= 0 ? opts.maxHamming : Math.floor(d.maxCorrection * 0.6);
+    const borderErrors = Math.floor(4 * (d.size + 1) * opts.borderErrorRate);
+    passes['markers.decode'].run(listed.decodeTarget, {
+      u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids, u_frame: frame,
+      u_dictionary: d.texture,
+    }, { u_outWidth: quads.width, u_markerSize: d.size, u_dictionarySize: d.count,
+      u_maxHamming: maxHamming, u_borderErrors: borderErrors, u_minContrast: opts.minContrast });
+    const p = listed.pyramid;
+    reducePyramid(gl, p, { base: passes['markers.pyramid.base'],
+      level: passes['markers.pyramid'], top: passes['markers.pyramid.top'] }, p.base);
+    passes['markers.out'].run(listed.outTarget, {
+      u_base: p.base, u_pyramid: p.tex, u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids,
+      u_code: listed.code,
+    }, { u_outWidth: quads.width, u_levels: p.levels, u_maxMarkers: quads.capacity });
+    last = { opts, capacity: quads.capacity, maxHamming };
+  }
+
+  const pixel = new Int32Array(4);
+  function readRows(attachment, rows, integer) {
+    const w = listed.width;
+    const out = integer ? new Int32Array(w * rows * 4) : new Float32Array(w * rows * 4);
+    if (rows === 0) return out;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, listed.outTarget.framebuffer);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0 + attachment);
+    gl.readPixels(0, 0, w, rows, integer ? gl.RGBA_INTEGER : gl.RGBA, integer ? gl.INT : gl.FLOAT,
+      out);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+    return out;
+  }
+
+  /**
+   * Reads the last run's markers back (synchronously): {count, dictionary, ids, corners
+   * (8 floats each, the marker's own top-left first, clockwise on screen), hamming, quads (the
+   * quad-list index of each), and with a camera rotation (9 each, row-major), translation (3
+   * each), reprojection (RMS px)}. `quadRank` maps quad-list indices to the order the quads
+   * are reported in.
+   */
+  function read(quadRank = null) {
+    const total = readTotal(gl, listed.pyramid, pixel);
+    const n = Math.min(total, last.capacity);
+    const rows = Math.ceil(n / listed.width);
+    const [c01, c23, info] = [0, 1, 2].map((a) => readRows(a, rows, a === 2));
+    const corners = new Float32Array(n * 8);
+    const ids = new Int32Array(n);
+    const hamming = new Int32Array(n);
+    const quad = new Int32Array(n);
+    for (let k = 0; k < n; k++) {
+      corners.set(c01.subarray(k * 4, k * 4 + 4), k * 8);
+      corners.set(c23.subarray(k * 4, k * 4 + 4), k * 8 + 4);
+      ids[k] = info[k * 4];
+      hamming[k] = info[k * 4 + 1];
+      quad[k] = quadRank ? quadRank[info[k * 4 + 2]] : info[k * 4 + 2];
+    }
+    // the quad list's order is the GPU's pyramid order: report in (quad rank) order instead
+    const order = [...Array(n).keys()].sort((a, b) => quad[a] - quad[b]);
+    const sorted = { corners: new Float32Array(n * 8), ids: new Int32Array(n),
+      hamming: new Int32Array(n), quads: new Int32Array(n) };
+    order.forEach((k, i) => {
+      sorted.corners.set(corners.subarray(k * 8, k * 8 + 8), i * 8);
+      sorted.ids[i] = ids[k];
+      sorted.hamming[i] = hamming[k];
+      sorted.quads[i] = quad[k];
+    });
+    const kept = dedupeMarkers(sorted.corners, sorted.ids, sorted.hamming);
+    const m = kept.length;
+    const out = { count: m, dictionary: last.opts.dictionary, maxHamming: last.maxHamming,
+      ids: new Int32Array(m), corners: new Float32Array(m * 8), hamming: new Int32Array(m),
+      quads: new Int32Array(m) };
+    kept.forEach((k, i) => {
+      out.ids[i] = sorted.ids[k];
+      out.hamming[i] = sorted.hamming[k];
+      out.quads[i] = sorted.quads[k];
+      out.corners.set(sorted.corners.subarray(k * 8, k * 8 + 8), i * 8);
+    });
+    if (last.opts.camera) {
+      out.rotation = new Float64Array(m * 9);
+      out.translation = new Float64Array(m * 3);
+      out.reprojection = new Float64Array(m);
+      for (let i = 0; i < m; i++) {
+        const c = out.corners;
+        const pts = [0, 1, 2, 3].map((j) => [c[i * 8 + 2 * j], c[i * 8 + 2 * j + 1]]);
+        const pose = markerPose(pts, last.opts.size, last.opts.camera);
+        if (!pose) {
+          out.rotation.fill(NaN, i * 9, i * 9 + 9);
+          out.translation.fill(NaN, i * 3, i * 3 + 3);
+          out.reprojection[i] = NaN;
+          continue;
+        }
+        out.rotation.set(pose.rotation, i * 9);
+        out.translation.set(pose.translation, i * 3);
+        out.reprojection[i] = pose.reprojection;
+      }
+    }
+    return out;
+  }
+
+  return {
+    run,
+    read,
+    get textures() {
+      return listed ? { code: listed.code, list: listed.out, pyramid: listed.pyramid.tex } : {};
+    },
+    dispose() {
+      releaseListed();
+      tables.forEach((t) => deleteTexture(gl, t.texture));
+      tables.clear();
+      Object.values(passes).forEach((p) => p.dispose());
+    },
+  };
+}

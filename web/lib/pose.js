@@ -1,0 +1,195 @@
+// Marker pose from its four corners (pure JS, no GL; harness/markers_pose.py is its twin).
+//
+// OpenCV's conventions (cv2.solvePnP with SOLVEPNP_IPPE_SQUARE): the marker's frame has its
+// origin at the marker's centre, x to its right, y up, z out of its face; its corners, from
+// its own top-left clockwise on the page, are (−s/2, s/2, 0), (s/2, s/2, 0), (s/2, −s/2, 0),
+// (−s/2, −s/2, 0) for side s. The camera is a pinhole (fx, fy, cx, cy), pixel centres at
+// integers, y down; `rotation` (row-major 3×3) and `translation` take marker coordinates to
+// camera coordinates (x right, y down, z forward).
+//
+// Method: the plane-to-image homography of the four corners (in normalised coordinates)
+// gives [r1 r2 t] up to scale (homography decomposition); the rotation is the nearest proper
+// rotation to [r1 r2 r1×r2]; then Gauss–Newton on the pixel reprojection error over the six
+// pose parameters refines it. The same operations in the same order every time: deterministic.
+
+/** The marker's corners in its own frame, for side `size`. */
+export function markerObjectPoints(size) {
+  const h = size / 2;
+  return [[-h, h, 0], [h, h, 0], [h, -h, 0], [-h, -h, 0]];
+}
+
+/** Solves A x = b (n×n, row arrays) by Gaussian elimination with partial pivoting. */
+export function solveLinear(A, b) {
+  const n = b.length;
+  const M = A.map((row, i) => [...row, b[i]]);
+  for (let c = 0; c < n; c++) {
+    let p = c;
+    for (let r = c + 1; r < n; r++) if (Math.abs(M[r][c]) > Math.abs(M[p][c])) p = r;
+    if (M[p][c] === 0) return null;
+    [M[c], M[p]] = [M[p], M[c]];
+    for (let r = c + 1; r < n; r++) {
+      const f = M[r][c] / M[c][c];
+      for (let k = c; k <= n; k++) M[r][k] -= f * M[c][k];
+    }
+  }
+  const x = new Array(n).fill(0);
+  for (let r = n - 1; r >= 0; r--) {
+    let s = M[r][n];
+    for (let k = r + 1; k < n; k++) s -= M[r][k] * x[k];
+    x[r] = s / M[r][r];
+  }
+  return x;
+}
+
+/** The homography (3×3, h33 = 1) taking the 2-D points `from` to `to` (four each). */
+export function homography(from, to) {
+  const A = [];
+  const b = [];
+  for (let i = 0; i < 4; i++) {
+    const [x, y] = from[i];
+    const [u, v] = to[i];
+    A.push([x, y, 1, 0, 0, 0, -u * x, -u * y]);
+    b.push(u);
+    A.push([0, 0, 0, x, y, 1, -v * x, -v * y]);
+    b.push(v);
+  }
+  const h = solveLinear(A, b);
+  if (!h) return null;
+  return [[h[0], h[1], h[2]], [h[3], h[4], h[5]], [h[6], h[7], 1]];
+}
+
+const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+  a[0] * b[1] - a[1] * b[0]];
+const norm = (a) => Math.hypot(a[0], a[1], a[2]);
+
+function transpose(m) {
+  return [0, 1, 2].map((i) => [0, 1, 2].map((j) => m[j][i]));
+}
+
+function inverse3(m) {
+  const [a, b, c] = m;
+  const r0 = cross(b, c);
+  const r1 = cross(c, a);
+  const r2 = cross(a, b);
+  const det = a[0] * r0[0] + a[1] * r0[1] + a[2] * r0[2];
+  // inverse = [r0 r1 r2] (as columns) / det
+  return [0, 1, 2].map((i) => [r0[i] / det, r1[i] / det, r2[i] / det]);
+}
+
+/** The nearest rotation to m (polar decomposition by Newton's iteration R ← (R + R⁻ᵀ) / 2). */
+export function nearestRotation(m) {
+  let r = m.map((row) => [...row]);
+  for (let k = 0; k < 20; k++) {
+    const it = transpose(inverse3(r));
+    r = r.map((row, i) => row.map((v, j) => 0.5 * (v + it[i][j])));
+  }
+  return r;
+}
+
+/** Rodrigues: the rotation matrix of rotation vector w (angle |w| about w / |w|). */
+export function rodrigues(w) {
+  const theta = norm(w);
+  if (theta < 1e-12) {
+    return [[1, -w[2], w[1]], [w[2], 1, -w[0]], [-w[1], w[0], 1]];
+  }
+  const [x, y, z] = w.map((v) => v / theta);
+  const c = Math.cos(theta);
+  const s = Math.sin(theta);
+  const C = 1 - c;
+  return [
+    [c + x * x * C, x * y * C - z * s, x * z * C + y * s],
+    [y * x * C + z * s, c + y * y * C, y * z * C - x * s],
+    [z * x * C - y * s, z * y * C + x * s, c + z * z * C],
+  ];
+}
+
+function mul3(a, b) {
+  return [0, 1, 2].map((i) => [0, 1, 2].map((j) => a[i][0] * b[0][j] + a[i][1] * b[1][j] +
+    a[i][2] * b[2][j]));
+}
+
+function apply3(m, v) {
+  return [0, 1, 2].map((i) => m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]);
+}
+
+/** Pixel residuals (8) of pose (R, t) for corners `image` of object points `object`. */
+function residuals(R, t, object, image, cam) {
+  const out = [];
+  for (let i = 0; i < 4; i++) {
+    const p = apply3(R, object[i]);
+    const X = p[0] + t[0];
+    const Y = p[1] + t[1];
+    const Z = p[2] + t[2];
+    out.push(cam.fx * X / Z + cam.cx - image[i][0], cam.fy * Y / Z + cam.cy - image[i][1]);
+  }
+  return out;
+}
+
+function rms(r) {
+  let s = 0;
+  for (const v of r) s += v * v;
+  return Math.sqrt(s / (r.length / 2));
+}
+
+/** The initial pose from the homography: R, t with the marker in front of the camera. */
+function homographyPose(object, image, cam) {
+  const normalised = image.map(([u, v]) => [(u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy]);
+  const H = homography(object.map((p) => [p[0], p[1]]), normalised);
+  if (!H) return null;
+  const h1 = [H[0][0], H[1][0], H[2][0]];
+  const h2 = [H[0][1], H[1][1], H[2][1]];
+  const h3 = [H[0][2], H[1][2], H[2][2]];
+  let scale = 2 / (norm(h1) + norm(h2));
+  if (h3[2] * scale < 0) scale = -scale; // the marker lies in front of the camera (z > 0)
+  const r1 = h1.map((v) => v * scale);
+  const r2 = h2.map((v) => v * scale);
+  const r3 = cross(r1, r2);
+  const R = nearestRotation([0, 1, 2].map((i) => [r1[i], r2[i], r3[i]]));
+  return { R, t: h3.map((v) => v * scale) };
+}
+
+/**
+ * The pose of a square marker of side `size` whose corners (marker's top-left first,
+ * clockwise on the page: [[x, y] × 4], pixels) were seen by camera {fx, fy, cx, cy}.
+ * Returns {rotation: 9 numbers row-major, translation: 3, reprojection: RMS px} or null.
+ */
+export function markerPose(corners, size, cam, iterations = 10) {
+  const object = markerObjectPoints(size);
+  const start = homographyPose(object, corners, cam);
+  if (!start) return null;
+  let { R, t } = start;
+  let r = residuals(R, t, object, corners, cam);
+  for (let it = 0; it < iterations; it++) {
+    // Gauss–Newton: J = ∂(projection)/∂(δ, t) with R ← exp([δ]×) R, so ∂X/∂δ = −[R P]×.
+    const JtJ = Array.from({ length: 6 }, () => new Array(6).fill(0));
+    const Jtr = new Array(6).fill(0);
+    for (let i = 0; i < 4; i++) {
+      const p = apply3(R, object[i]);
+      const X = p[0] + t[0];
+      const Y = p[1] + t[1];
+      const Z = p[2] + t[2];
+      const du = [cam.fx / Z, 0, -cam.fx * X / (Z * Z)];
+      const dv = [0, cam.fy / Z, -cam.fy * Y / (Z * Z)];
+      for (const [row, d] of [[2 * i, du], [2 * i + 1, dv]]) {
+        // d · (−[p]×) = d × p … as a row: (−[p]×)ᵀ dᵀ = p × d
+        const rot = cross(p, d);
+        const J = [rot[0], rot[1], rot[2], d[0], d[1], d[2]];
+        for (let a = 0; a < 6; a++) {
+          Jtr[a] += J[a] * r[row];
+          for (let b = 0; b < 6; b++) JtJ[a][b] += J[a] * J[b];
+        }
+      }
+    }
+    const step = solveLinear(JtJ, Jtr.map((v) => -v));
+    if (!step) break;
+    const R2 = mul3(rodrigues(step.slice(0, 3)), R);
+    const t2 = [t[0] + step[3], t[1] + step[4], t[2] + step[5]];
+    const r2 = residuals(R2, t2, object, corners, cam);
+    if (rms(r2) > rms(r)) break; // no better: keep the last pose
+    R = R2;
+    t = t2;
+    r = r2;
+    if (Math.hypot(...step) < 1e-12) break;
+  }
+  return { rotation: R.flat(), translation: t, reprojection: rms(r) };
+}

@@ -1,0 +1,136 @@
+// @include luma.glsl
+// @include markers.glsl
+// Pass "markers.decode": one thread per quad of the quad list reads it as a marker. Through
+// the quad's homography, each cell of the (n + 2)² grid (the black border and the n × n code)
+// is sampled at 3 × 3 points over its middle half, bilinearly on the frame's integer luma
+// (pixel centres at integers). The quad's own contrast sets the threshold: black is the mean
+// of the border cells, white the brighter of a ring just outside the quad and the brightest
+// code cell, the threshold their midpoint. A quad is a marker when white − black ≥
+// u_minContrast, at most u_borderErrors border cells read white, and its code lies within
+// u_maxHamming bits of a dictionary code in one of its four rotations (nearest first; ties:
+// the lower id, then the lower rotation).
+// Out: the HistoPyramid base (1: a marker) and (id, rotation, hamming, 0).
+uniform sampler2D u_frame;
+uniform usampler2D u_dictionary;  // texel (m, 0): rotations 0, 1 as (lo, hi) words; (m, 1): 2, 3
+uniform int u_markerSize;         // n: code cells per side
+uniform int u_dictionarySize;     // M codes
+uniform int u_maxHamming;
+uniform int u_borderErrors;
+uniform float u_minContrast;
+layout(location = 0) out ivec4 o_mask;
+layout(location = 1) out ivec4 o_code;
+
+// Luma at a point, bilinear between the four pixels around it, the point clamped to the
+// image (harness/reference.py's sample_bilinear, in its operation order).
+float lumaBilinear(vec2 p, ivec2 size) {
+  vec2 q = clamp(p, vec2(0.0), vec2(size - 1));
+  vec2 f = floor(q);
+  vec2 w = q - f;
+  ivec2 lo = ivec2(f);
+  ivec2 hi = min(lo + 1, size - 1);
+  float a = float(lumaAt(u_frame, lo));
+  float b = float(lumaAt(u_frame, ivec2(hi.x, lo.y)));
+  float c = float(lumaAt(u_frame, ivec2(lo.x, hi.y)));
+  float d = float(lumaAt(u_frame, hi));
+  float top = a + (b - a) * w.x;
+  float bottom = c + (d - c) * w.x;
+  return top + (bottom - top) * w.y;
+}
+
+// Set bits of v (GLSL ES 3.00 has no bitCount): the SWAR sum of bit pairs, nibbles, bytes.
+int popCount(uint v) {
+  v = v - ((v >> 1) & 0x55555555u);
+  v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
+  return int((((v + (v >> 4)) & 0x0f0f0f0fu) * 0x01010101u) >> 24);
+}
+
+// Mean luma of grid cell (col, row) of `cells` per side: 3 × 3 samples at ±1/4 cell.
+float cellMean(mat3 H, float col, float row, float cells, ivec2 size) {
+  float sum = 0.0;
+  for (int sy = -1; sy <= 1; sy++) {
+    for (int sx = -1; sx <= 1; sx++) {
+      vec2 uv = (vec2(col, row) + 0.5 + 0.25 * vec2(float(sx), float(sy))) / cells;
+      sum += lumaBilinear(warp(H, uv), size);
+    }
+  }
+  return sum / 9.0;
+}
+
+void main() {
+  ivec2 t = ivec2(gl_FragCoord.xy);
+  o_mask = ivec4(0);
+  o_code = ivec4(-1, 0, 0, 0);
+  if (texelFetch(u_ids, t, 0).x < 0) return;  // past the quad list's end
+  vec2 c[4];
+  quadCorners(t, c);
+  mat3 H = squareToQuad(c);
+  ivec2 size = textureSize(u_frame, 0);
+  int n = u_markerSize;
+  int cells = n + 2;
+  float fc = float(cells);
+  // black: the border cells; white: the ring half a cell outside the quad, or the code's
+  // brightest cell (a neighbour touching the border darkens the ring).
+  float border[28];  // 4 (n + 1) cells, n ≤ 6
+  float black = 0.0;
+  float ring = 0.0;
+  float last = fc - 1.0;
+  for (int k = 0; k < cells - 1; k++) {
+    float fk = float(k);
+    border[4 * k] = cellMean(H, fk, 0.0, fc, size);
+    border[4 * k + 1] = cellMean(H, last, fk, fc, size);
+    border[4 * k + 2] = cellMean(H, last - fk, last, fc, size);
+    border[4 * k + 3] = cellMean(H, 0.0, last - fk, fc, size);
+    black += ((border[4 * k] + border[4 * k + 1]) + border[4 * k + 2]) + border[4 * k + 3];
+    ring += ((lumaBilinear(warp(H, vec2((fk + 0.5) / fc, -0.5 / fc)), size) +
+              lumaBilinear(warp(H, vec2(1.0 + 0.5 / fc, (fk + 0.5) / fc)), size)) +
+             lumaBilinear(warp(H, vec2(1.0 - (fk + 0.5) / fc, 1.0 + 0.5 / fc)), size)) +
+            lumaBilinear(warp(H, vec2(-0.5 / fc, 1.0 - (fk + 0.5) / fc)), size);
+  }
+  int borderCells = 4 * (cells - 1);
+  black /= float(borderCells);
+  ring /= float(borderCells);
+  float code[64];
+  float brightest = 0.0;
+  for (int r = 0; r < n; r++) {
+    for (int k = 0; k < n; k++) {
+      float v = cellMean(H, float(k + 1), float(r + 1), fc, size);
+      code[r * n + k] = v;
+      brightest = max(brightest, v);
+    }
+  }
+  float white = max(ring, brightest);
+  if (white - black < u_minContrast) return;
+  float threshold = 0.5 * (black + white);
+  int errors = 0;
+  for (int k = 0; k < borderCells; k++) errors += int(border[k] > threshold);
+  if (errors > u_borderErrors) return;
+  // The code, row-major from the quad's first corner, first cell the most significant bit:
+  // bits 0..31 in lo, the rest in hi.
+  uvec2 bits = uvec2(0u);
+  int total = n * n;
+  for (int k = 0; k < total; k++) {
+    int b = total - 1 - k;
+    uint one = uint(code[k] > threshold);
+    if (b < 32) bits.x |= one << uint(b); else bits.y |= one << uint(b - 32);
+  }
+  int best = 1 << 20;
+  int bestId = -1;
+  int bestRotation = 0;
+  for (int m = 0; m < u_dictionarySize; m++) {
+    uvec4 r01 = texelFetch(u_dictionary, ivec2(m, 0), 0);
+    uvec4 r23 = texelFetch(u_dictionary, ivec2(m, 1), 0);
+    int d0 = popCount(bits.x ^ r01.x) + popCount(bits.y ^ r01.y);
+    int d1 = popCount(bits.x ^ r01.z) + popCount(bits.y ^ r01.w);
+    int d2 = popCount(bits.x ^ r23.x) + popCount(bits.y ^ r23.y);
+    int d3 = popCount(bits.x ^ r23.z) + popCount(bits.y ^ r23.w);
+    int d = min(min(d0, d1), min(d2, d3));
+    if (d < best) {
+      best = d;
+      bestId = m;
+      bestRotation = d0 == d ? 0 : (d1 == d ? 1 : (d2 == d ? 2 : 3));
+    }
+  }
+  if (bestId < 0 || best > u_maxHamming) return;
+  o_mask = ivec4(1, 0, 0, 0);
+  o_code = ivec4(bestId, bestRotation, best, 0);
+}
