@@ -6,9 +6,11 @@ is read as a square marker: through the homography that takes the unit square on
 every cell of the (n + 2)² grid (one-cell black border, n × n code) is sampled at 3 × 3 points
 over its middle half, bilinearly on the integer luma (pixel centres at integers). Black is the
 mean of the border cells; white the brighter of a ring half a cell outside the quad and the
-brightest code cell; the threshold their midpoint. A quad is a marker when white − black ≥
-``minContrast``, at most ⌊4 (n + 1) · ``borderErrorRate``⌋ border cells read white, and its
-code is within ``maxHamming`` bits of a dictionary code in one of the four rotations (nearest
+brightest code cell; the threshold their midpoint. A quad is a marker when its mean opposite
+sides differ by at most ``maxAspect``, white − black and ring − black are ≥ ``minContrast``, at
+most ⌊4 (n + 1) · ``borderErrorRate``⌋ border cells read white, at most ⌊n² ·
+``uncertainRate``⌋ code cells lie in the middle half between black and white, and its code is
+within ``maxHamming`` bits of a dictionary code in one of the four rotations (nearest
 first; ties: the lower id, then the lower rotation). The corners are then turned so the first
 is the marker's own top-left (OpenCV's order), the same marker found twice is kept once, and
 with a camera each pose is solved (:mod:`harness.markers_pose`).
@@ -34,18 +36,24 @@ MARKER_DEFAULTS: dict[str, Any] = {
     "maxHamming": -1,
     "minContrast": 20.0,
     "borderErrorRate": 0.35,
+    "uncertainRate": 0.25,
+    "maxAspect": 3.5,
     "minAngle": 30.0,
     "maxAngle": 150.0,
     "minSide": 10.0,
+    "window": 6,
 }
 
 MARKER_LIMITS: dict[str, tuple[float, float, type]] = {
     "maxHamming": (-1, 18, int),
     "minContrast": (0.0, 255.0, float),
     "borderErrorRate": (0.0, 1.0, float),
+    "uncertainRate": (0.0, 1.0, float),
+    "maxAspect": (1.0, 100.0, float),
     "minAngle": (0.0, 180.0, float),
     "maxAngle": (0.0, 180.0, float),
     "minSide": (2.0, 100000.0, float),
+    "window": (0, 8, int),
 }
 
 CAMERA_KEYS = ("fx", "fy", "cx", "cy")
@@ -100,6 +108,7 @@ def quad_options(marker_options: dict[str, Any], primitive_options: dict[str, An
         "minAngle": m["minAngle"],
         "maxAngle": m["maxAngle"],
         "minSide": m["minSide"],
+        "window": m["window"],
     }
 
 
@@ -227,6 +236,10 @@ def decode_quads(
     if len(corners) == 0:
         return out
     luma = np.asarray(luma)
+    side = np.linalg.norm(np.roll(corners, -1, axis=1) - corners, axis=2)
+    a = F32(0.5) * (side[:, 0] + side[:, 2])
+    b = F32(0.5) * (side[:, 1] + side[:, 3])
+    aspect_ok = np.maximum(a, b) <= F32(opts["maxAspect"]) * np.minimum(a, b)
     H = square_to_quad(corners)
     means = cell_means(luma, H, cells)
     br, bc = _border_order(cells)
@@ -243,7 +256,11 @@ def decode_quads(
     max_hamming = opts["maxHamming"] if opts["maxHamming"] >= 0 else int(d.max_correction * 0.6)
     border_errors = int(np.floor(4 * (n + 1) * opts["borderErrorRate"]))
     errors = (border > threshold[:, None]).sum(axis=1)
-    ok = (white - black >= F32(opts["minContrast"])) & (errors <= border_errors)
+    quarter = F32(0.25) * (white - black)
+    uncertain = ((code > (black + quarter)[:, None]) & (code < (white - quarter)[:, None])).sum(1)
+    contrast = F32(opts["minContrast"])
+    ok = aspect_ok & (white - black >= contrast) & (ring - black >= contrast)
+    ok &= (errors <= border_errors) & (uncertain <= int(n * n * opts["uncertainRate"]))
     bits = (code > threshold[:, None]).astype(np.uint8)  # (Q, n²), row-major from corner 0
     table = d.rotations().reshape(4, len(d), n * n)  # (4, M, n²)
     dist = (bits[:, None, None, :] != table[None]).sum(axis=3)  # (Q, 4, M)

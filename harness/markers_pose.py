@@ -7,8 +7,11 @@ top-left clockwise on the page, are (−s/2, s/2, 0), (s/2, s/2, 0), (s/2, −s/
 (x right, y down, z forward); pixel centres at integers.
 
 Method: the homography of the four corners in normalised coordinates gives [r1 r2 t] up to
-scale; the nearest rotation to [r1 r2 r1×r2] (polar decomposition) and t start Gauss–Newton
-on the pixel reprojection error over the six pose parameters (R ← exp([δ]×) R).
+scale; the nearest rotation to [r1 r2 r1×r2] and t, and that pose's mirror image about the
+line of sight (IPPE's second solution), each start Levenberg–Marquardt on the pixel
+reprojection error over the six pose parameters (R ← exp([δ]×) R); the better one is kept.
+The JS twin finds the nearest rotation by Newton's polar iteration rather than an SVD: the
+same matrix to rounding.
 """
 
 from __future__ import annotations
@@ -53,25 +56,18 @@ def _rms(res: np.ndarray) -> float:
     return float(np.sqrt((res**2).sum() / len(res)))
 
 
-def marker_pose(
-    corners: np.ndarray, size: float, cam: dict[str, float], iterations: int = 10
+def _refine(
+    R: np.ndarray,
+    t: np.ndarray,
+    obj: np.ndarray,
+    img: np.ndarray,
+    cam: dict[str, float],
+    iterations: int,
 ) -> tuple[np.ndarray, np.ndarray, float]:
-    """(rotation (3, 3), translation (3,), RMS reprojection px) of a marker of side ``size``
-    seen at ``corners`` (4, 2) by camera ``cam`` {fx, fy, cx, cy}."""
-    img = np.asarray(corners, float).reshape(4, 2)
-    obj = object_points(size)
-    norm = np.stack([(img[:, 0] - cam["cx"]) / cam["fx"], (img[:, 1] - cam["cy"]) / cam["fy"]], 1)
-    H = _homography(obj[:, :2], norm)
-    h1, h2, h3 = H[:, 0], H[:, 1], H[:, 2]
-    scale = 2 / (np.linalg.norm(h1) + np.linalg.norm(h2))
-    if h3[2] * scale < 0:
-        scale = -scale
-    r1, r2 = h1 * scale, h2 * scale
-    M = np.stack([r1, r2, np.cross(r1, r2)], axis=1)
-    U, _, Vt = np.linalg.svd(M)
-    R = U @ np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))]) @ Vt
-    t = h3 * scale
+    """Levenberg–Marquardt (Gauss–Newton, damped when a step does not lower the error) on the
+    pixel reprojection error, R ← exp([δ]×) R, t ← t + δt."""
     res = _project(R, t, obj, cam) - img
+    damping = 1e-3
     for _ in range(iterations):
         JtJ = np.zeros((6, 6))
         Jtr = np.zeros(6)
@@ -85,16 +81,61 @@ def marker_pose(
                 J = np.concatenate([np.cross(p, d), d])
                 JtJ += np.outer(J, J)
                 Jtr += J * r
+        A = JtJ + damping * np.diag(np.diag(JtJ))
         try:
-            step = np.linalg.solve(JtJ, -Jtr)
+            step = np.linalg.solve(A, -Jtr)
         except np.linalg.LinAlgError:
             break
         R2 = rodrigues(step[:3]) @ R
         t2 = t + step[3:]
         res2 = _project(R2, t2, obj, cam) - img
-        if _rms(res2) > _rms(res):
-            break
+        if not _rms(res2) < _rms(res):
+            damping *= 10
+            if damping > 1e8:
+                break
+            continue
+        damping = max(damping / 10, 1e-9)
         R, t, res = R2, t2, res2
         if np.linalg.norm(step) < 1e-12:
             break
     return R, t, _rms(res)
+
+
+def _align(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """The shortest rotation taking unit vector a to unit vector b."""
+    v = np.cross(a, b)
+    c = float(a @ b)
+    if np.linalg.norm(v) < 1e-12:
+        return np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)
+
+
+def marker_pose(
+    corners: np.ndarray, size: float, cam: dict[str, float], iterations: int = 30
+) -> tuple[np.ndarray, np.ndarray, float]:
+    """(rotation (3, 3), translation (3,), RMS reprojection px) of a marker of side ``size``
+    seen at ``corners`` (4, 2) by camera ``cam`` {fx, fy, cx, cy}.
+
+    A plane seen in perspective has two poses that fit its corners nearly as well (its normal
+    mirrored about the line of sight: IPPE's two solutions); both are refined and the one with
+    the smaller reprojection error is kept (ties: the homography's own)."""
+    img = np.asarray(corners, float).reshape(4, 2)
+    obj = object_points(size)
+    norm = np.stack([(img[:, 0] - cam["cx"]) / cam["fx"], (img[:, 1] - cam["cy"]) / cam["fy"]], 1)
+    H = _homography(obj[:, :2], norm)
+    h1, h2, h3 = H[:, 0], H[:, 1], H[:, 2]
+    scale = 2 / (np.linalg.norm(h1) + np.linalg.norm(h2))
+    if h3[2] * scale < 0:
+        scale = -scale
+    r1, r2 = h1 * scale, h2 * scale
+    M = np.stack([r1, r2, np.cross(r1, r2)], axis=1)
+    U, _, Vt = np.linalg.svd(M)
+    R = U @ np.diag([1, 1, np.sign(np.linalg.det(U @ Vt))]) @ Vt
+    t = h3 * scale
+    n = R[:, 2]
+    v = t / np.linalg.norm(t)
+    mirrored = 2 * (n @ v) * v - n
+    best = _refine(R, t, obj, img, cam, iterations)
+    other = _refine(_align(n, mirrored) @ R, t, obj, img, cam, iterations)
+    return other if other[2] < best[2] else best

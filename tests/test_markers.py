@@ -10,9 +10,16 @@ import subprocess
 import numpy as np
 import pytest
 
+from harness import HarnessError
+from harness.images import luminance
+from harness.markers_decode import find_markers, validate_marker_options
 from harness.markers_dictionaries import DICTIONARY_DIR, DICTIONARY_NAMES, load_dictionary
+from harness.markers_pose import marker_pose, object_points
+from harness.markers_scenes import default_camera, marker_scene, match_truth, pose_facing
 
-from .conftest import ROOT
+from .conftest import ROOT, photo
+
+browser = pytest.mark.browser
 
 IN_CI = bool(os.environ.get("CI"))
 
@@ -105,3 +112,198 @@ def test_dictionary_reads_as_js_aruco2_reads_it(ours: str, theirs: str) -> None:
     codes = [int(c, 16) for c in json.loads((DICTIONARY_DIR / f"{ours}.json").read_text())["codes"]]
     assert len(table) in (len(codes), len(codes) - 1)
     assert table == codes[: len(table)]
+
+
+# ------------------------------------------------------------------ pose (no browser)
+
+
+def _project(R, t, pts, cam):
+    p = pts @ R.T + t
+    return np.stack(
+        [cam["fx"] * p[:, 0] / p[:, 2] + cam["cx"], cam["fy"] * p[:, 1] / p[:, 2] + cam["cy"]], 1
+    )
+
+
+def _rotation_error(a: np.ndarray, b: np.ndarray) -> float:
+    """Degrees of the rotation between two rotation matrices."""
+    c = (np.trace(a.T @ b) - 1) / 2
+    return float(np.degrees(np.arccos(np.clip(c, -1, 1))))
+
+
+CAM = {"fx": 554.3, "fy": 554.3, "cx": 319.5, "cy": 239.5}
+
+
+def _poses(count: int, seed: int = 3):
+    rng = np.random.default_rng(seed)
+    cam = default_camera()
+    for _ in range(count):
+        centre = (rng.uniform(150, 490), rng.uniform(120, 360))
+        R, t = pose_facing(cam, centre, rng.uniform(40, 200), rng.uniform(0, 70), rng)
+        yield R, t * 0.05, rng
+
+
+def test_pose_recovers_a_known_pose_in_opencvs_convention() -> None:
+    """Exact corners give back the pose they were projected from; the marker frame is
+    OpenCV's (a marker facing the camera upright has x right, y up: R ≈ diag(1, −1, −1))."""
+    for R, t, _ in _poses(20):
+        corners = _project(R, t, object_points(0.05), CAM)
+        R2, t2, err = marker_pose(corners, 0.05, CAM)
+        assert _rotation_error(R, R2) < 1e-4  # degrees (arccos near 1 limits it)
+        np.testing.assert_allclose(t2, t, atol=1e-9)
+        assert err < 1e-6
+    upright = _project(np.diag([1.0, -1.0, -1.0]), np.array([0, 0, 1.0]), object_points(0.1), CAM)
+    assert upright[0, 0] < upright[1, 0]  # top-left first, then top-right …
+    assert upright[0, 1] < upright[3, 1]  # … and bottom-left below it
+
+
+def test_pose_agrees_with_opencv_ippe_square_on_noisy_corners() -> None:
+    cv2 = _cv2()
+    K = np.array([[CAM["fx"], 0, CAM["cx"]], [0, CAM["fy"], CAM["cy"]], [0, 0, 1]])
+    worse = 0
+    for R, t, rng in _poses(40, seed=5):
+        corners = _project(R, t, object_points(0.05), CAM) + rng.normal(0, 0.3, (4, 2))
+        _, _, err = marker_pose(corners, 0.05, CAM)
+        ok, rvec, tvec = cv2.solvePnP(
+            object_points(0.05), corners, K, None, flags=cv2.SOLVEPNP_IPPE_SQUARE
+        )
+        assert ok
+        theirs = _project(cv2.Rodrigues(rvec)[0], tvec.ravel(), object_points(0.05), CAM)
+        their_err = float(np.sqrt(((theirs - corners) ** 2).sum() / 4))
+        # both minimise the same reprojection error: ours is never much worse
+        assert err <= their_err + 1e-3
+        worse += err > their_err + 1e-6
+    assert worse == 0
+
+
+def test_js_pose_and_rotations_are_the_python_twins() -> None:
+    node = shutil.which("node")
+    if not node:
+        pytest.skip("node missing")
+    R, t, rng = next(_poses(1, seed=11))
+    corners = _project(R, t, object_points(0.05), CAM) + rng.normal(0, 0.3, (4, 2))
+    codes = json.loads((DICTIONARY_DIR / "6X6_250.json").read_text())["codes"][:5]
+    script = (
+        "import('./web/lib/pose.js').then(async ({ markerPose }) => {"
+        "const { codeRotations } = await import('./web/lib/markers.js');"
+        f"const pose = markerPose({json.dumps(corners.tolist())}, 0.05, {json.dumps(CAM)});"
+        f"const rot = {json.dumps(codes)}.map((c) => codeRotations(c, 6));"
+        "process.stdout.write(JSON.stringify({ pose, rot }));});"
+    )
+    done = subprocess.run(
+        [node, "--input-type=module", "-e", script],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=True,
+        cwd=ROOT,
+    )
+    out = json.loads(done.stdout)
+    R2, t2, err = marker_pose(corners, 0.05, CAM)
+    np.testing.assert_allclose(np.array(out["pose"]["rotation"]).reshape(3, 3), R2, atol=1e-9)
+    np.testing.assert_allclose(out["pose"]["translation"], t2, atol=1e-12)
+    assert out["pose"]["reprojection"] == pytest.approx(err, abs=1e-9)
+    table = load_dictionary("6X6_250").rotations()
+    for m, words in enumerate(out["rot"]):
+        for r in range(4):
+            value = words[2 * r] + (words[2 * r + 1] << 32)
+            bits = [(value >> (35 - k)) & 1 for k in range(36)]
+            assert np.array_equal(np.array(bits).reshape(6, 6), table[r, m]), (m, r)
+
+
+def test_marker_options_are_validated_by_name() -> None:
+    with pytest.raises(ValueError, match=r"unknown dictionary '7X7_50'"):
+        validate_marker_options({"dictionary": "7X7_50"})
+    with pytest.raises(ValueError, match='"size" must be a positive number'):
+        validate_marker_options({"size": 0})
+    with pytest.raises(ValueError, match=r'"camera\.fx" must be a positive number'):
+        validate_marker_options({"camera": {"fx": -1, "fy": 1, "cx": 0, "cy": 0}})
+    with pytest.raises(ValueError, match='unknown marker option "hamming"'):
+        validate_marker_options({"hamming": 1})
+    assert validate_marker_options({})["dictionary"] == "4X4_50"
+
+
+# ------------------------------------------------------------------ the GPU stage
+
+
+def _scene(seed: int, dictionary: str = "4X4_50", **kw):
+    kw = {"count": 5, "sides": (40.0, 200.0), "tilts": (0.0, 60.0), "blur": 0.6, "noise": 2.0, **kw}
+    return marker_scene(np.random.default_rng([seed, 22]), dictionary, **kw)
+
+
+@browser
+@pytest.mark.parametrize("dictionary", DICTIONARY_NAMES)
+def test_gpu_decodes_every_dictionary_with_accurate_corners(harness, dictionary: str) -> None:
+    """Markers of 40–200 px, tilts to 60°, light blur and noise: at least 85 % found (a
+    miss is a border side the line detector lost), none falsely, each found one's corners
+    from its own top-left, clockwise, within 0.3 px of the truth."""
+    truths, hits = 0, 0
+    for seed in (1, 2, 3):
+        scene = _scene(seed, dictionary)
+        got = harness.detect(
+            scene.image, primitives=["markers"], marker_options={"dictionary": dictionary}
+        ).markers
+        assert got.dictionary == dictionary
+        found, false = match_truth(scene.markers, got.ids, got.corners)
+        assert false == [], f"{scene.name}: false ids {got.ids[false].tolist()}"
+        for m, k in zip(scene.markers, found, strict=True):
+            truths += 1
+            if k is None:
+                continue
+            hits += 1
+            assert np.abs(got.corners[k] - m.corners).max() < 0.3, (m.id, got.corners[k])
+    assert truths >= 12
+    assert hits >= 0.85 * truths, f"{hits} of {truths} markers found"
+
+
+@browser
+def test_gpu_pose_is_accurate_for_large_markers(harness) -> None:
+    scene = _scene(2, sides=(80.0, 250.0), count=4)
+    cam = scene.camera.as_dict()
+    got = harness.detect(
+        scene.image, primitives=["markers"], marker_options={"camera": cam, "size": 1.0}
+    ).markers
+    found, _ = match_truth(scene.markers, got.ids, got.corners)
+    for m, k in zip(scene.markers, found, strict=True):
+        assert k is not None
+        assert _rotation_error(got.rotation[k], m.rotation) < 1.0, m.id
+        assert np.linalg.norm(got.translation[k] - m.translation) < 0.01 * np.linalg.norm(
+            m.translation
+        )
+        assert got.reprojection[k] < 0.5
+
+
+@browser
+def test_numpy_twin_decodes_the_same_ids_from_the_same_quads(harness) -> None:
+    total = 0
+    for seed in range(4):
+        scene = _scene(10 + seed, tilts=(0.0, 75.0), sides=(20.0, 300.0), occlude=0.3, uneven=0.4)
+        r = harness.detect(scene.image, primitives=["quads", "markers"])
+        twin = find_markers(luminance(scene.image), r.quads.corners, {})
+        assert twin.ids.tolist() == r.markers.ids.tolist(), scene.name
+        assert twin.quads.tolist() == r.markers.quads.tolist()
+        np.testing.assert_allclose(twin.corners, r.markers.corners, atol=1e-4)
+        total += len(twin)
+    assert total >= 12
+
+
+@browser
+def test_no_marker_on_marker_free_photos(harness) -> None:
+    for name in ("sudoku.png", "building.jpg", "home.jpg", "left01.jpg", "box.png"):
+        image = photo(name)
+        for dictionary in ("4X4_50", "ARUCO_ORIGINAL", "APRILTAG_36h11"):
+            got = harness.detect(
+                image, primitives=["markers"], marker_options={"dictionary": dictionary}
+            ).markers
+            assert len(got) == 0, f"{name} {dictionary}: false ids {got.ids.tolist()}"
+
+
+@browser
+def test_bad_marker_options_are_named_by_the_page(harness) -> None:
+    image = _scene(1).image
+    with pytest.raises(HarnessError, match='marker option "dictionary"'):
+        harness.detect(image, primitives=["markers"], marker_options={"dictionary": "nope"})
+    with pytest.raises(HarnessError, match='unknown marker option "hamming"'):
+        harness.detect(image, primitives=["markers"], marker_options={"hamming": 2})
+    plain = harness.detect(image)  # the page goes on working
+    assert plain.markers is None
+    assert len(plain) > 0

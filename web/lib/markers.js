@@ -32,18 +32,25 @@ export const MARKER_DEFAULTS = Object.freeze({
   maxHamming: -1, // bits; -1: the dictionary's OpenCV default
   minContrast: 20, // luma levels between the border's black and the white around it
   borderErrorRate: 0.35, // border cells that may read white, as a fraction (OpenCV's)
+  uncertainRate: 0.25, // code cells that may be gray (between black and white), a fraction
+  maxAspect: 3.5, // mean opposite sides' ratio, at most (a square tilted ~73°)
   minAngle: 30, // degrees: the quad search's turn from one side to the next, at least …
   maxAngle: 150, // … and at most
   minSide: 10, // px: the quad search's shortest side
+  window: 6, // px: the quad search's reach from a side's end to the next side's start (the
+  // ends of a sharp corner's sides stop short of it)
 });
 
 const MARKER_LIMITS = {
   maxHamming: [-1, 18, true],
   minContrast: [0, 255, false],
   borderErrorRate: [0, 1, false],
+  uncertainRate: [0, 1, false],
+  maxAspect: [1, 100, false],
   minAngle: [0, 180, false],
   maxAngle: [0, 180, false],
   minSide: [2, 100000, false],
+  window: [0, 8, true],
 };
 
 /**
@@ -140,7 +147,8 @@ export async function fetchDictionary(name) {
 const PASSES = [
   { name: 'markers.decode', file: 'markers_decode.frag',
     inputs: ['u_c01', 'u_c23', 'u_ids', 'u_frame', 'u_dictionary'],
-    ints: ['u_outWidth', 'u_markerSize', 'u_dictionarySize', 'u_maxHamming', 'u_borderErrors'] },
+    ints: ['u_outWidth', 'u_markerSize', 'u_dictionarySize', 'u_maxHamming', 'u_borderErrors',
+      'u_maxUncertain'] },
   { name: 'markers.out', file: 'markers_out.frag',
     inputs: ['u_base', 'u_pyramid', 'u_c01', 'u_c23', 'u_ids', 'u_code'],
     ints: ['u_outWidth', 'u_levels', 'u_maxMarkers'] },
@@ -260,7 +268,9 @@ export async function createMarkerStage(gl) {
       u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids, u_frame: frame,
       u_dictionary: d.texture,
     }, { u_outWidth: quads.width, u_markerSize: d.size, u_dictionarySize: d.count,
-      u_maxHamming: maxHamming, u_borderErrors: borderErrors, u_minContrast: opts.minContrast });
+      u_maxHamming: maxHamming, u_borderErrors: borderErrors,
+      u_maxUncertain: Math.floor(d.size * d.size * opts.uncertainRate),
+      u_minContrast: opts.minContrast, u_maxAspect: opts.maxAspect });
     const p = listed.pyramid;
     reducePyramid(gl, p, { base: passes['markers.pyramid.base'],
       level: passes['markers.pyramid'], top: passes['markers.pyramid.top'] }, p.base);

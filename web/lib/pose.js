@@ -9,8 +9,9 @@
 //
 // Method: the plane-to-image homography of the four corners (in normalised coordinates)
 // gives [r1 r2 t] up to scale (homography decomposition); the rotation is the nearest proper
-// rotation to [r1 r2 r1×r2]; then Gauss–Newton on the pixel reprojection error over the six
-// pose parameters refines it. The same operations in the same order every time: deterministic.
+// rotation to [r1 r2 r1×r2]; then Levenberg–Marquardt on the pixel reprojection error over
+// the six pose parameters refines it, from that start and from its mirror image (IPPE's
+// second solution), keeping the better. The same operations in the same order every time: deterministic.
 
 /** The marker's corners in its own frame, for side `size`. */
 export function markerObjectPoints(size) {
@@ -149,18 +150,14 @@ function homographyPose(object, image, cam) {
 }
 
 /**
- * The pose of a square marker of side `size` whose corners (marker's top-left first,
- * clockwise on the page: [[x, y] × 4], pixels) were seen by camera {fx, fy, cx, cy}.
- * Returns {rotation: 9 numbers row-major, translation: 3, reprojection: RMS px} or null.
+ * Levenberg–Marquardt (Gauss–Newton, damped when a step does not lower the error) on the
+ * pixel reprojection error: R ← exp([δ]×) R, t ← t + δt.
  */
-export function markerPose(corners, size, cam, iterations = 10) {
-  const object = markerObjectPoints(size);
-  const start = homographyPose(object, corners, cam);
-  if (!start) return null;
-  let { R, t } = start;
+function refine(R, t, object, corners, cam, iterations) {
   let r = residuals(R, t, object, corners, cam);
+  let damping = 1e-3;
   for (let it = 0; it < iterations; it++) {
-    // Gauss–Newton: J = ∂(projection)/∂(δ, t) with R ← exp([δ]×) R, so ∂X/∂δ = −[R P]×.
+    // J = ∂(projection)/∂(δ, t): ∂X/∂δ = −[R P]×, so a row d · (−[p]×) is p × d.
     const JtJ = Array.from({ length: 6 }, () => new Array(6).fill(0));
     const Jtr = new Array(6).fill(0);
     for (let i = 0; i < 4; i++) {
@@ -171,7 +168,6 @@ export function markerPose(corners, size, cam, iterations = 10) {
       const du = [cam.fx / Z, 0, -cam.fx * X / (Z * Z)];
       const dv = [0, cam.fy / Z, -cam.fy * Y / (Z * Z)];
       for (const [row, d] of [[2 * i, du], [2 * i + 1, dv]]) {
-        // d · (−[p]×) = d × p … as a row: (−[p]×)ᵀ dᵀ = p × d
         const rot = cross(p, d);
         const J = [rot[0], rot[1], rot[2], d[0], d[1], d[2]];
         for (let a = 0; a < 6; a++) {
@@ -180,16 +176,57 @@ export function markerPose(corners, size, cam, iterations = 10) {
         }
       }
     }
-    const step = solveLinear(JtJ, Jtr.map((v) => -v));
+    const A = JtJ.map((row, i) => row.map((v, j) => (i === j ? v * (1 + damping) : v)));
+    const step = solveLinear(A, Jtr.map((v) => -v));
     if (!step) break;
     const R2 = mul3(rodrigues(step.slice(0, 3)), R);
     const t2 = [t[0] + step[3], t[1] + step[4], t[2] + step[5]];
     const r2 = residuals(R2, t2, object, corners, cam);
-    if (rms(r2) > rms(r)) break; // no better: keep the last pose
+    if (!(rms(r2) < rms(r))) { // no better: damp the step and try again
+      damping *= 10;
+      if (damping > 1e8) break;
+      continue;
+    }
+    damping = Math.max(damping / 10, 1e-9);
     R = R2;
     t = t2;
     r = r2;
     if (Math.hypot(...step) < 1e-12) break;
   }
-  return { rotation: R.flat(), translation: t, reprojection: rms(r) };
+  return { R, t, error: rms(r) };
+}
+
+/** The shortest rotation taking unit vector a to unit vector b. */
+function align(a, b) {
+  const v = cross(a, b);
+  const c = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+  if (norm(v) < 1e-12) return [[1, 0, 0], [0, 1, 0], [0, 0, 1]];
+  const K = [[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]];
+  const K2 = mul3(K, K);
+  return [0, 1, 2].map((i) => [0, 1, 2].map((j) => (i === j ? 1 : 0) + K[i][j] +
+    K2[i][j] / (1 + c)));
+}
+
+/**
+ * The pose of a square marker of side `size` whose corners (marker's top-left first,
+ * clockwise on the page: [[x, y] × 4], pixels) were seen by camera {fx, fy, cx, cy}.
+ * A plane seen in perspective has two poses that fit its corners nearly as well (its normal
+ * mirrored about the line of sight: IPPE's two solutions); both are refined and the one with
+ * the smaller reprojection error is kept (ties: the homography's own).
+ * Returns {rotation: 9 numbers row-major, translation: 3, reprojection: RMS px} or null.
+ */
+export function markerPose(corners, size, cam, iterations = 30) {
+  const object = markerObjectPoints(size);
+  const start = homographyPose(object, corners, cam);
+  if (!start) return null;
+  const { R, t } = start;
+  const n = [R[0][2], R[1][2], R[2][2]];
+  const tn = norm(t);
+  const v = t.map((x) => x / tn);
+  const nv = n[0] * v[0] + n[1] * v[1] + n[2] * v[2];
+  const mirrored = v.map((x, i) => 2 * nv * x - n[i]);
+  const best = refine(R, t, object, corners, cam, iterations);
+  const other = refine(mul3(align(n, mirrored), R), t, object, corners, cam, iterations);
+  const pick = other.error < best.error ? other : best;
+  return { rotation: pick.R.flat(), translation: pick.t, reprojection: pick.error };
 }

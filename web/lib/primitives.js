@@ -263,7 +263,7 @@ export async function createPrimitiveStage(gl) {
     const markers = wanted.includes('markers') ? validateMarkerOptions(markerOptions) : null;
     if (markers) { // the marker search's quads: a wider turn range, shorter sides
       opts = validatePrimitiveOptions({ ...opts, minAngle: markers.minAngle,
-        maxAngle: markers.maxAngle, minSide: markers.minSide });
+        maxAngle: markers.maxAngle, minSide: markers.minSide, window: markers.window });
     }
     ensureSized(width, height);
     ensureListed(list);

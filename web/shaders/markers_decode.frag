@@ -5,10 +5,13 @@
 // is sampled at 3 × 3 points over its middle half, bilinearly on the frame's integer luma
 // (pixel centres at integers). The quad's own contrast sets the threshold: black is the mean
 // of the border cells, white the brighter of a ring just outside the quad and the brightest
-// code cell, the threshold their midpoint. A quad is a marker when white − black ≥
-// u_minContrast, at most u_borderErrors border cells read white, and its code lies within
-// u_maxHamming bits of a dictionary code in one of its four rotations (nearest first; ties:
-// the lower id, then the lower rotation).
+// code cell, the threshold their midpoint. A quad is a marker when its mean opposite sides
+// differ by at most u_maxAspect (a square tilted ~73° from the line of sight), white − black
+// and ring − black are both at least u_minContrast (a dark border on a brighter surround), at
+// most u_borderErrors border cells read white, at most u_maxUncertain code cells lie in the
+// middle half between black and white (a marker's cells are black or white; text and texture
+// give grays), and its code lies within u_maxHamming bits of a dictionary code in one of its
+// four rotations (nearest first; ties: the lower id, then the lower rotation).
 // Out: the HistoPyramid base (1: a marker) and (id, rotation, hamming, 0).
 uniform sampler2D u_frame;
 uniform usampler2D u_dictionary;  // texel (m, 0): rotations 0, 1 as (lo, hi) words; (m, 1): 2, 3
@@ -16,7 +19,9 @@ uniform int u_markerSize;         // n: code cells per side
 uniform int u_dictionarySize;     // M codes
 uniform int u_maxHamming;
 uniform int u_borderErrors;
+uniform int u_maxUncertain;
 uniform float u_minContrast;
+uniform float u_maxAspect;
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_code;
 
@@ -63,6 +68,9 @@ void main() {
   if (texelFetch(u_ids, t, 0).x < 0) return;  // past the quad list's end
   vec2 c[4];
   quadCorners(t, c);
+  float a = 0.5 * (distance(c[0], c[1]) + distance(c[2], c[3]));
+  float b = 0.5 * (distance(c[1], c[2]) + distance(c[3], c[0]));
+  if (max(a, b) > u_maxAspect * min(a, b)) return;
   mat3 H = squareToQuad(c);
   ivec2 size = textureSize(u_frame, 0);
   int n = u_markerSize;
@@ -99,8 +107,14 @@ void main() {
     }
   }
   float white = max(ring, brightest);
-  if (white - black < u_minContrast) return;
+  if (white - black < u_minContrast || ring - black < u_minContrast) return;
   float threshold = 0.5 * (black + white);
+  float quarter = 0.25 * (white - black);
+  int uncertain = 0;
+  for (int k = 0; k < n * n; k++) {
+    uncertain += int(code[k] > black + quarter && code[k] < white - quarter);
+  }
+  if (uncertain > u_maxUncertain) return;
   int errors = 0;
   for (int k = 0; k < borderCells; k++) errors += int(border[k] > threshold);
   if (errors > u_borderErrors) return;
