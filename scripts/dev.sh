@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Sets up what the project needs on a fresh Debian/Ubuntu machine, then runs one job:
 #   scripts/dev.sh serve [server.py options]   serve the demo and print its URL
-#   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator) and all tests
+#   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator), the JS unit
+#                                              tests (node --test) and all tests
 # Set-up is idempotent and quick when nothing changed: a virtualenv in .venv with the pip
 # packages, npm dev packages in node_modules, and Debian's chromium and glslang-tools.
 set -euo pipefail
@@ -80,6 +81,8 @@ case "$job" in
     npm run --silent lint
     say "glslangValidator"
     npm run --silent lint:glsl
+    say "node --test (the pure JS modules)"
+    node --test tests/js/*.test.mjs
     say "pytest"
     exec .venv/bin/python -m pytest "$@"
     ;;

@@ -113,3 +113,12 @@ export function readTotal(gl, pyramid, pixel) {
   readTop(gl, pyramid, pixel);
   return topCount(pixel);
 }
+
+/**
+ * `target` carrying the pyramid `p` whose top counts a list's elements, so that a `counted`
+ * pass (gl.js) draws only as many rows as the GPU counted (at most `cap` elements, `rowWidth`
+ * a row, `rowsPer` target rows each): no pass waits for a count.
+ */
+export function countedRows(target, { p, cap, rowWidth, rowsPer = 1 }) {
+  return { ...target, count: { pyramid: p.tex, top: p.top, cap, rowWidth, rowsPer } };
+}

@@ -1,0 +1,155 @@
+// Stage 5 of the talk, line-list: every value ≥ T of the scan preceded by a zero is a segment
+// start; the starts are compacted by a HistoPyramid over the node list, and one thread per
+// segment fits its line, refines and scores it (linelist.frag), then the merge joins collinear
+// pieces (merge.js). Passes: starts (level 1 of the starts' pyramid, from the scan's flags),
+// pyramid, linelist, merge.*. Only this compact list is read back.
+
+import { countedRows, readTop, readTotal as readPyramidTotal, reducePyramid } from '../histopyramid.js';
+import { NODE_WIDTH, OUT_WIDTH, pyramidPasses } from '../passes.js';
+import { interleave } from '../records.js';
+import { ResourceGroup } from '../resources.js';
+import { MergeStep } from './merge.js';
+
+export class LineListStage {
+  constructor(gl) {
+    this.gl = gl;
+    this.noded = new ResourceGroup(gl); // per node-list capacity: the starts' pyramid
+    this.listed = new ResourceGroup(gl); // per line-list capacity: the list's planes
+    this.merge = new MergeStep(gl);
+    this.pyramid = null;
+    this.capacity = 0; // entries the list holds (maxSegments); 0: none yet
+    this.rows = 0;
+    this.textures = this.starts = this.merged = this.target = this.mergedTarget = null;
+  }
+
+  /**
+   * Allocates the starts' HistoPyramid for a node list of `rows` rows. It runs over the node
+   * list in node order (the order of the atoms' pyramid: Morton order of their pixels): its
+   * base texel c is node mortonKey(c) (histopyramid.glsl), on a square base of at least the
+   * node capacity. Its level 1 is drawn from the start flags ("starts"); there is no base
+   * texture.
+   */
+  resizeNodes(rows) {
+    this.noded.release();
+    const side = 2 ** Math.ceil(Math.log2(NODE_WIDTH * rows) / 2);
+    this.pyramid = this.noded.pyramid('starts.pyramid', side, side);
+  }
+
+  /** Allocates the merge's per-block lookup for the atoms' pyramid's block `grid`. */
+  resize(grid) {
+    this.merge.resize(grid);
+  }
+
+  /** Allocates a line list of `capacity` entries (maxSegments), and the merge's state. */
+  resizeList(capacity) {
+    this.listed.release();
+    const g = this.listed;
+    const rows = Math.ceil(capacity / OUT_WIDTH);
+    const t = (name, format) => g.texture(name, OUT_WIDTH, rows, format);
+    this.textures = ['ends', 'shape', 'extra'].map((name) => t(`linelist.${name}`, 'rgba32f'));
+    this.starts = t('linelist.starts', 'rgba32f'); // start pixels, for the merge's lookup
+    this.merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
+    this.target = g.target('linelist', [...this.textures, this.starts]);
+    this.mergedTarget = g.target('merged', this.merged);
+    this.rows = rows;
+    this.capacity = capacity;
+    this.merge.resizeList(rows);
+  }
+
+  /** `target` of a pass over the line list, counted by the starts' pyramid (gl.js `counted`). */
+  counted(target) {
+    return countedRows(target, { p: this.pyramid, cap: this.capacity, rowWidth: OUT_WIDTH });
+  }
+
+  /**
+   * The segment starts' pyramid, the line list and (mergeGap ≥ 0) its merge. `segmentMap`:
+   * stage 3 (the node list, the atoms' pyramid); `scanState`, `startFlags`: stage 4's result
+   * target and start flags; `frame`: stage 1's frame (the contrast is measured in its luma);
+   * `marked`: how many entries merge.mark scatters a point for.
+   */
+  run(passes, { segmentMap, scanState, startFlags, frame, tables, width, height, marked, opts },
+    timer) {
+    const p = this.pyramid;
+    const atomsPyramid = segmentMap.pyramid;
+    passes.starts.run(p.framebuffers[1], { u_pyramid: atomsPyramid.tex,
+      u_flags: startFlags }, { u_levels: atomsPyramid.levels,
+      u_nodeCount: segmentMap.capacity });
+    timer.done('starts', p.framebuffers[1]);
+    // Level 1 is drawn from the flags: no base mask.
+    reducePyramid(this.gl, p, pyramidPasses(passes), null, (target) => timer.done('pyramid', target), 2);
+    const nodes = segmentMap.tex;
+    passes.linelist.run(this.counted(this.target), {
+      u_pyramid: p.tex, u_flags: startFlags,
+      u_nodes: nodes.nodes, u_geometry: nodes.geometry,
+      u_a: scanState.textures[0], u_b: scanState.textures[1],
+      u_offsets: tables.offsets, u_bins: tables.bins, u_frame: frame,
+    }, { u_levels: p.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
+      u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
+    timer.done('linelist', this.target);
+    if (opts.mergeGap >= 0) {
+      this.merge.run(passes, this, { blockLevel: atomsPyramid.blockLevel, width, height,
+        mergeGap: opts.mergeGap, minScore: opts.minScore, maxSegments: opts.maxSegments,
+        marked }, timer);
+    }
+  }
+
+  /** The count of segments (a 1-pixel read-back through `pixel`: it waits for the GPU). */
+  readCount(pixel) {
+    return readPyramidTotal(this.gl, this.pyramid, pixel);
+  }
+
+  /** Queues the count of segments into the bound PIXEL_PACK_BUFFER at `offset` bytes. */
+  queueCount(offset) {
+    readTop(this.gl, this.pyramid, offset);
+  }
+
+  /** The target that holds the final line list: the merged one when merging is on. */
+  finalTarget(merging) {
+    return merging ? this.mergedTarget : this.target;
+  }
+
+  /** The final line list's planes: the merged ones when merging is on. */
+  finalPlanes(merging) {
+    return merging ? this.merged : this.textures;
+  }
+
+  /**
+   * Reads `rows` rows of plane p (0 ends, 1 shape, 2 extra) of the final line list through its
+   * own multi-target framebuffer, into `dest` (a Float32Array, or a byte offset into the bound
+   * PIXEL_PACK_BUFFER).
+   */
+  readPlane(merging, p, rows, dest) {
+    const { gl } = this;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.finalTarget(merging).framebuffer);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0 + p);
+    gl.readPixels(0, 0, OUT_WIDTH, rows, gl.RGBA, gl.FLOAT, dest);
+    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
+  }
+
+  /** The first `count` entries of the final list as records (synchronous read-back). */
+  readSegments(merging, count) {
+    const rows = Math.ceil(count / OUT_WIDTH);
+    if (rows === 0) return new Float32Array(0);
+    const planes = [0, 1, 2].map((p) => {
+      const plane = new Float32Array(OUT_WIDTH * rows * 4);
+      this.readPlane(merging, p, rows, plane);
+      return plane;
+    });
+    return interleave(planes, count);
+  }
+
+  /** Queues the whole final list into the bound PIXEL_PACK_BUFFER at `offset`, plane by plane. */
+  queuePlanes(merging, offset, planeBytes) {
+    for (let p = 0; p < 3; p++) this.readPlane(merging, p, this.rows, offset + p * planeBytes);
+  }
+
+  release() {
+    this.noded.release();
+    this.listed.release();
+    this.merge.release();
+    this.pyramid = this.textures = this.starts = this.merged = null;
+    this.target = this.mergedTarget = null;
+    this.capacity = this.rows = 0;
+  }
+}
