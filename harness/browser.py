@@ -1,11 +1,14 @@
-"""Drives the system's Chromium headless with Playwright's async API.
+"""Drives a real browser engine — Chromium, Firefox or WebKitGTK — from Python.
 
 One browser serves many images: :class:`AsyncHarness` starts the aiohttp app of ``server.py`` on
-a free loopback port, launches Chromium with a fresh temporary profile, opens a page of ``web/``,
-waits for its ready signal, checks that a real WebGL2 context exists and records the renderer.
-Images go in as raw bytes that the page fetches from the harness's server, results come out as
-base64 of typed arrays (``numpy.frombuffer``). Everything it started — browser,
-server, profile directory — is cleaned up on errors, timeouts and Ctrl-C.
+a free loopback port, launches the engine (see :mod:`harness.engines`: Playwright for Chromium,
+WebDriver BiDi for Firefox, W3C WebDriver for WebKitGTK) with a fresh temporary profile, starts
+a private Xvfb when the engine needs an X display and none is set, opens a page of ``web/``,
+waits for its ready signal, checks that a real WebGL2 context exists and that it renders with
+the renderer asked for, and records the renderer. Images go in as raw bytes that the page
+fetches from the harness's server, results come out as base64 of typed arrays
+(``numpy.frombuffer``). Everything it started — browser, driver, Xvfb, server, profile
+directory — is cleaned up on errors, timeouts and Ctrl-C.
 
 :class:`Harness` is the same thing for synchronous code: it runs the async harness on an event
 loop in a background thread, so it also works where a loop is already running (Jupyter).
@@ -18,8 +21,6 @@ import base64
 import contextlib
 import itertools
 import os
-import shutil
-import tempfile
 import threading
 import time
 from collections.abc import Coroutine
@@ -32,6 +33,9 @@ from aiohttp import web
 
 import server
 
+from . import engines
+from .display import DisplayError, Xvfb
+from .engines import EngineError, EngineNotFoundError, PageError
 from .primitives import Parallels, Quads
 from .result import Detection
 
@@ -42,20 +46,6 @@ INSTALL_HINT = (
     "install it with `apt-get install chromium` (Debian/Ubuntu), or point --chromium / "
     "LINEMAPS_CHROMIUM at a Chromium or Chrome binary"
 )
-
-# Flags that give a working WebGL2 (SwiftShader when there is no GPU) in a closed sandbox.
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--no-first-run",
-    "--no-default-browser-check",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--disable-extensions",
-    "--disable-quic",
-    "--enable-unsafe-swiftshader",
-    "--ignore-gpu-blocklist",
-]
 
 
 def fake_camera_args(video: str | os.PathLike[str], *, allow: bool = True) -> list[str]:
@@ -75,7 +65,11 @@ class HarnessError(RuntimeError):
     """The browser side failed: no WebGL2, a page error, a time-out."""
 
 
-class ChromiumNotFoundError(HarnessError):
+class EngineMissingError(HarnessError):
+    """The browser engine, its driver or the X server it needs is not installed."""
+
+
+class ChromiumNotFoundError(EngineMissingError):
     """No Chromium binary could be found."""
 
 
@@ -85,25 +79,10 @@ def find_chromium(explicit: str | os.PathLike[str] | None = None) -> Path:
     Debian's ``/usr/bin/chromium`` is a wrapper script; the real binary is
     ``/usr/lib/chromium/chromium``, which Playwright can drive directly.
     """
-    wanted = explicit or os.environ.get("LINEMAPS_CHROMIUM")
-    if wanted:
-        path = Path(wanted)
-        if not path.is_file():
-            found = shutil.which(str(wanted))
-            if found is None:
-                raise ChromiumNotFoundError(f"Chromium not found at {wanted}: {INSTALL_HINT}")
-            path = Path(found)
-        if not os.access(path, os.X_OK):
-            raise ChromiumNotFoundError(f"{path} is not executable: {INSTALL_HINT}")
-        return path
-    for candidate in ("/usr/lib/chromium/chromium", "/usr/lib/chromium-browser/chromium-browser"):
-        if os.access(candidate, os.X_OK):
-            return Path(candidate)
-    for name in ("chromium", "chromium-browser", "google-chrome", "chrome"):
-        found = shutil.which(name)
-        if found:
-            return Path(found)
-    raise ChromiumNotFoundError(f"no Chromium found: {INSTALL_HINT}")
+    try:
+        return engines.executable_for("chromium", explicit)
+    except EngineNotFoundError as error:
+        raise ChromiumNotFoundError(f"{error}; or point --chromium at a Chrome binary") from None
 
 
 def encode(array: np.ndarray) -> str:
@@ -118,7 +97,11 @@ def decode(b64: str, dtype: np.dtype | type) -> np.ndarray:
 
 @dataclass
 class BrowserInfo:
-    """What rendered: recorded with every run (and in every golden file)."""
+    """What rendered: recorded with every run (and in every golden file).
+
+    ``chromium`` is the browser's product string (``HeadlessChrome/156.…``, ``Firefox/153.9.0``,
+    ``WebKitGTK/2.50.6``), the name kept from when Chromium was the only engine.
+    """
 
     chromium: str
     renderer: str
@@ -128,11 +111,22 @@ class BrowserInfo:
     max_texture_size: int
     user_agent: str
     raw: dict[str, Any] = field(default_factory=dict, repr=False)
+    browser: str = "chromium"
+    browser_version: str = ""
+    rasteriser: str | None = None
 
     @property
     def renderer_string(self) -> str:
         """The most specific renderer name (the unmasked one names the WebGL implementation)."""
         return self.unmasked_renderer or self.renderer
+
+    @property
+    def product(self) -> str:
+        return self.chromium
+
+    def browser_json(self) -> dict[str, str]:
+        """``{"name", "version"}`` as the CLI's JSON reports the engine."""
+        return {"name": self.browser, "version": self.browser_version}
 
 
 def to_rgba(image: np.ndarray) -> np.ndarray:
@@ -150,20 +144,62 @@ def to_rgba(image: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(image)
 
 
+# What each renderer's WebGL renderer string must contain: the flag alone proves nothing
+# (Chromium without a display silently falls back from llvmpipe to SwiftShader).
+RENDERER_MARK = {"swiftshader": "swiftshader", "llvmpipe": "llvmpipe"}
+# WebKit reports "Apple GPU" whatever renders; the Mesa driver its web process loaded tells.
+MESA_SOFTWARE_DRIVERS = ("swrast_dri.so", "libgallium", "llvmpipe")
+
+
 class AsyncHarness:
-    """One headless Chromium with one page of ``web/``; use ``async with``."""
+    """One browser engine with one page of ``web/``; use ``async with``.
+
+    ``browser`` is ``"chromium"`` (default), ``"firefox"`` or ``"webkit"``; ``renderer`` is
+    ``"swiftshader"`` (Chromium's default) or ``"llvmpipe"``, or None for the engine's default.
+    ``display`` is an X display (``":3"``) for the engines that need one; by default
+    ``$DISPLAY``, else a private Xvfb the harness starts and stops; ``False``: none at all
+    (to see what an engine does without one).
+    """
 
     def __init__(
         self,
         *,
+        browser: str = "chromium",
+        renderer: str | None = None,
         chromium: str | os.PathLike[str] | None = None,
+        executable: str | os.PathLike[str] | None = None,
+        display: str | bool | None = None,
         root: Path | None = None,
         page: str = DEFAULT_PAGE,
         ready_timeout: float = 30.0,
         call_timeout: float = 300.0,
         extra_args: list[str] | None = None,
     ) -> None:
-        self.executable = find_chromium(chromium)
+        try:
+            self.renderer = engines.check_choice(browser, renderer)
+        except ValueError as error:
+            raise HarnessError(str(error)) from None
+        self.browser = browser
+        if browser == "chromium":
+            self.executable = find_chromium(executable or chromium)
+        else:
+            try:
+                self.executable = engines.executable_for(browser, executable)
+            except EngineNotFoundError as error:
+                raise EngineMissingError(str(error)) from None
+            if extra_args:
+                raise HarnessError(f"extra_args are Chromium flags; {browser} takes none")
+        self.needs_display = browser != "chromium" or self.renderer == "llvmpipe"
+        if display is False:
+            self.needs_display = False
+        self.display = (display if isinstance(display, str) else None) or os.environ.get("DISPLAY")
+        if self.needs_display and not self.display:
+            try:
+                from .display import find_xvfb
+
+                find_xvfb()
+            except DisplayError as error:
+                raise EngineMissingError(f"{browser} needs an X display: {error}") from None
         self.root = root
         self.page_path = page
         self.ready_timeout = ready_timeout
@@ -172,10 +208,8 @@ class AsyncHarness:
         self.info: BrowserInfo | None = None
         self.console: list[str] = []
         self.base_url: str | None = None
-        self.profile_dir: Path | None = None
-        self._playwright: Any = None
-        self._context: Any = None
-        self._page: Any = None
+        self.driver: engines.EnginePage | None = None
+        self.xvfb: Xvfb | None = None
         self._runner: web.AppRunner | None = None
         self._blobs: dict[str, bytes] = {}
         self._blob_ids = itertools.count()
@@ -191,10 +225,16 @@ class AsyncHarness:
     async def __aexit__(self, *exc: object) -> None:
         await self.close()
 
-    async def start(self) -> None:
-        """Server, browser, page; then the page's ready signal and the WebGL2 check."""
-        from playwright.async_api import async_playwright
+    @property
+    def profile_dir(self) -> Path | None:
+        """The engine's temporary profile directory (removed by :meth:`close`)."""
+        return self.driver.profile_dir if self.driver is not None else None
 
+    async def start(self) -> None:
+        """Server, display, browser, page; then the page's ready signal and the WebGL2 check.
+
+        After :meth:`close` it may be called again: a fresh browser on a fresh server.
+        """
         routes = [web.get("/_harness/blob/{key}", self._serve_blob)]
         self._runner = web.AppRunner(
             server.create_app(self.root, access_log=False, routes=routes), access_log=None
@@ -205,28 +245,39 @@ class AsyncHarness:
         port = self._runner.addresses[0][1]
         self.base_url = f"http://127.0.0.1:{port}/"
 
-        self.profile_dir = Path(tempfile.mkdtemp(prefix="linemaps-chromium-"))
-        self._playwright = await async_playwright().start()
-        try:
-            self._context = await self._playwright.chromium.launch_persistent_context(
-                str(self.profile_dir),
-                executable_path=str(self.executable),
-                headless=True,
-                args=CHROMIUM_ARGS + self.extra_args,
-                viewport={"width": 1280, "height": 800},
-                timeout=self.ready_timeout * 1000,
+        env = dict(os.environ)
+        if self.needs_display:
+            display = self.display
+            if not display:
+                self.xvfb = Xvfb()
+                try:
+                    display = await asyncio.to_thread(self.xvfb.start)
+                except DisplayError as error:
+                    raise HarnessError(str(error)) from error
+            env["DISPLAY"] = display
+        else:
+            # SwiftShader needs no display; without one Chromium cannot pick a GL one by accident.
+            env.pop("DISPLAY", None)
+        self.console = []
+        if self.browser == "chromium":
+            self.driver = engines.ChromiumPage(
+                self.executable, renderer=self.renderer, env=env, extra_args=self.extra_args
             )
-        except Exception as error:
-            raise HarnessError(f"could not launch {self.executable}: {error}") from error
-        self._page = (
-            self._context.pages[0] if self._context.pages else await self._context.new_page()
-        )
-        self._page.on("console", self._on_console)
-        self._page.on("pageerror", lambda error: self.console.append(f"pageerror: {error}"))
+        elif self.browser == "firefox":
+            self.driver = engines.FirefoxPage(self.executable, renderer=self.renderer, env=env)
+        else:
+            self.driver = engines.WebKitPage(self.executable, renderer=self.renderer, env=env)
+        self.driver.console = self.console
+        try:
+            await self.driver.launch(self.ready_timeout)
+        except (EngineError, TimeoutError) as error:
+            raise HarnessError(
+                f"could not launch {self.browser} ({self.executable}): {error}"
+            ) from error
         await self.open(self.page_path)
 
     async def _serve_blob(self, request: web.Request) -> web.Response:
-        # Image bytes for the page: a binary fetch is far faster than base64 through CDP.
+        # Image bytes for the page: a binary fetch is far faster than base64 through the protocol.
         data = self._blobs.pop(request.match_info["key"], None)
         if data is None:
             raise web.HTTPNotFound()
@@ -237,23 +288,29 @@ class AsyncHarness:
         self._blobs[key] = np.ascontiguousarray(array).tobytes()
         return key
 
-    def _on_console(self, message: Any) -> None:
-        if message.type in ("error", "warning"):
-            self.console.append(f"{message.type}: {message.text}")
+    def _driver(self) -> engines.EnginePage:
+        if self.driver is None:
+            raise HarnessError("the harness is not started")
+        return self.driver
 
     async def open(self, page: str) -> None:
         """Navigates to a page of ``web/`` and waits until it says it is ready."""
-        assert self._page is not None
+        driver = self._driver()
+        assert self.base_url is not None
         self.page_path = page
         url = self.base_url + page.lstrip("/")
         deadline = time.monotonic() + self.ready_timeout
         try:
-            await self._page.goto(url, timeout=self.ready_timeout * 1000)
+            await driver.goto(url, self.ready_timeout)
             remaining = max(0.1, deadline - time.monotonic())
-            await self._page.wait_for_function(
-                "() => window.harnessPage && window.harnessPage.state !== 'loading'",
-                timeout=remaining * 1000,
+            await driver.wait_for(
+                "() => window.harnessPage && window.harnessPage.state !== 'loading'", remaining
             )
+        except TimeoutError as error:
+            detail = "; ".join(self.console[-5:]) or "no console errors"
+            raise HarnessError(
+                f"page {page} did not become ready within {self.ready_timeout:g} s ({detail})"
+            ) from error
         except Exception as error:
             if "Timeout" in type(error).__name__ or "Timeout" in str(error):
                 detail = "; ".join(self.console[-5:]) or "no console errors"
@@ -261,7 +318,7 @@ class AsyncHarness:
                     f"page {page} did not become ready within {self.ready_timeout:g} s ({detail})"
                 ) from error
             raise HarnessError(f"page {page} failed to load: {error}") from error
-        state = await self._page.evaluate(
+        state = await driver.evaluate(
             "() => ({state: window.harnessPage.state, error: window.harnessPage.error})"
         )
         if state["state"] != "ready":
@@ -270,7 +327,8 @@ class AsyncHarness:
 
     async def _record_info(self) -> None:
         # Prove that a real WebGL2 context exists, independently of the page's own code.
-        probe = await self._page.evaluate(
+        driver = self._driver()
+        probe = await driver.evaluate(
             """() => {
                 const gl = document.createElement('canvas').getContext('webgl2');
                 if (!gl) return null;
@@ -286,17 +344,16 @@ class AsyncHarness:
             }"""
         )
         if probe is None or not str(probe.get("version", "")).startswith("WebGL 2"):
+            hint = {
+                "chromium": "Chromium needs --enable-unsafe-swiftshader without a GPU",
+                "firefox": "Firefox needs an X display for WebGL2",
+                "webkit": "WebKitGTK needs an X display for WebGL2",
+            }[self.browser]
             raise HarnessError(
-                "no WebGL2 context in headless Chromium (getContext('webgl2') returned null); "
-                "Chromium needs --enable-unsafe-swiftshader without a GPU"
+                f"no WebGL2 context in {self.browser} (getContext('webgl2') returned null); {hint}"
             )
-        cdp = await self._context.new_cdp_session(self._page)
-        try:
-            version = await cdp.send("Browser.getVersion")
-        finally:
-            await cdp.detach()
         self.info = BrowserInfo(
-            chromium=version.get("product", "unknown"),
+            chromium=driver.product,
             renderer=probe["renderer"],
             unmasked_renderer=probe.get("unmaskedRenderer"),
             vendor=probe["vendor"],
@@ -304,40 +361,92 @@ class AsyncHarness:
             max_texture_size=int(probe["maxTextureSize"]),
             user_agent=probe["userAgent"],
             raw=probe,
+            browser=self.browser,
+            browser_version=driver.version,
+            rasteriser=self.renderer,
         )
+        self._check_renderer()
+
+    def _check_renderer(self) -> None:
+        """The renderer asked for is the one that renders (not merely the flag that was given)."""
+        assert self.info is not None
+        wanted = self.renderer
+        if wanted is None:
+            return
+        got = self.info.renderer_string
+        if self.browser == "webkit":
+            # WebKit masks the renderer ("Apple GPU"): look at the GL driver its web process
+            # mapped instead. Under Xvfb Mesa loads its software driver, llvmpipe.
+            loaded = self._mapped_gl_drivers()
+            if not any(d in lib for lib in loaded for d in MESA_SOFTWARE_DRIVERS):
+                raise HarnessError(
+                    f"webkit: asked for {wanted}, but its web process loaded no Mesa software "
+                    f"driver ({', '.join(sorted(loaded)) or 'no GL driver'})"
+                )
+            return
+        if RENDERER_MARK[wanted] not in got.lower():
+            why = " (Chromium falls back to SwiftShader without an X display)"
+            raise HarnessError(
+                f"{self.browser}: asked for {wanted}, but WebGL renders with {got!r}"
+                + (why if self.browser == "chromium" and wanted == "llvmpipe" else "")
+            )
+
+    def _mapped_gl_drivers(self) -> set[str]:
+        found: set[str] = set()
+        for pid in self._driver().pids().get("content", []):
+            with contextlib.suppress(OSError):
+                for line in Path(f"/proc/{pid}/maps").read_text().splitlines():
+                    path = line.split()[-1] if line.count("/") else ""
+                    name = Path(path).name
+                    if "_dri.so" in name or "libgallium" in name:
+                        found.add(name)
+        return found
+
+    def pids(self) -> dict[str, list[int]]:
+        """The browser's processes by role — ``browser``, ``gpu`` (where WebGL runs apart),
+        ``content`` (the pages; WebKitGTK and Firefox on Linux run WebGL there), ``other``."""
+        return self._driver().pids()
 
     async def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:  # noqa: ASYNC109
         """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result."""
-        if self._page is None:
-            raise HarnessError("the harness is not started")
+        driver = self._driver()
         script = "([method, args]) => window.harnessPage[method](...args)"
         limit = self.call_timeout if timeout is None else timeout
         try:
-            return await asyncio.wait_for(self._page.evaluate(script, [method, list(args)]), limit)
+            return await asyncio.wait_for(driver.evaluate(script, [method, list(args)]), limit)
         except TimeoutError as error:
             raise HarnessError(f"{method} did not finish within {limit:g} s") from error
-        except Exception as error:
-            if type(error).__name__ == "Error" and "harnessPage" not in str(error):
-                raise HarnessError(
-                    f"{method} failed in the page: {_page_message(error)}"
-                ) from error
-            raise
+        except PageError as error:
+            raise HarnessError(f"{method} failed in the page: {error}") from error
+        except EngineError as error:
+            raise HarnessError(f"{method}: {self.browser} failed: {error}") from error
 
     @property
     def page(self) -> Any:
-        """The Playwright page (async API) the harness drives."""
-        return self._page
+        """The Playwright page (async API) the harness drives: Chromium only."""
+        if self.browser != "chromium":
+            raise HarnessError(
+                f"harness.page is Playwright's, for Chromium; {self.browser}: use evaluate()"
+            )
+        return self.driver.page if self.driver is not None else None
 
     @property
     def context(self) -> Any:
         """The Playwright browser context: ``await harness.context.new_page()`` for another."""
-        return self._context
+        if self.browser != "chromium":
+            raise HarnessError(
+                f"harness.context is Playwright's, for Chromium; {self.browser} has none"
+            )
+        return self.driver.context if self.driver is not None else None
 
     async def evaluate(self, script: str, arg: Any = None) -> Any:
-        """Evaluates a JavaScript function in the page (its modules import as './lib/…')."""
-        if self._page is None:
-            raise HarnessError("the harness is not started")
-        return await self._page.evaluate(script, arg)
+        """Evaluates a JavaScript function of one JSON argument in the page and returns its
+        awaited result as JSON (its modules import as './lib/…'); the same in every engine."""
+        driver = self._driver()
+        try:
+            return await driver.evaluate(script, arg)
+        except PageError as error:
+            raise HarnessError(f"evaluate failed in the page: {error}") from error
 
     async def luminance(self, image: np.ndarray) -> np.ndarray:
         """The GPU luminance pass of an image, read back: HxW uint8."""
@@ -452,23 +561,20 @@ class AsyncHarness:
         return segments, starts, cover
 
     async def close(self) -> None:
-        """Closes the page, the browser, the server and removes the profile; never raises."""
-        if self._context is not None:
+        """Closes the browser (and its driver), the Xvfb it started, the server and the
+        profile; never raises. :meth:`start` may follow."""
+        if self.driver is not None:
             with contextlib.suppress(Exception):
-                await self._context.close()
-            self._context = None
-            self._page = None
-        if self._playwright is not None:
-            with contextlib.suppress(Exception):
-                await self._playwright.stop()
-            self._playwright = None
+                await self.driver.close()
+            self.driver = None
+        if self.xvfb is not None:
+            await asyncio.to_thread(self.xvfb.stop)
+            self.xvfb = None
         if self._runner is not None:
             with contextlib.suppress(Exception):
                 await self._runner.cleanup()
             self._runner = None
-        if self.profile_dir is not None:
-            shutil.rmtree(self.profile_dir, ignore_errors=True)
-            self.profile_dir = None
+        self._blobs.clear()
 
 
 def _decode_quads(raw: dict[str, Any]) -> Quads:
@@ -489,16 +595,6 @@ def _decode_parallel(raw: dict[str, Any]) -> Parallels:
         distance=decode(raw["distance"], np.float32),
         overlap=decode(raw["overlap"], np.float32),
     )
-
-
-def _page_message(error: Exception) -> str:
-    text = str(error)
-    # Playwright prefixes "Page.evaluate: Error: ..." and appends a call log.
-    text = text.split("\nCall log:")[0]
-    for prefix in ("Page.evaluate: ", "Error: "):
-        if text.startswith(prefix):
-            text = text[len(prefix) :]
-    return text.strip()
 
 
 class Harness:
@@ -582,6 +678,9 @@ class Harness:
     @property
     def console(self) -> list[str]:
         return self._async.console
+
+    def pids(self) -> dict[str, list[int]]:
+        return self._async.pids()
 
     def luminance(self, image: np.ndarray) -> np.ndarray:
         return self._run(self._async.luminance(image))

@@ -2,8 +2,8 @@
 
 ``python -m harness detect [options] IMAGE...`` prints ONE JSON document on stdout (or one result
 per line with ``--jsonl``); messages and the progress bar go to stderr. Exit codes: 0 all images
-processed, 1 some inputs failed (each named on stderr), 2 no Chromium or bad usage, 3 the browser
-side failed.
+processed, 1 some inputs failed (each named on stderr), 2 no browser engine (or its driver, or
+Xvfb) installed, or bad usage, 3 the browser side failed.
 """
 
 from __future__ import annotations
@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
 from . import primitives, reference
-from .browser import ChromiumNotFoundError, Harness, HarnessError
+from .browser import EngineMissingError, Harness, HarnessError
+from .engines import ENGINES, RENDERERS
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
 from .result import Detection
@@ -44,7 +45,7 @@ class ReferenceBackend:
 
     header: ClassVar[dict[str, Any]] = {
         "renderer": "numpy-reference",
-        "chromium": None,
+        "browser": None,
         "webgl": None,
     }
 
@@ -108,10 +109,30 @@ class Progress:
             self.stream.flush()
 
 
+def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
+    """--browser and --renderer (shared by detect and bench)."""
+    parser.add_argument(
+        "--browser",
+        choices=ENGINES,
+        default="chromium",
+        help="browser engine: chromium (Playwright), firefox (WebDriver BiDi), webkit "
+        "(WebKitGTK's WebDriver); firefox and webkit need an X display: Xvfb is started when "
+        "$DISPLAY is unset (default chromium)",
+    )
+    offered = sorted({r for rs in RENDERERS.values() for r in rs})
+    parser.add_argument(
+        "--renderer",
+        choices=offered,
+        default=None,
+        help="WebGL rasteriser, checked against the renderer string: swiftshader (Chromium's "
+        "default) or llvmpipe (Mesa, through an X display; Chromium, Firefox, WebKit)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m harness",
-        description="Line Segment Maps: GPU line segment detection in headless Chromium.",
+        description="Line Segment Maps: GPU line segment detection in a browser (WebGL2).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     detect = sub.add_parser(
@@ -129,6 +150,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument(
         "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
     )
+    add_engine_arguments(detect)
     detect.add_argument(
         "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
     )
@@ -137,7 +159,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend",
         choices=("webgl", "reference"),
         default="webgl",
-        help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
+        help="webgl: the GPU pipeline in the --browser (default); reference: the NumPy twin",
     )
     group = detect.add_argument_group("detector options (defaults in parentheses)")
     for name, default in reference.DEFAULT_OPTIONS.items():
@@ -254,8 +276,16 @@ def run_detect(args: argparse.Namespace) -> int:
         harness = ReferenceBackend()
     else:
         try:
-            harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
-        except ChromiumNotFoundError as error:
+            harness = Harness(
+                browser=args.browser,
+                renderer=args.renderer,
+                chromium=args.chromium,
+                ready_timeout=args.timeout,
+            )
+        except EngineMissingError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        except HarnessError as error:  # a renderer the engine does not offer
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
     failed = 0
@@ -266,7 +296,7 @@ def run_detect(args: argparse.Namespace) -> int:
                 info = harness.info
                 header = {
                     "renderer": info.renderer_string,
-                    "chromium": info.chromium,
+                    "browser": info.browser_json(),
                     "webgl": info.version,
                 }
             else:

@@ -28,7 +28,8 @@ def test_detect_prints_one_json_document_for_several_images(tmp_path: Path) -> N
     assert proc.returncode == 1, proc.stderr
     document = json.loads(proc.stdout)  # stdout is pure JSON, nothing else
     assert document["renderer"], "the renderer string must name the WebGL implementation"
-    assert document["chromium"].split("/")[0] in {"Chrome", "HeadlessChrome", "Chromium"}
+    assert document["browser"]["name"] == "chromium"
+    assert int(document["browser"]["version"].split(".")[0]) >= 100
     assert isinstance(document["options"], dict)
     results = document["results"]
     assert [r["image"] for r in results] == [good[0], str(broken), str(missing), good[1]]
