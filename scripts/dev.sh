@@ -4,7 +4,8 @@
 #   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator) and all tests
 #                                              (with the bench extra, OpenCV, installed)
 # Set-up is idempotent and quick when nothing changed: a virtualenv in .venv with the pip
-# packages, npm dev packages in node_modules, and Debian's chromium and glslang-tools.
+# packages, npm dev packages in node_modules, and Debian's chromium, firefox-esr, webkit2gtk-driver
+# (WebKitWebDriver + MiniBrowser), xvfb (their X display) and glslang-tools.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,6 +19,9 @@ ensure_system() {
     case "$pkg" in
       chromium) [ -x /usr/lib/chromium/chromium ] || command -v chromium >/dev/null || need_apt+=(chromium) ;;
       glslang-tools) command -v glslangValidator >/dev/null || need_apt+=(glslang-tools) ;;
+      firefox-esr) command -v firefox-esr >/dev/null || command -v firefox >/dev/null || need_apt+=(firefox-esr) ;;
+      webkit2gtk-driver) command -v WebKitWebDriver >/dev/null || need_apt+=(webkit2gtk-driver) ;;
+      xvfb) command -v Xvfb >/dev/null || need_apt+=(xvfb) ;;
       python3-venv) python3 -c 'import ensurepip' 2>/dev/null || need_apt+=(python3-venv) ;;
       nodejs) command -v npm >/dev/null || need_apt+=(nodejs npm) ;;
     esac
@@ -71,7 +75,7 @@ case "$job" in
     exec .venv/bin/python server.py "$@"
     ;;
   test)
-    ensure_system python3-venv nodejs chromium glslang-tools
+    ensure_system python3-venv nodejs chromium firefox-esr webkit2gtk-driver xvfb glslang-tools
     # The bench extra (OpenCV) too: tests/test_markers.py proves the shipped marker
     # dictionaries equal to OpenCV's tables, and that proof must run in CI, not skip there.
     ensure_python test,bench
