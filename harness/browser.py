@@ -34,7 +34,7 @@ from aiohttp import web
 import server
 
 from . import engines
-from .display import DisplayError, Xvfb
+from .display import DisplayError, Xvfb, reap
 from .engines import EngineError, EngineNotFoundError, PageError
 from .primitives import Parallels, Quads
 from .result import Detection
@@ -564,9 +564,15 @@ class AsyncHarness:
         """Closes the browser (and its driver), the Xvfb it started, the server and the
         profile; never raises. :meth:`start` may follow."""
         if self.driver is not None:
+            started: list[int] = []
+            with contextlib.suppress(Exception):
+                started = sorted({p for group in self.driver.pids().values() for p in group})
             with contextlib.suppress(Exception):
                 await self.driver.close()
             self.driver = None
+            # Returns only once every process of the engine has gone (a page's process may
+            # outlive its driver by a moment): what a restart or a fault test relies on.
+            await asyncio.to_thread(reap, started)
         if self.xvfb is not None:
             await asyncio.to_thread(self.xvfb.stop)
             self.xvfb = None

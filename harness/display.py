@@ -129,6 +129,28 @@ def stop_process(
             time.sleep(0.02)
 
 
+def reap(pids: list[int], grace: float = 5.0) -> None:
+    """Waits until ``pids`` have exited; SIGKILL to those still there after ``grace``."""
+    deadline = time.monotonic() + grace
+    while time.monotonic() < deadline:
+        pids = [pid for pid in pids if _running(pid)]
+        if not pids:
+            return
+        time.sleep(0.02)
+    for pid in pids:
+        with contextlib.suppress(ProcessLookupError, PermissionError):
+            os.kill(pid, signal.SIGKILL)
+
+
+def _running(pid: int) -> bool:
+    """True while ``pid`` exists and is no zombie (a zombie has exited; its parent reaps it)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rsplit(")", 1)[1].split()[0] != "Z"
+
+
 def _alive(pid: int) -> bool:
     try:
         with contextlib.suppress(ChildProcessError):
