@@ -13,6 +13,7 @@ import json
 import sys
 import time
 from collections.abc import Iterator, Sequence
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
@@ -139,6 +140,21 @@ def build_parser() -> argparse.ArgumentParser:
         default="webgl",
         help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
     )
+    detect.add_argument(
+        "--output", metavar="FILE", type=Path, help="write the output to FILE instead of stdout"
+    )
+    dask = detect.add_argument_group(
+        "on a Dask cluster (pip install 'line-segment-maps[dask]'; see harness/distributed.py)"
+    )
+    dask.add_argument("--scheduler", metavar="ADDRESS", help="the scheduler, tcp://HOST:8786")
+    dask.add_argument(
+        "--workers", type=int, metavar="N", help="a cluster of N local worker processes"
+    )
+    dask.add_argument(
+        "--resume",
+        action="store_true",
+        help="with --output and --jsonl: skip the images whose records FILE already holds",
+    )
     group = detect.add_argument_group("detector options (defaults in parentheses)")
     for name, default in reference.DEFAULT_OPTIONS.items():
         kind = reference.OPTION_LIMITS[name][2]
@@ -183,6 +199,56 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def harness_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`Harness` keyword arguments the flags ask for (also the Dask workers')."""
+    return {"chromium": args.chromium, "ready_timeout": args.timeout}
+
+
+def backend_header(harness: Any) -> dict[str, Any]:
+    """What renders: the header fields of the CLI's output."""
+    if isinstance(harness, Harness):
+        info = harness.info
+        return {"renderer": info.renderer_string, "chromium": info.chromium, "webgl": info.version}
+    return dict(harness.header)
+
+
+def error_record(path: str, error: object) -> dict[str, Any]:
+    """The record of an input that has no result."""
+    return {"image": path, "error": str(error)}
+
+
+def result_record(path: str, detection: Detection, overlay: Path | None = None) -> dict[str, Any]:
+    """The record of one detection (and where its overlay PNG went)."""
+    result = detection.to_json(path)
+    if overlay is not None:
+        result["overlay"] = str(overlay)
+    return result
+
+
+def overlay_paths(paths: list[str], overlay: Path | None) -> list[Path | None]:
+    """Each input's overlay PNG in ``overlay``: its stem, numbered when a stem repeats."""
+    if overlay is None:
+        return [None] * len(paths)
+    used_names: set[str] = set()
+    out: list[Path | None] = []
+    for path in paths:
+        name = Path(path).stem
+        candidate, n = name, 1
+        while candidate in used_names:
+            n += 1
+            candidate = f"{name}-{n}"
+        used_names.add(candidate)
+        out.append(overlay / f"{candidate}.png")
+    return out
+
+
+def save_overlay(image: Any, detection: Detection, out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    draw_overlay(image, detection.lines, quads=detection.quads, parallel=detection.parallel).save(
+        out
+    )
+
+
 def _results(
     paths: list[str],
     harness: Any,
@@ -192,13 +258,12 @@ def _results(
     primitive_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
-    used_names: set[str] = set()
-    for path in paths:
+    for path, out in zip(paths, overlay_paths(paths, overlay), strict=True):
         try:
             image = load_image(path)
         except ImageError as error:
             print(f"error: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
+            yield error_record(path, error), False
             continue
         try:
             detection = (
@@ -208,23 +273,11 @@ def _results(
             )
         except HarnessError as error:
             print(f"error: {path}: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
+            yield error_record(path, error), False
             continue
-        result = detection.to_json(path)
-        if overlay is not None:
-            name = Path(path).stem
-            candidate, n = name, 1
-            while candidate in used_names:
-                n += 1
-                candidate = f"{name}-{n}"
-            used_names.add(candidate)
-            overlay.mkdir(parents=True, exist_ok=True)
-            out = overlay / f"{candidate}.png"
-            draw_overlay(
-                image, detection.lines, quads=detection.quads, parallel=detection.parallel
-            ).save(out)
-            result["overlay"] = str(out)
-        yield result, True
+        if out is not None:
+            save_overlay(image, detection, out)
+        yield result_record(path, detection, out), True
 
 
 def run_detect(args: argparse.Namespace) -> int:
@@ -249,47 +302,47 @@ def run_detect(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    if args.scheduler or args.workers is not None or args.resume:
+        try:
+            from . import distributed
+        except ImportError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        return distributed.run_cli(args, paths, options, kinds, primitive_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
     else:
         try:
-            harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
+            harness = Harness(**harness_options(args))
         except ChromiumNotFoundError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
     failed = 0
     progress = Progress(len(paths))
     try:
-        with harness:
-            if isinstance(harness, Harness):
-                info = harness.info
-                header = {
-                    "renderer": info.renderer_string,
-                    "chromium": info.chromium,
-                    "webgl": info.version,
-                }
-            else:
-                header = dict(harness.header)
+        sink = open(args.output, "w", encoding="utf-8") if args.output else nullcontext(sys.stdout)  # noqa: SIM115
+        with sink as out, harness:
+            header = backend_header(harness)
             header["options"] = options
             if kinds:
                 header["primitives"] = kinds
                 header["primitiveOptions"] = primitive_options
             results: list[dict[str, Any]] = []
             if args.jsonl:
-                _emit({"header": header}, None)
+                _emit({"header": header}, None, out)
             for done, (result, ok) in enumerate(
                 _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
             ):
                 failed += not ok
                 progress.update(done, result["image"])
                 if args.jsonl:
-                    _emit(result, None)
+                    _emit(result, None, out)
                 else:
                     results.append(result)
             progress.close()
             if not args.jsonl:
-                _emit({**header, "results": results}, args.indent)
+                _emit({**header, "results": results}, args.indent, out)
     except HarnessError as error:
         progress.close()
         print(f"error: {error}", file=sys.stderr)
@@ -300,9 +353,10 @@ def run_detect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _emit(document: dict[str, Any], indent: int | None) -> None:
-    sys.stdout.write(json.dumps(document, indent=indent) + "\n")
-    sys.stdout.flush()
+def _emit(document: dict[str, Any], indent: int | None, out: TextIO | None = None) -> None:
+    out = out or sys.stdout
+    out.write(json.dumps(document, indent=indent) + "\n")
+    out.flush()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -71,7 +71,7 @@ case "$job" in
     ;;
   test)
     ensure_system python3-venv nodejs chromium glslang-tools
-    ensure_python test
+    ensure_python test,dask
     ensure_npm
     say "ruff"
     .venv/bin/ruff check .
