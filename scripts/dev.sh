@@ -78,7 +78,8 @@ case "$job" in
     ensure_system python3-venv nodejs chromium firefox-esr webkit2gtk-driver xvfb glslang-tools
     # The bench extra (OpenCV) too: tests/test_markers.py proves the shipped marker
     # dictionaries equal to OpenCV's tables, and that proof must run in CI, not skip there.
-    ensure_python test,bench
+    # The dask extra: tests/test_distributed.py runs real local Dask clusters.
+    ensure_python test,bench,dask
     ensure_npm
     say "ruff"
     .venv/bin/ruff check .
