@@ -2,8 +2,8 @@
 
 ``python -m harness detect [options] IMAGE...`` prints ONE JSON document on stdout (or one result
 per line with ``--jsonl``); messages and the progress bar go to stderr. Exit codes: 0 all images
-processed, 1 some inputs failed (each named on stderr), 2 no Chromium or bad usage, 3 the browser
-side failed.
+processed, 1 some inputs failed (each named on stderr), 2 no browser engine (or its driver, or
+Xvfb) installed, or bad usage, 3 the browser side failed.
 """
 
 from __future__ import annotations
@@ -13,11 +13,13 @@ import json
 import sys
 import time
 from collections.abc import Iterator, Sequence
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
 from . import primitives, reference
-from .browser import ChromiumNotFoundError, Harness, HarnessError
+from .browser import EngineMissingError, Harness, HarnessError
+from .engines import ENGINES, RENDERERS
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
 from .result import Detection
@@ -44,7 +46,7 @@ class ReferenceBackend:
 
     header: ClassVar[dict[str, Any]] = {
         "renderer": "numpy-reference",
-        "chromium": None,
+        "browser": None,
         "webgl": None,
     }
 
@@ -108,10 +110,30 @@ class Progress:
             self.stream.flush()
 
 
+def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
+    """--browser and --renderer (shared by detect and bench)."""
+    parser.add_argument(
+        "--browser",
+        choices=ENGINES,
+        default="chromium",
+        help="browser engine: chromium (Playwright), firefox (WebDriver BiDi), webkit "
+        "(WebKitGTK's WebDriver); firefox and webkit need an X display: Xvfb is started when "
+        "$DISPLAY is unset (default chromium)",
+    )
+    offered = sorted({r for rs in RENDERERS.values() for r in rs})
+    parser.add_argument(
+        "--renderer",
+        choices=offered,
+        default=None,
+        help="WebGL rasteriser, checked against the renderer string: swiftshader (Chromium's "
+        "default) or llvmpipe (Mesa, through an X display; Chromium, Firefox, WebKit)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m harness",
-        description="Line Segment Maps: GPU line segment detection in headless Chromium.",
+        description="Line Segment Maps: GPU line segment detection in a browser (WebGL2).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     detect = sub.add_parser(
@@ -129,6 +151,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument(
         "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
     )
+    add_engine_arguments(detect)
     detect.add_argument(
         "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
     )
@@ -137,7 +160,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend",
         choices=("webgl", "reference"),
         default="webgl",
-        help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
+        help="webgl: the GPU pipeline in the --browser (default); reference: the NumPy twin",
+    )
+    detect.add_argument(
+        "--output", metavar="FILE", type=Path, help="write the output to FILE instead of stdout"
+    )
+    dask = detect.add_argument_group(
+        "on a Dask cluster (pip install 'line-segment-maps[dask]'; see harness/distributed.py)"
+    )
+    dask.add_argument("--scheduler", metavar="ADDRESS", help="the scheduler, tcp://HOST:8786")
+    dask.add_argument(
+        "--workers", type=int, metavar="N", help="a cluster of N local worker processes"
+    )
+    dask.add_argument(
+        "--resume",
+        action="store_true",
+        help="with --output and --jsonl: skip the images whose records FILE already holds",
     )
     group = detect.add_argument_group("detector options (defaults in parentheses)")
     for name, default in reference.DEFAULT_OPTIONS.items():
@@ -183,6 +221,65 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def harness_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`Harness` keyword arguments the flags ask for (also the Dask workers')."""
+    return {
+        "browser": args.browser,
+        "renderer": args.renderer,
+        "chromium": args.chromium,
+        "ready_timeout": args.timeout,
+    }
+
+
+def backend_header(harness: Any) -> dict[str, Any]:
+    """What renders: the header fields of the CLI's output."""
+    if isinstance(harness, Harness):
+        info = harness.info
+        return {
+            "renderer": info.renderer_string,
+            "browser": info.browser_json(),
+            "webgl": info.version,
+        }
+    return dict(harness.header)
+
+
+def error_record(path: str, error: object) -> dict[str, Any]:
+    """The record of an input that has no result."""
+    return {"image": path, "error": str(error)}
+
+
+def result_record(path: str, detection: Detection, overlay: Path | None = None) -> dict[str, Any]:
+    """The record of one detection (and where its overlay PNG went)."""
+    result = detection.to_json(path)
+    if overlay is not None:
+        result["overlay"] = str(overlay)
+    return result
+
+
+def overlay_paths(paths: list[str], overlay: Path | None) -> list[Path | None]:
+    """Each input's overlay PNG in ``overlay``: its stem, numbered when a stem repeats."""
+    if overlay is None:
+        return [None] * len(paths)
+    used_names: set[str] = set()
+    out: list[Path | None] = []
+    for path in paths:
+        name = Path(path).stem
+        candidate, n = name, 1
+        while candidate in used_names:
+            n += 1
+            candidate = f"{name}-{n}"
+        used_names.add(candidate)
+        out.append(overlay / f"{candidate}.png")
+    return out
+
+
+def save_overlay(image: Any, detection: Detection, out: Path) -> None:
+    out.parent.mkdir(parents=True, exist_ok=True)
+    draw_overlay(image, detection.lines, quads=detection.quads, parallel=detection.parallel).save(
+        out
+    )
+
+
 def _results(
     paths: list[str],
     harness: Any,
@@ -192,13 +289,12 @@ def _results(
     primitive_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
-    used_names: set[str] = set()
-    for path in paths:
+    for path, out in zip(paths, overlay_paths(paths, overlay), strict=True):
         try:
             image = load_image(path)
         except ImageError as error:
             print(f"error: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
+            yield error_record(path, error), False
             continue
         try:
             detection = (
@@ -208,23 +304,11 @@ def _results(
             )
         except HarnessError as error:
             print(f"error: {path}: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
+            yield error_record(path, error), False
             continue
-        result = detection.to_json(path)
-        if overlay is not None:
-            name = Path(path).stem
-            candidate, n = name, 1
-            while candidate in used_names:
-                n += 1
-                candidate = f"{name}-{n}"
-            used_names.add(candidate)
-            overlay.mkdir(parents=True, exist_ok=True)
-            out = overlay / f"{candidate}.png"
-            draw_overlay(
-                image, detection.lines, quads=detection.quads, parallel=detection.parallel
-            ).save(out)
-            result["overlay"] = str(out)
-        yield result, True
+        if out is not None:
+            save_overlay(image, detection, out)
+        yield result_record(path, detection, out), True
 
 
 def run_detect(args: argparse.Namespace) -> int:
@@ -249,47 +333,50 @@ def run_detect(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    if args.scheduler or args.workers is not None or args.resume:
+        try:
+            from . import distributed
+        except ImportError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        return distributed.run_cli(args, paths, options, kinds, primitive_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
     else:
         try:
-            harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
-        except ChromiumNotFoundError as error:
+            harness = Harness(**harness_options(args))
+        except EngineMissingError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        except HarnessError as error:  # a renderer the engine does not offer
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
     failed = 0
     progress = Progress(len(paths))
     try:
-        with harness:
-            if isinstance(harness, Harness):
-                info = harness.info
-                header = {
-                    "renderer": info.renderer_string,
-                    "chromium": info.chromium,
-                    "webgl": info.version,
-                }
-            else:
-                header = dict(harness.header)
+        sink = open(args.output, "w", encoding="utf-8") if args.output else nullcontext(sys.stdout)  # noqa: SIM115
+        with sink as out, harness:
+            header = backend_header(harness)
             header["options"] = options
             if kinds:
                 header["primitives"] = kinds
                 header["primitiveOptions"] = primitive_options
             results: list[dict[str, Any]] = []
             if args.jsonl:
-                _emit({"header": header}, None)
+                _emit({"header": header}, None, out)
             for done, (result, ok) in enumerate(
                 _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
             ):
                 failed += not ok
                 progress.update(done, result["image"])
                 if args.jsonl:
-                    _emit(result, None)
+                    _emit(result, None, out)
                 else:
                     results.append(result)
             progress.close()
             if not args.jsonl:
-                _emit({**header, "results": results}, args.indent)
+                _emit({**header, "results": results}, args.indent, out)
     except HarnessError as error:
         progress.close()
         print(f"error: {error}", file=sys.stderr)
@@ -300,9 +387,10 @@ def run_detect(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
-def _emit(document: dict[str, Any], indent: int | None) -> None:
-    sys.stdout.write(json.dumps(document, indent=indent) + "\n")
-    sys.stdout.flush()
+def _emit(document: dict[str, Any], indent: int | None, out: TextIO | None = None) -> None:
+    out = out or sys.stdout
+    out.write(json.dumps(document, indent=indent) + "\n")
+    out.flush()
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,10 +1,12 @@
 #!/usr/bin/env bash
 # Sets up what the project needs on a fresh Debian/Ubuntu machine, then runs one job:
 #   scripts/dev.sh serve [server.py options]   serve the demo and print its URL
-#   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator) and all tests
+#   scripts/dev.sh test  [pytest options]      lint (ruff, ESLint, glslangValidator), the JS unit
+#                                              tests (node --test) and all tests
 #                                              (with the bench extra, OpenCV, installed)
 # Set-up is idempotent and quick when nothing changed: a virtualenv in .venv with the pip
-# packages, npm dev packages in node_modules, and Debian's chromium and glslang-tools.
+# packages, npm dev packages in node_modules, and Debian's chromium, firefox-esr, webkit2gtk-driver
+# (WebKitWebDriver + MiniBrowser), xvfb (their X display) and glslang-tools.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -18,6 +20,9 @@ ensure_system() {
     case "$pkg" in
       chromium) [ -x /usr/lib/chromium/chromium ] || command -v chromium >/dev/null || need_apt+=(chromium) ;;
       glslang-tools) command -v glslangValidator >/dev/null || need_apt+=(glslang-tools) ;;
+      firefox-esr) command -v firefox-esr >/dev/null || command -v firefox >/dev/null || need_apt+=(firefox-esr) ;;
+      webkit2gtk-driver) command -v WebKitWebDriver >/dev/null || need_apt+=(webkit2gtk-driver) ;;
+      xvfb) command -v Xvfb >/dev/null || need_apt+=(xvfb) ;;
       python3-venv) python3 -c 'import ensurepip' 2>/dev/null || need_apt+=(python3-venv) ;;
       nodejs) command -v npm >/dev/null || need_apt+=(nodejs npm) ;;
     esac
@@ -71,10 +76,11 @@ case "$job" in
     exec .venv/bin/python server.py "$@"
     ;;
   test)
-    ensure_system python3-venv nodejs chromium glslang-tools
+    ensure_system python3-venv nodejs chromium firefox-esr webkit2gtk-driver xvfb glslang-tools
     # The bench extra (OpenCV) too: tests/test_markers.py proves the shipped marker
     # dictionaries equal to OpenCV's tables, and that proof must run in CI, not skip there.
-    ensure_python test,bench
+    # The dask extra: tests/test_distributed.py runs real local Dask clusters.
+    ensure_python test,bench,dask
     ensure_npm
     say "ruff"
     .venv/bin/ruff check .
@@ -83,6 +89,8 @@ case "$job" in
     npm run --silent lint
     say "glslangValidator"
     npm run --silent lint:glsl
+    say "node --test (the pure JS modules)"
+    node --test tests/js/*.test.mjs
     say "pytest"
     exec .venv/bin/python -m pytest "$@"
     ;;
