@@ -17,10 +17,11 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
-from . import primitives, reference
+from . import markers_decode, primitives, reference
 from .browser import EngineMissingError, Harness, HarnessError
 from .engines import ENGINES, RENDERERS
-from .images import ImageError, expand_inputs, load_image
+from .images import ImageError, expand_inputs, load_image, luminance
+from .markers_cli import add_marker_arguments, marker_request
 from .overlay import draw_overlay
 from .result import Detection
 
@@ -56,13 +57,22 @@ class ReferenceBackend:
         options: dict[str, Any],
         kinds: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         start = time.perf_counter()
         segments = reference.detect(image, options)
         found: dict[str, Any] = {}
-        if kinds:
-            h, w = image.shape[:2]
-            found = primitives.detect_primitives(segments, w, h, kinds, primitive_options)
+        h, w = image.shape[:2]
+        plain = [k for k in (kinds or []) if k != "markers"]
+        if plain:
+            found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
+        if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
+            quads = primitives.find_quads(
+                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+            )
+            found["markers"] = markers_decode.find_markers(
+                luminance(image), quads.corners, marker_options
+            )
         return Detection(
             width=int(image.shape[1]),
             height=int(image.shape[0]),
@@ -71,6 +81,7 @@ class ReferenceBackend:
             ms=(time.perf_counter() - start) * 1000.0,
             quads=found.get("quads"),
             parallel=found.get("parallel"),
+            markers=found.get("markers"),
         )
 
     def __enter__(self) -> ReferenceBackend:
@@ -202,6 +213,7 @@ def build_parser() -> argparse.ArgumentParser:
             metavar="N",
             help=f"primitive option {name} ({default})",
         )
+    add_marker_arguments(detect)
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -287,6 +299,7 @@ def _results(
     overlay: Path | None,
     kinds: list[str] | None = None,
     primitive_options: dict[str, Any] | None = None,
+    marker_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
     for path, out in zip(paths, overlay_paths(paths, overlay), strict=True):
@@ -297,11 +310,12 @@ def _results(
             yield error_record(path, error), False
             continue
         try:
-            detection = (
-                harness.detect(image, options, kinds, primitive_options)
-                if kinds
-                else harness.detect(image, options)
-            )
+            if marker_options is not None:
+                detection = harness.detect(image, options, kinds, primitive_options, marker_options)
+            elif kinds:
+                detection = harness.detect(image, options, kinds, primitive_options)
+            else:
+                detection = harness.detect(image, options)
         except HarnessError as error:
             print(f"error: {path}: {error}", file=sys.stderr)
             yield error_record(path, error), False
@@ -330,8 +344,14 @@ def run_detect(args: argparse.Namespace) -> int:
     try:
         options = reference.validate_options(given)
         primitive_options = primitives.validate_primitive_options(given_prims)
+        marker_options = marker_request(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    if marker_options is not None:
+        kinds.append("markers")
+    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
+        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
         return EXIT_USAGE
     if args.scheduler or args.workers is not None or args.resume:
         try:
@@ -362,11 +382,16 @@ def run_detect(args: argparse.Namespace) -> int:
             if kinds:
                 header["primitives"] = kinds
                 header["primitiveOptions"] = primitive_options
+            if marker_options is not None:
+                header["markerOptions"] = marker_options
             results: list[dict[str, Any]] = []
             if args.jsonl:
                 _emit({"header": header}, None, out)
             for done, (result, ok) in enumerate(
-                _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
+                _results(
+                    paths, harness, options, args.overlay, kinds, primitive_options, marker_options
+                ),
+                start=1,
             ):
                 failed += not ok
                 progress.update(done, result["image"])

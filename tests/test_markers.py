@@ -17,7 +17,7 @@ from harness.markers_dictionaries import DICTIONARY_DIR, DICTIONARY_NAMES, load_
 from harness.markers_pose import marker_pose, object_points
 from harness.markers_scenes import default_camera, marker_scene, match_truth, pose_facing
 
-from .conftest import ROOT, photo
+from .conftest import ROOT, photo, run_cli
 
 browser = pytest.mark.browser
 
@@ -307,3 +307,55 @@ def test_bad_marker_options_are_named_by_the_page(harness) -> None:
     plain = harness.detect(image)  # the page goes on working
     assert plain.markers is None
     assert len(plain) > 0
+
+
+# ------------------------------------------------------------------ the CLI
+
+
+def test_cli_reports_markers_with_pose(tmp_path) -> None:
+    from PIL import Image
+
+    scene = _scene(2, sides=(80.0, 200.0), count=3)
+    path = tmp_path / "scene.png"
+    Image.fromarray(scene.image).save(path)
+    cam = scene.camera
+    for backend in ("reference", "browser"):
+        extra = ["--backend", "reference"] if backend == "reference" else []
+        done = run_cli(
+            "detect", str(path), "--markers", "4X4_50", "--marker-size", "1",
+            "--camera", f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}", *extra,
+        )  # fmt: skip
+        assert done.returncode == 0, done.stderr
+        doc = json.loads(done.stdout)
+        assert doc["markerOptions"]["dictionary"] == "4X4_50"
+        records = doc["results"][0]["markers"]
+        assert sorted(r["id"] for r in records) == sorted(m.id for m in scene.markers), backend
+        for r in records:
+            m = next(m for m in scene.markers if m.id == r["id"])
+            assert np.abs(np.array(r["corners"]) - m.corners).max() < 0.3
+            assert _rotation_error(np.array(r["rotation"]), m.rotation) < 1.0
+            assert set(r) == {
+                "id",
+                "dictionary",
+                "corners",
+                "hamming",
+                "rotation",
+                "translation",
+                "reprojection",
+            }
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["--markers", "7X7_50"], "unknown dictionary '7X7_50'"),
+        (["--markers", "4X4_50", "--camera", "1,2,3"], "--camera wants fx,fy,cx,cy"),
+        (["--camera", "1,1,0,0"], "need --markers"),
+        (["--markers", "4X4_50", "--marker-size", "-1"], '"size" must be a positive number'),
+    ],
+)
+def test_cli_names_bad_marker_flags(args: list[str], message: str) -> None:
+    done = run_cli("detect", "tests/data/photos/box.png", "--backend", "reference", *args)
+    assert done.returncode == 2
+    assert message in done.stderr
+    assert done.stderr.count("\n") == 1  # one line
