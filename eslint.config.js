@@ -6,7 +6,7 @@ export default [
   {
     files: ['web/**/*.js', 'web/**/*.mjs'],
     languageOptions: {
-      ecmaVersion: 2022,
+      ecmaVersion: 2025, // import attributes: options.schema.json
       sourceType: 'module',
       globals: { ...globals.browser },
     },

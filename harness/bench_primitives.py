@@ -227,7 +227,7 @@ back (`timings.primitives`).
 
 {table}
 
-Targets (issue 5): recall ≥ 0.95 for markers with sides ≥ 50 px at low noise, median corner
+Targets: recall ≥ 0.95 for markers with sides ≥ 50 px at low noise, median corner
 error ≤ 0.5 px, no quadrilateral reported twice.
 
 What the misses are (inspected on the clean and low sets): most are quads whose warp turns a

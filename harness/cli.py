@@ -16,27 +16,12 @@ from collections.abc import Iterator, Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
+from . import options as schema
 from . import primitives, reference
 from .browser import ChromiumNotFoundError, Harness, HarnessError
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
 from .result import Detection
-
-# Detector options as flags: --min-length for minLength, and so on.
-OPTION_HELP = {
-    "angleBins": "angle bins over 360° (polarity kept)",
-    "threshold": "minimum gradient magnitude of a line atom (Sobel units)",
-    "minLength": "minimum segment length in pixels",
-    "minScore": "minimum score (length × mean contrast / 255) of a reported segment",
-    "gap": "missing atoms bridged by the fill-in",
-    "blur": "gradient kernel: 0 Sobel 3×3, 1 binomial 5×5, 2 binomial 7×7",
-    "mergeGap": "join collinear pieces this many px apart, within a tenth of the shorter (-1: off)",
-    "maxSegments": "capacity of the line list",
-}
-
-
-def flag_name(option: str) -> str:
-    return "--" + "".join("-" + c.lower() if c.isupper() else c for c in option)
 
 
 class ReferenceBackend:
@@ -108,6 +93,22 @@ class Progress:
             self.stream.flush()
 
 
+def add_option_flags(group: Any, schema_group: str, dest_prefix: str = "") -> None:
+    """One flag per option of the schema's group (``--min-length`` for ``minLength``), its help
+    text, unit and default from web/lib/options.schema.json. A flag left out stays None, so only
+    the options given travel on; the defaults are merged once, by the validator."""
+    for name, spec in schema.specs(schema_group).items():
+        unit = f"{spec['unit']}, " if spec["unit"] else ""
+        group.add_argument(
+            schema.flag_name(name),
+            dest=dest_prefix + name,
+            type=schema.kind_of(spec),
+            default=None,
+            metavar="N",
+            help=f"{spec['help']} ({unit}default {schema.as_js(spec['default'])})",
+        )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m harness",
@@ -140,30 +141,13 @@ def build_parser() -> argparse.ArgumentParser:
         help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
     )
     group = detect.add_argument_group("detector options (defaults in parentheses)")
-    for name, default in reference.DEFAULT_OPTIONS.items():
-        kind = reference.OPTION_LIMITS[name][2]
-        group.add_argument(
-            flag_name(name),
-            dest=name,
-            type=kind,
-            default=None,
-            metavar="N",
-            help=f"{OPTION_HELP[name]} ({default})",
-        )
+    add_option_flags(group, "detector")
     prims = detect.add_argument_group("primitives (run only when asked for)")
     prims.add_argument("--quads", action="store_true", help="find quadrilaterals (JSON 'quads')")
     prims.add_argument(
         "--parallel", action="store_true", help="find parallel line pairs (JSON 'parallel')"
     )
-    for name, default in primitives.PRIMITIVE_DEFAULTS.items():
-        prims.add_argument(
-            flag_name(name),
-            dest=f"prim_{name}",
-            type=primitives.PRIMITIVE_LIMITS[name][2],
-            default=None,
-            metavar="N",
-            help=f"primitive option {name} ({default})",
-        )
+    add_option_flags(prims, "primitives", dest_prefix="prim_")
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -234,18 +218,18 @@ def run_detect(args: argparse.Namespace) -> int:
         return EXIT_INPUT
     given = {
         name: getattr(args, name)
-        for name in reference.DEFAULT_OPTIONS
+        for name in schema.DEFAULT_OPTIONS
         if getattr(args, name) is not None
     }
     kinds = [k for k in primitives.PRIMITIVE_KINDS if getattr(args, k)]
     given_prims = {
         name: getattr(args, f"prim_{name}")
-        for name in primitives.PRIMITIVE_DEFAULTS
+        for name in schema.PRIMITIVE_DEFAULTS
         if getattr(args, f"prim_{name}") is not None
     }
     try:
-        options = reference.validate_options(given)
-        primitive_options = primitives.validate_primitive_options(given_prims)
+        options = schema.validate_options(given)
+        primitive_options = schema.validate_primitive_options(given_prims)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
@@ -279,7 +263,10 @@ def run_detect(args: argparse.Namespace) -> int:
             if args.jsonl:
                 _emit({"header": header}, None)
             for done, (result, ok) in enumerate(
-                _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
+                # Only the options given travel on: the page (or the twin) merges them over the
+                # schema's defaults, once; the header reports the merged set.
+                _results(paths, harness, given, args.overlay, kinds, given_prims),
+                start=1,
             ):
                 failed += not ok
                 progress.update(done, result["image"])

@@ -36,59 +36,18 @@ from typing import Any
 
 import numpy as np
 
-from .reference import FIELDS, validate_against
+from .options import PRIMITIVE_DEFAULTS as PRIMITIVE_DEFAULTS  # re-exported for callers
+from .options import PRIMITIVE_LIMITS as PRIMITIVE_LIMITS
+from .options import validate_primitive_options as validate_primitive_options
+from .reference import FIELDS
 
 F32 = np.float32
 
 PRIMITIVE_KINDS = ("quads", "parallel")
 
-PRIMITIVE_DEFAULTS: dict[str, Any] = {
-    "minSide": 20.0,
-    "window": 3,
-    "minAngle": 70.0,
-    "maxAngle": 110.0,
-    "maxQuads": 1024,
-    "parallelAngle": 5.0,
-    "minDistance": 2.0,
-    "maxDistance": 40,
-    "minOverlap": 0.5,
-    "minParallelLength": 20.0,
-    "maxParallel": 1024,
-}
-
-PRIMITIVE_LIMITS: dict[str, tuple[float, float, type]] = {
-    "minSide": (2.0, 100000.0, float),
-    "window": (0, 8, int),
-    "minAngle": (0.0, 180.0, float),
-    "maxAngle": (0.0, 180.0, float),
-    "maxQuads": (1, 65536, int),
-    "parallelAngle": (0.0, 45.0, float),
-    "minDistance": (0.0, 256.0, float),
-    "maxDistance": (1, 256, int),
-    "minOverlap": (0.0, 1.0, float),
-    "minParallelLength": (2.0, 100000.0, float),
-    "maxParallel": (1, 65536, int),
-}
-
 RAYS = 8  # per side of a segment, at fractions (k + 0.5) / RAYS of its length
 CANDIDATES = 2  # successors kept per end and turning sense
 CORNER_TOLERANCE = 1e-2  # px: GPU vs reference (float32 both; the GPU may fuse multiply-adds)
-
-
-def validate_primitive_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
-    merged = validate_against(options, PRIMITIVE_DEFAULTS, PRIMITIVE_LIMITS, "primitive option")
-    if merged["minAngle"] > merged["maxAngle"]:
-        raise ValueError(
-            f'primitive option "minAngle" ({merged["minAngle"]:g}) must not exceed '
-            f'"maxAngle" ({merged["maxAngle"]:g})'
-        )
-    if merged["minDistance"] > merged["maxDistance"]:
-        raise ValueError(
-            f'primitive option "minDistance" ({merged["minDistance"]:g}) must not exceed '
-            f'"maxDistance" ({merged["maxDistance"]:g})'
-        )
-    return merged
 
 
 def validate_kinds(kinds: Any) -> list[str]:

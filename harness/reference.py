@@ -33,6 +33,9 @@ from typing import Any
 import numpy as np
 
 from .images import luminance
+from .options import DEFAULT_OPTIONS as DEFAULT_OPTIONS  # re-exported: callers import them here
+from .options import OPTION_LIMITS as OPTION_LIMITS
+from .options import uniform_value, validate_options
 
 FIELDS = (
     "x1",
@@ -49,67 +52,10 @@ FIELDS = (
     "rms",
 )
 
-DEFAULT_OPTIONS: dict[str, Any] = {
-    "angleBins": 16,
-    "threshold": 30.0,
-    "minLength": 6,
-    "minScore": 2.2,
-    "gap": 1,
-    "blur": 2,
-    "mergeGap": 4,
-    "maxSegments": 4096,
-}
-
-OPTION_LIMITS: dict[str, tuple[float, float, type]] = {
-    "angleBins": (8, 64, int),
-    "threshold": (1.0, 1442.0, float),
-    "minLength": (2, 100000, int),
-    "minScore": (0.0, 1e9, float),
-    "gap": (0, 3, int),
-    "blur": (0, 2, int),
-    "mergeGap": (-1, 64, float),
-    "maxSegments": (1, 65536, int),
-}
-
 FIXED_ONE = 16384  # fixed-point scale of the sector boundary vectors
 TAN_22_5 = 13573  # round(tan(22.5°) · 2^15): NMS direction classes, integer-exact
 TAN_67_5 = 79109  # round(tan(67.5°) · 2^15)
 NONE = -1
-
-
-def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
-    """Options merged over the defaults; unknown keys and out-of-range values raise ValueError."""
-    return validate_against(options, DEFAULT_OPTIONS, OPTION_LIMITS, "option")
-
-
-def _as_js(x: float) -> str:
-    """A limit as JavaScript prints it (web/lib/options.js), so both sides' messages agree."""
-    return str(int(x)) if float(x).is_integer() else repr(float(x))
-
-
-def validate_against(
-    options: dict[str, Any] | None,
-    defaults: dict[str, Any],
-    limits: dict[str, tuple[float, float, type]],
-    what: str,
-) -> dict[str, Any]:
-    """``options`` merged over ``defaults``, each checked against its ``(low, high, kind)`` in
-    ``limits``; errors name the key (``what`` says which kind of option it is)."""
-    merged = dict(defaults)
-    for key, value in (options or {}).items():
-        if key not in defaults:
-            known = ", ".join(defaults)
-            raise ValueError(f'unknown {what} "{key}" (known: {known})')
-        low, high, kind = limits[key]
-        if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ValueError(f'{what} "{key}" must be a number, got {value!r}')
-        if kind is int and int(value) != value:
-            raise ValueError(f'{what} "{key}" must be an integer, got {value!r}')
-        if not low <= value <= high:
-            span = f"[{_as_js(low)}, {_as_js(high)}]"
-            raise ValueError(f'{what} "{key}" must be in {span}, got {value!r}')
-        merged[key] = kind(value)
-    return merged
 
 
 # --- tables shared with the GPU (web/lib/tables.js computes the same) -------------------------
@@ -322,7 +268,7 @@ def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     xp, yp = np.clip(xx + dx, 0, w - 1), np.clip(yy + dy, 0, h - 1)
     xm, ym = np.clip(xx - dx, 0, w - 1), np.clip(yy - dy, 0, h - 1)
     m_plus, m_minus = mag2[yp, xp], mag2[ym, xm]
-    t2 = np.int64(math.ceil((16.0 * threshold) ** 2))
+    t2 = np.int64(uniform_value("detector", "threshold", threshold))
     is_atom = (mag2 >= t2) & (mag2 > m_minus) & (mag2 >= m_plus)
 
     m0 = np.sqrt(mag2.astype(np.float32))
@@ -550,7 +496,7 @@ def starts(at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length:
         layer = slot_layer(at.bin, slot, bins)
         last = np.maximum(state.last[..., slot], 0) // 2
         dx, dy = (last % w - xx).astype(np.int64), (last // w - yy).astype(np.int64)
-        long_enough = dx * dx + dy * dy >= (min_length - 1) ** 2
+        long_enough = dx * dx + dy * dy >= uniform_value("detector", "minLength", min_length)
         c0, c1 = centres[layer], centres[(layer + 1) % bins]
         cross0 = c0[..., 0] * dy - c0[..., 1] * dx
         cross1 = c1[..., 0] * dy - c1[..., 1] * dx

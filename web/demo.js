@@ -6,7 +6,7 @@
 // window.lineMapsDemo is the automation hook (see README, "The demo page"):
 //   ready, options, setSource(kind, url?), lastResult, and a few extras for scripts.
 import {
-  CapabilityError, createLineDetector, DEFAULT_OPTIONS, OPTION_LIMITS, SEGMENT_FIELDS,
+  CapabilityError, createLineDetector, DEFAULT_OPTIONS, OPTION_SCHEMA, SEGMENT_FIELDS,
   ShaderError, validateOptions,
 } from './lib/linemaps.js';
 import { createStageViews, VIEWS } from './lib/views.js';
@@ -23,24 +23,9 @@ function clipUrl() {
 const CLIP_FPS = 30;
 const $ = (id) => document.getElementById(id);
 
-/** One labelled control per detector option (the library validates; these guide the input). */
-const OPTION_UI = {
-  angleBins: { label: 'Angle bins over 360°',
-    help: 'More bins: finer angles, more passes to compile.' },
-  threshold: { label: 'Edge threshold',
-    help: 'Minimum gradient of a line atom (Sobel units: 4 × the step height).' },
-  minLength: { label: 'Minimum length (px)' },
-  minScore: { label: 'Minimum score',
-    help: 'Length × mean contrast / 255: drops short, faint segments (texture).' },
-  gap: { label: 'Fill-in gap (atoms)',
-    help: 'Missing atoms bridged inside a run.' },
-  blur: { label: 'Gradient kernel', choices: [[0, 'Sobel 3×3'], [1, 'Binomial 5×5'],
-    [2, 'Binomial 7×7']] },
-  mergeGap: { label: 'Merge gap (px; −1 = off)',
-    help: 'Collinear pieces this close are joined.' },
-  maxSegments: { label: 'Line list capacity' },
-};
-// quads / parallel: 1 asks the detector for those primitives (issue 5) and draws them.
+/** One labelled control per detector option, from the schema (the library validates). */
+const OPTION_UI = OPTION_SCHEMA.detector.options;
+// quads / parallel: 1 asks the detector for those primitives and draws them.
 const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1, quads: 0, parallel: 0 };
 
 /** An error whose message is meant for the person in front of the page. */
@@ -747,22 +732,20 @@ function buildOptionControls() {
     } else {
       input = document.createElement('input');
       input.type = 'number';
-      const [low, high, integer] = OPTION_LIMITS[key]; // the library's own limits
-      input.min = String(low);
-      input.max = String(high);
+      const integer = ui.type === 'integer';
+      input.min = String(ui.min);
+      input.max = String(ui.max);
       input.step = integer ? '1' : 'any';
       input.inputMode = integer ? 'numeric' : 'decimal';
     }
     input.id = `opt-${key}`;
     input.name = key;
     row.append(label, input);
-    if (ui.help) {
-      const help = document.createElement('small');
-      help.id = `opt-${key}-help`;
-      help.textContent = `${ui.help} Default ${DEFAULT_OPTIONS[key]}.`;
-      input.setAttribute('aria-describedby', help.id);
-      row.append(help);
-    }
+    const help = document.createElement('small');
+    help.id = `opt-${key}-help`;
+    help.textContent = `${ui.help[0].toUpperCase()}${ui.help.slice(1)}. Default ${ui.default}.`;
+    input.setAttribute('aria-describedby', help.id);
+    row.append(help);
     input.addEventListener('change', () => changeOption(key, input));
     fieldset.insertBefore(row, before);
   }

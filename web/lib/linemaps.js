@@ -21,13 +21,14 @@ import {
   createPyramid, deletePyramid, PYRAMID_DEFINES, readTop, readTotal as readPyramidTotal,
   reducePyramid as reducePyramidLevels, topCount,
 } from './histopyramid.js';
-import { validateAgainst } from './options.js';
+import { defaultsOf, limitsOf, uniformValue, validateGroup } from './options.js';
 import { sourceSize, uploadSource } from './source.js';
 import { binVectors, layerOffsets, sectorBoundaries, unpackPair } from './tables.js';
 // Primitives (quadrilaterals, parallel pairs): web/lib/primitives.js, run after the line list.
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 
 export { CapabilityError, ShaderError } from './gl.js';
+export { OPTION_SCHEMA } from './options.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
 } from './primitives.js';
@@ -45,34 +46,15 @@ export const SEGMENT_FIELDS = Object.freeze([
   'rms', // root-mean-square distance of the atoms from the fitted line, pixels
 ]);
 
-/** Default detector options, in one place (harness/reference.py has the same table). */
-export const DEFAULT_OPTIONS = Object.freeze({
-  angleBins: 16, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
-  threshold: 30, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
-  minLength: 6, // minimum run length in pixels (start to end atom, inclusive)
-  minScore: 2.2, // minimum score (length × mean contrast / 255) of a reported segment
-  gap: 1, // missing atoms bridged by the fill-in
-  blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
-  mergeGap: 4, // px: collinear pieces this close (and within a tenth of the shorter one's length)
-  // are joined into one segment; -1: no merge
-  maxSegments: 4096, // capacity of the line list
-});
+/** Default detector options (web/lib/options.schema.json holds them with their help). */
+export const DEFAULT_OPTIONS = defaultsOf('detector');
 
 /** [low, high, integer] of each detector option (validateOptions enforces them). */
-export const OPTION_LIMITS = Object.freeze({
-  angleBins: [8, 64, true],
-  threshold: [1, 1442, false],
-  minLength: [2, 100000, true],
-  minScore: [0, 1e9, false],
-  gap: [0, 3, true],
-  blur: [0, 2, true],
-  mergeGap: [-1, 64, false],
-  maxSegments: [1, 65536, true],
-});
+export const OPTION_LIMITS = limitsOf('detector');
 
 /** Validated copy of `options` merged over `base`; unknown keys and bad values throw. */
 export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
-  return validateAgainst(options, base, DEFAULT_OPTIONS, OPTION_LIMITS, 'option');
+  return validateGroup('detector', options, base);
 }
 
 const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
@@ -558,7 +540,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     done('gradient.y', targets.gradient);
     const gradientInputs = { u_gradient: tex.gradient };
     passes.atoms.run(targets.atoms, gradientInputs,
-      { u_threshold2: Math.ceil((16 * opts.threshold) ** 2), u_width: width });
+      { u_threshold2: uniformValue('detector', 'threshold', opts.threshold), u_width: width });
     done('atoms', targets.atoms);
 
     // Stream compaction of the atoms into the dense node list, and its inverse map.
@@ -613,7 +595,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         // HistoPyramid, one traversal per segment.
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
         passes['scan.last'].run(codeRows(write), { ...linkInputs, u_a: a, u_b: b },
-          { u_minLength2: (opts.minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
+          { u_minLength2: uniformValue('detector', 'minLength', opts.minLength),
+            u_offsetCount: tables.offsetCount });
         done('scan.last', write);
       }
       [read, write] = [write, read];

@@ -16,50 +16,16 @@ import {
 import {
   createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal as readPyramidTotal, reducePyramid,
 } from './histopyramid.js';
-import { validateAgainst } from './options.js';
+import { defaultsOf, validateGroup } from './options.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
 
-/** Default primitive options, in one place (harness/primitives.py has the same table). */
-export const PRIMITIVE_DEFAULTS = Object.freeze({
-  minSide: 20, // px: a quadrilateral's sides are segments at least this long
-  window: 3, // px: the next side starts within ±window of the previous side's end
-  minAngle: 70, // degrees: the turn from one side to the next, at least …
-  maxAngle: 110, // … and at most (wide enough for perspective)
-  maxQuads: 1024, // capacity of the quadrilateral list
-  parallelAngle: 5, // degrees: parallel (or opposite) within this
-  minDistance: 2, // px between a pair's lines, at least …
-  maxDistance: 40, // … and at most (also how far the rays look)
-  minOverlap: 0.5, // overlap along the line, fraction of the shorter segment
-  minParallelLength: 20, // px: segments shorter than this take no part in pairs
-  maxParallel: 1024, // capacity of the pair list
-});
-
-const PRIMITIVE_LIMITS = {
-  minSide: [2, 100000, false],
-  window: [0, 8, true],
-  minAngle: [0, 180, false],
-  maxAngle: [0, 180, false],
-  maxQuads: [1, 65536, true],
-  parallelAngle: [0, 45, false],
-  minDistance: [0, 256, false],
-  maxDistance: [1, 256, true],
-  minOverlap: [0, 1, false],
-  minParallelLength: [2, 100000, false],
-  maxParallel: [1, 65536, true],
-};
+/** Default primitive options (web/lib/options.schema.json holds them with their help). */
+export const PRIMITIVE_DEFAULTS = defaultsOf('primitives');
 
 /** Validated copy of `options` over `base`; unknown keys and bad values throw, naming them. */
 export function validatePrimitiveOptions(options = {}, base = PRIMITIVE_DEFAULTS) {
-  const merged = validateAgainst(options, base, PRIMITIVE_DEFAULTS, PRIMITIVE_LIMITS,
-    'primitive option');
-  if (merged.minAngle > merged.maxAngle) {
-    throw new RangeError(`primitive option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
-  }
-  if (merged.minDistance > merged.maxDistance) {
-    throw new RangeError(`primitive option "minDistance" (${merged.minDistance}) must not exceed "maxDistance" (${merged.maxDistance})`);
-  }
-  return merged;
+  return validateGroup('primitives', options, base);
 }
 
 /** The kinds asked for, in a fixed order; an unknown kind throws. */
