@@ -74,34 +74,45 @@ def as_js(x: Any) -> str:
     return repr(x)
 
 
-def validate_group(
-    group: str, options: dict[str, Any] | None, base: dict[str, Any] | None = None
+def validate_against(
+    options: dict[str, Any] | None,
+    defaults: dict[str, Any],
+    limits: dict[str, tuple[float, float, type]],
+    what: str,
 ) -> dict[str, Any]:
-    """``options`` merged over ``base`` (the group's defaults), each checked against the schema.
-
-    Raises ValueError naming the option: unknown keys, non-numbers, NaN and ±Infinity,
-    non-integers, values out of range, and a pair of the group's ``ordered`` options out of
-    order. Values come back as their kind (int or float)."""
-    what = SCHEMA[group]["what"]
-    entries = specs(group)
+    """``options`` merged over ``defaults``, each checked against its ``(low, high, kind)`` in
+    ``limits``; errors name the key (``what`` says which kind of option it is): unknown keys,
+    non-numbers, NaN and ±Infinity, non-integers and values out of range. Values come back as
+    their kind (int or float). options.js's validateAgainst is the same, message for message."""
     if options is not None and not isinstance(options, dict):
         raise ValueError(f"{what}s must be an object, got {type(options).__name__}")
-    merged = dict(defaults_of(group) if base is None else base)
+    merged = dict(defaults)
     for key, value in (options or {}).items():
-        spec = entries.get(key)
-        if spec is None:
-            raise ValueError(f'unknown {what} "{key}" (known: {", ".join(entries)})')
+        if key not in limits:
+            raise ValueError(f'unknown {what} "{key}" (known: {", ".join(limits)})')
+        low, high, kind = limits[key]
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f'{what} "{key}" must be a number, got {value!r}')
         if not math.isfinite(value):
             raise ValueError(f'{what} "{key}" must be a finite number, got {as_js(value)}')
-        kind = kind_of(spec)
         if kind is int and int(value) != value:
             raise ValueError(f'{what} "{key}" must be an integer, got {as_js(value)}')
-        if not spec["min"] <= value <= spec["max"]:
-            span = f"[{as_js(spec['min'])}, {as_js(spec['max'])}]"
+        if not low <= value <= high:
+            span = f"[{as_js(low)}, {as_js(high)}]"
             raise ValueError(f'{what} "{key}" must be in {span}, got {as_js(value)}')
         merged[key] = kind(value)
+    return merged
+
+
+def validate_group(
+    group: str, options: dict[str, Any] | None, base: dict[str, Any] | None = None
+) -> dict[str, Any]:
+    """validate_against for one group of the schema, over ``base`` (the group's defaults),
+    which also checks the group's ``ordered`` pairs (minAngle ≤ maxAngle, …)."""
+    what = SCHEMA[group]["what"]
+    merged = validate_against(
+        options, defaults_of(group) if base is None else base, limits_of(group), what
+    )
     for low, high in SCHEMA[group].get("ordered", []):
         if merged[low] > merged[high]:
             raise ValueError(

@@ -30,36 +30,50 @@ export function describe(value) {
 }
 
 /**
- * A copy of `base` with `options` merged over it, each checked against `group`'s schema:
- * unknown keys, non-numbers, NaN, ±Infinity, non-integers and values out of range throw an
- * error that names the option; so does a pair of the group's `ordered` options out of order.
+ * A copy of `base` with `options` merged over it. Keys must be those of `defaults`; each value
+ * a finite number within `limits[key]` = [low, high, integer]. `label` names the kind of
+ * option in the messages ("option", "primitive option"). Unknown keys, non-numbers, NaN,
+ * ±Infinity, non-integers and values out of range throw an error that names the option.
  */
-export function validateGroup(group, options, base) {
-  const { what, options: specs, ordered = [] } = SCHEMA[group];
+export function validateAgainst(options, base, defaults, limits, label) {
   if (options === null || typeof options !== 'object' || Array.isArray(options)) {
-    throw new TypeError(`${what}s must be an object, got ${options === null ? 'null' :
+    throw new TypeError(`${label}s must be an object, got ${options === null ? 'null' :
       Array.isArray(options) ? 'an array' : typeof options}`);
   }
   const merged = { ...base };
   for (const [key, value] of Object.entries(options)) {
-    const spec = Object.hasOwn(specs, key) ? specs[key] : undefined;
-    if (!spec) {
-      throw new RangeError(`unknown ${what} "${key}" (known: ${Object.keys(specs).join(', ')})`);
+    if (!Object.hasOwn(defaults, key)) {
+      throw new RangeError(`unknown ${label} "${key}" (known: ${Object.keys(defaults).join(', ')})`);
     }
+    const [low, high, integer] = limits[key];
     if (typeof value !== 'number') {
-      throw new TypeError(`${what} "${key}" must be a number, got ${describe(value)}`);
+      throw new TypeError(`${label} "${key}" must be a number, got ${describe(value)}`);
     }
     if (!Number.isFinite(value)) {
-      throw new RangeError(`${what} "${key}" must be a finite number, got ${describe(value)}`);
+      throw new RangeError(`${label} "${key}" must be a finite number, got ${describe(value)}`);
     }
-    if (spec.type === 'integer' && !Number.isInteger(value)) {
-      throw new RangeError(`${what} "${key}" must be an integer, got ${value}`);
+    if (integer && !Number.isInteger(value)) {
+      throw new RangeError(`${label} "${key}" must be an integer, got ${value}`);
     }
-    if (value < spec.min || value > spec.max) {
-      throw new RangeError(`${what} "${key}" must be in [${spec.min}, ${spec.max}], got ${value}`);
+    if (value < low || value > high) {
+      throw new RangeError(`${label} "${key}" must be in [${low}, ${high}], got ${value}`);
     }
     merged[key] = value;
   }
+  return merged;
+}
+
+const TABLES = Object.fromEntries(Object.keys(SCHEMA).filter((g) => SCHEMA[g].options)
+  .map((group) => [group, { defaults: defaultsOf(group), limits: limitsOf(group) }]));
+
+/**
+ * validateAgainst for one group of the schema ('detector', 'primitives'), which also checks
+ * the group's `ordered` pairs (e.g. minAngle ≤ maxAngle) on the merged result.
+ */
+export function validateGroup(group, options, base = TABLES[group].defaults) {
+  const { what, ordered = [] } = SCHEMA[group];
+  const { defaults, limits } = TABLES[group];
+  const merged = validateAgainst(options, base, defaults, limits, what);
   for (const [low, high] of ordered) {
     if (merged[low] > merged[high]) {
       throw new RangeError(`${what} "${low}" (${merged[low]}) must not exceed "${high}" (${merged[high]})`);
