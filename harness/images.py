@@ -9,6 +9,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, UnidentifiedImageError
 
+from .reference.luminance import luminance as luminance  # stage 1 of the twin, re-exported
+
 IMAGE_SUFFIXES = frozenset(
     {".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm"}
 )
@@ -64,15 +66,3 @@ def load_image(path: str | Path) -> np.ndarray:
     except (OSError, SyntaxError, ValueError) as error:
         raise ImageError(f"{path}: cannot read image: {error}") from None
     return np.asarray(rgba, dtype=np.uint8).copy()
-
-
-def luminance(rgba: np.ndarray) -> np.ndarray:
-    """Integer BT.601 luma, bit-exact with the GPU pass ``luminance.frag``.
-
-    Y = (77 R + 150 G + 29 B + 128) >> 8; a gray image is returned unchanged.
-    """
-    rgba = np.asarray(rgba)
-    if rgba.ndim == 2:
-        return rgba.astype(np.uint8, copy=True)
-    c = rgba[..., :3].astype(np.uint32)
-    return ((77 * c[..., 0] + 150 * c[..., 1] + 29 * c[..., 2] + 128) >> 8).astype(np.uint8)

@@ -1,4 +1,5 @@
-"""Primitives from the line segment map, in NumPy: the reference twin of ``web/lib/primitives.js``.
+"""Stage 6, primitives: the NumPy twin of ``web/lib/primitives.js`` (GPU passes ``quads.*``,
+``parallel.*``, ``primitives.*``), one section per kind below.
 
 It consumes a line list (``(N, len(reference.FIELDS))`` float32 records, the GPU's read-back or
 ``reference.detect``'s) and applies exactly the rules of the GPU passes in ``web/shaders/``
@@ -106,7 +107,7 @@ def _wrap180(d: np.ndarray) -> np.ndarray:
     return np.where(d <= F32(-180.0), d + F32(360.0), d)
 
 
-# ------------------------------------------------------------------------------ quadrilaterals
+# --- quads: primitives.map (start map), quads.next, quads.close, pyramid, quads.out ------------
 
 
 def start_map(seg: np.ndarray, width: int, height: int, min_side: float) -> np.ndarray:
@@ -242,7 +243,7 @@ def find_quads(
     )
 
 
-# ------------------------------------------------------------------------------ parallel pairs
+# --- parallel: primitives.map (coverage map), parallel.partner, parallel.mutual, parallel.out --
 
 
 def coverage_map(seg: np.ndarray, width: int, height: int, min_length: float) -> np.ndarray:
@@ -368,6 +369,9 @@ def find_parallel(
     pj = np.array([p[2] for p in pairs], np.int64)
     distance, overlap, opposite = pair_geometry(seg, pi, pj)
     return Parallels(np.stack([pi, pj], axis=1), opposite, distance, overlap)
+
+
+# --- the stage: the kinds asked for, on one line list ---------------------------------------
 
 
 def detect_primitives(

@@ -7,6 +7,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from .reference import INT_FIELDS
+
 if TYPE_CHECKING:
     from .primitives import Parallels, Quads
 
@@ -41,11 +43,10 @@ class Detection:
     def records(self) -> list[dict[str, Any]]:
         """One dict per segment; integer fields as ints, floats rounded to 1/1000 px."""
         out = []
-        ints = {"bin", "polarity", "run", "atoms"}
         for row in self.segments.tolist():
             out.append(
                 {
-                    name: int(value) if name in ints else round(float(value), 3)
+                    name: int(value) if name in INT_FIELDS else round(float(value), 3)
                     for name, value in zip(self.fields, row, strict=True)
                 }
             )

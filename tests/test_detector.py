@@ -13,7 +13,7 @@ from .conftest import photo, photo_names
 
 pytestmark = pytest.mark.browser
 
-INTS = ("bin", "polarity", "atoms")
+INTS = ref.INT_FIELDS
 # Float fields: both sides compute in float32 with the same operation order; the GPU may fuse
 # multiply-adds and its atan/sqrt differ in the last bits, which moves a fitted endpoint by far
 # less than a thousandth of a pixel (measured: ≤ 1e-4 px, angle ≤ 1e-4°).

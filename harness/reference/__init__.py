@@ -1,0 +1,219 @@
+"""The NumPy twin of the WebGL2 pipeline (``web/lib/linemaps.js``, ``web/shaders/``).
+
+Every stage computes what its fragment passes compute, vectorised over pixels, with the same
+integer rules where a comparison decides (so starts, bins and lengths match the GPU exactly) and
+float32 where it does not (the least-squares geometry, within a documented tolerance).
+``docs/ALGORITHM.md`` has the rules and their reasons, one section per stage.
+
+One module per stage of the talk, named as in web/shaders/<n>-<name>/ and the detector's steps:
+
+=====  ==============  ==========================================  =============================
+stage  module          twin functions                              GPU passes
+=====  ==============  ==========================================  =============================
+1      ``luminance``   ``luminance``                               luminance
+2      ``atoms``       ``gradient``, ``atoms``                     gradient.x, gradient.y, atoms
+3      ``segment_map`` ``link``, ``predecessor``                   pyramid, gather, blocks, rank,
+                                                                   link (+ predecessor.glsl)
+4      ``scan``        ``scan_init``, ``scan_step``                scan.init, scan.step,
+                                                                   scan.leap, scan.last
+5      ``line_list``   ``start_flags``, ``line_list``,             starts, pyramid, linelist,
+                       ``merge_segments``, ``keep_scored``         merge.* (blocks, reach, absorb,
+                                                                   link, mark, winner, init,
+                                                                   step, out)
+=====  ==============  ==========================================  =============================
+
+``common`` holds what the stages share (web/shaders/common/): the angle tables, layers and
+slots, pointer jumping's schedules, the HistoPyramid's order and the line fit. The primitives
+(stage 6) are ``harness.primitives``.
+
+Names across the two sides: ``predecessor`` is the one-predecessor rule of the line segment map
+(predecessor.glsl, evaluated inside scan.init and scan.last); the GPU's ``merge.winner`` is the
+merge's own rule (each segment keeps the nearest of the segments that chose it as successor),
+inside ``merge_segments`` here. ``start_flags`` are the flags scan.last writes; the GPU pass
+``starts`` counts them into level 1 of the line list's HistoPyramid, and the twin orders them
+as that pyramid's traversal does (``morton_order``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..options import DEFAULT_OPTIONS, OPTION_LIMITS, validate_against, validate_options
+from .atoms import (
+    GRADIENT_KERNELS,
+    ORIENTATION_RADIUS,
+    ORIENTATION_ROW_SHIFT,
+    ORIENTATION_SHIFT,
+    Atoms,
+    angle_bins,
+    atoms,
+    gradient,
+    nms_direction,
+    orientation_gradient,
+    orientation_rows,
+)
+from .common import (
+    FAR,
+    FIXED_ONE,
+    LEAP_JUMPS,
+    MERGE_JUMPS,
+    NONE,
+    SCAN_DOUBLINGS,
+    TAN_22_5,
+    TAN_67_5,
+    bin_centres,
+    fitted_direction,
+    in_layer,
+    jump_schedule,
+    layer_directions,
+    layer_offsets,
+    merge_schedule,
+    morton_order,
+    scan_schedule,
+    sector_boundaries,
+    slot_in,
+    slot_layer,
+)
+from .line_list import (
+    CONTRAST_REACH,
+    CONTRAST_SAMPLES,
+    END_EXTENSION,
+    END_SEARCH_STEP,
+    END_SEARCH_STEPS,
+    FIELDS,
+    INT_FIELDS,
+    MERGE_ACROSS,
+    MERGE_COS,
+    MERGE_GAP_RATIO,
+    MERGE_SLACK,
+    keep_scored,
+    line_list,
+    merge_segments,
+    refine_end,
+    sample_bilinear,
+    start_flags,
+    start_pixels,
+)
+from .luminance import luminance
+from .scan import ScanState, scan_init, scan_step
+from .segment_map import first_offset, link, predecessor
+
+__all__ = [
+    "CONTRAST_REACH",
+    "CONTRAST_SAMPLES",
+    "DEFAULT_OPTIONS",
+    "END_EXTENSION",
+    "END_SEARCH_STEP",
+    "END_SEARCH_STEPS",
+    "FAR",
+    "FIELDS",
+    "FIXED_ONE",
+    "GRADIENT_KERNELS",
+    "INT_FIELDS",
+    "LEAP_JUMPS",
+    "MERGE_ACROSS",
+    "MERGE_COS",
+    "MERGE_GAP_RATIO",
+    "MERGE_JUMPS",
+    "MERGE_SLACK",
+    "NONE",
+    "OPTION_LIMITS",
+    "ORIENTATION_RADIUS",
+    "ORIENTATION_ROW_SHIFT",
+    "ORIENTATION_SHIFT",
+    "SCAN_DOUBLINGS",
+    "TAN_22_5",
+    "TAN_67_5",
+    "Atoms",
+    "ScanState",
+    "Stages",
+    "angle_bins",
+    "atoms",
+    "bin_centres",
+    "detect",
+    "first_offset",
+    "fitted_direction",
+    "from_atoms",
+    "gradient",
+    "in_layer",
+    "jump_schedule",
+    "keep_scored",
+    "layer_directions",
+    "layer_offsets",
+    "line_list",
+    "luminance",
+    "merge_schedule",
+    "merge_segments",
+    "morton_order",
+    "nms_direction",
+    "orientation_gradient",
+    "orientation_rows",
+    "predecessor",
+    "refine_end",
+    "run",
+    "sample_bilinear",
+    "scan_init",
+    "scan_schedule",
+    "scan_step",
+    "sector_boundaries",
+    "slot_in",
+    "slot_layer",
+    "start_flags",
+    "start_pixels",
+    "validate_against",
+    "validate_options",
+]
+
+
+# --- the pipeline, stage by stage -----------------------------------------------------------------
+
+
+@dataclass
+class Stages:
+    """Every intermediate of one frame, for stage-by-stage comparison with the GPU."""
+
+    luma: np.ndarray  # luminance
+    gx: np.ndarray  # atoms: gradient.x / gradient.y
+    gy: np.ndarray
+    atoms: Atoms  # atoms
+    succ: np.ndarray  # segment-map: link's successor codes per slot (0 none, i+1 offset i)
+    pred: np.ndarray  # segment-map: the one predecessor per slot (predecessor.glsl)
+    scan: ScanState  # scan: after scan.last
+    start: np.ndarray  # line-list: the start flags (scan.last writes them, starts counts them)
+    segments: np.ndarray  # line-list: after the merge and the score filter
+    options: dict[str, Any] = field(default_factory=dict)
+
+
+def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
+    """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
+    opts = validate_options(options)
+    luma = luminance(image)
+    gx, gy = gradient(luma, opts["blur"])
+    at = atoms(gx, gy, opts["threshold"], opts["angleBins"])
+    return from_atoms(luma, gx, gy, at, opts)
+
+
+def from_atoms(
+    luma: np.ndarray, gx: np.ndarray, gy: np.ndarray, at: Atoms, opts: dict[str, Any]
+) -> Stages:
+    """Stages segment-map, scan and line-list (with the merge) from given line atoms."""
+    bins, gap = opts["angleBins"], opts["gap"]
+    h, w = at.bin.shape
+    succ = link(at, bins, gap)
+    pred = predecessor(at, succ, bins, gap)
+    state = scan_init(at, succ, pred, bins, gap)
+    for jumps in scan_schedule(w, h):
+        state = scan_step(state, w, jumps)
+    start = start_flags(at, pred, state, bins, opts["minLength"])
+    listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
+    starts_xy = start_pixels(start, opts["maxSegments"])
+    segments = keep_scored(merge_segments(listed, opts["mergeGap"], starts_xy), opts["minScore"])
+    return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
+
+
+def detect(image: np.ndarray, options: dict[str, Any] | None = None) -> np.ndarray:
+    """The line list: (N, len(FIELDS)) float32 records (see ``FIELDS``)."""
+    return run(image, options).segments

@@ -1,0 +1,147 @@
+"""Stage 2, atoms: line hypotheses at every pixel and angle bin (GPU passes ``gradient.x``,
+``gradient.y``, ``atoms``).
+
+A line atom is an edge across the hypothesis (|g| ≥ threshold) and none along it (non-maximum
+suppression across the edge); its angle bin comes from exact integer sector tests on the
+window-summed gradient, its sub-pixel offset from a parabola through the magnitudes across.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..options import uniform_value
+from .common import TAN_22_5, TAN_67_5, sector_boundaries
+from .common import shift as _shift
+
+# Separable gradient kernels, 7 taps (zero-padded): smoothing S across the derivative D, and a
+# right shift after the second pass. All three have the same gain (128 per gray level of slope),
+# so one threshold means the same edge strength: blur 0 is Sobel ×16, blur 1 a binomial (σ ≈ 1)
+# and its derivative, blur 2 a wider binomial (σ ≈ 1.2).
+GRADIENT_KERNELS: dict[int, tuple[tuple[int, ...], tuple[int, ...], int]] = {
+    0: ((0, 0, 16, 32, 16, 0, 0), (0, 0, -1, 0, 1, 0, 0), 0),
+    1: ((0, 1, 4, 6, 4, 1, 0), (0, -1, -2, 0, 2, 1, 0), 0),
+    2: ((1, 6, 15, 20, 15, 6, 1), (-1, -4, -5, 0, 5, 4, 1), 4),
+}
+
+
+def gradient(luma: np.ndarray, blur: int = 1) -> tuple[np.ndarray, np.ndarray]:
+    """Integer gradient (gx, gy), x right and y down, in two separable passes; borders clamp to
+    the edge. Pass x: (S·L, D·L) along rows; pass y: gx = S·(D·L), gy = D·(S·L) along columns,
+    then ``(v + half) >> shift``. Every intermediate stays below 2^31 (|g| ≤ 24480)."""
+    smooth_k, diff_k, shift = GRADIENT_KERNELS[blur]
+    y = luma.astype(np.int32)
+    rows = [_shift(y, d - 3, 0) for d in range(7)]
+    smooth_x = sum(k * r for k, r in zip(smooth_k, rows, strict=True))
+    diff_x = sum(k * r for k, r in zip(diff_k, rows, strict=True))
+    gx = sum(k * _shift(diff_x, 0, d - 3) for d, k in enumerate(smooth_k))
+    gy = sum(k * _shift(smooth_x, 0, d - 3) for d, k in enumerate(diff_k))
+    if shift:
+        half = 1 << (shift - 1)
+        gx, gy = (gx + half) >> shift, (gy + half) >> shift
+    return gx.astype(np.int32), gy.astype(np.int32)
+
+
+@dataclass
+class Atoms:
+    """The line atoms of a frame: ``bin`` is -1 where there is none."""
+
+    bin: np.ndarray  # int32 HxW
+    offset: np.ndarray  # float32 HxWx2, sub-pixel edge position relative to the pixel centre
+    magnitude: np.ndarray  # float32 HxW, |g|
+
+
+def nms_direction(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Integer neighbour offset (dx, dy) across the edge: the gradient quantised to 4 classes."""
+    ax = np.abs(gx).astype(np.int64)
+    ay = np.abs(gy).astype(np.int64)
+    horizontal = ay * 32768 <= TAN_22_5 * ax
+    vertical = ay * 32768 >= TAN_67_5 * ax
+    same_sign = (gx.astype(np.int64) * gy) > 0
+    dx = np.where(vertical, 0, 1)
+    dy = np.where(horizontal, 0, np.where(vertical, 1, np.where(same_sign, 1, -1)))
+    return dx.astype(np.int32), dy.astype(np.int32)
+
+
+def angle_bins(gx: np.ndarray, gy: np.ndarray, bins: int) -> np.ndarray:
+    """Angle bin of the edge direction t = (-gy, gx) (bright side on the left), exact."""
+    boundaries = sector_boundaries(bins)
+    tx = (-gy).astype(np.int64)
+    ty = gx.astype(np.int64)
+    phi = np.degrees(np.arctan2(ty.astype(np.float32), tx.astype(np.float32))) % 360.0
+    j = np.floor(phi / (360.0 / bins)).astype(np.int64) % bins
+
+    def cross(idx: np.ndarray) -> np.ndarray:
+        b = boundaries[idx % bins].astype(np.int64)
+        return b[..., 0] * ty - b[..., 1] * tx
+
+    j = np.where(cross(j) < 0, j - 1, np.where(cross(j + 1) >= 0, j + 1, j))
+    return (j % bins).astype(np.int32)
+
+
+ORIENTATION_RADIUS = 1  # the angle bin comes from the gradient summed over 3×3 pixels
+ORIENTATION_ROW_SHIFT = 2  # … each row's sum of 3 rounded by 1/4 (see atom.glsl)
+ORIENTATION_SHIFT = 3  # … and the column's sum of 3 by 1/8 (1/32 in all): the exact integer
+#                        bin tests then fit in int32
+
+
+def _sum_window(a: np.ndarray, axis: int, r: int) -> np.ndarray:
+    """Sum over a[k - r .. k + r] along ``axis``, where values outside the image count 0."""
+    pad = [(0, 0)] * a.ndim
+    pad[axis] = (r, r)
+    c = np.cumsum(np.pad(a.astype(np.int64), pad), axis=axis)
+    c = np.concatenate([np.zeros_like(np.take(c, [0], axis=axis)), c], axis=axis)
+    n = a.shape[axis]
+    hi = np.take(c, np.arange(2 * r + 1, n + 2 * r + 1), axis=axis)
+    lo = np.take(c, np.arange(0, n), axis=axis)
+    return hi - lo
+
+
+def orientation_rows(g: np.ndarray) -> np.ndarray:
+    """g summed over the row from x - r to x + r (r = ORIENTATION_RADIUS), rounded by 1/4."""
+    half = 1 << (ORIENTATION_ROW_SHIFT - 1)
+    rows = _sum_window(g, 1, ORIENTATION_RADIUS)
+    return ((rows + half) >> ORIENTATION_ROW_SHIFT).astype(np.int32)
+
+
+def orientation_gradient(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The gradient summed over a (2r+1)² window (pixels outside the image count 0), rounded
+    down by shifts (the rows' sums by 1/4, their column's sum by 1/8): its direction is the
+    edge's, with the noise of one pixel's gradient averaged out, so the atoms of a noisy edge
+    keep to their layer. Where the sum rounds to zero, the pixel's own gradient is used."""
+    r = ORIENTATION_RADIUS
+    half = 1 << (ORIENTATION_SHIFT - 1)
+    sx = (_sum_window(orientation_rows(gx), 0, r) + half) >> ORIENTATION_SHIFT
+    sy = (_sum_window(orientation_rows(gy), 0, r) + half) >> ORIENTATION_SHIFT
+    zero = (sx == 0) & (sy == 0)
+    return np.where(zero, gx, sx).astype(np.int32), np.where(zero, gy, sy).astype(np.int32)
+
+
+def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
+    """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
+    (from the window-summed gradient, see ``orientation_gradient``)."""
+    mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2  # < 2^31: |g| ≤ 24480
+    dx, dy = nms_direction(gx, gy)
+    h, w = gx.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    xp, yp = np.clip(xx + dx, 0, w - 1), np.clip(yy + dy, 0, h - 1)
+    xm, ym = np.clip(xx - dx, 0, w - 1), np.clip(yy - dy, 0, h - 1)
+    m_plus, m_minus = mag2[yp, xp], mag2[ym, xm]
+    t2 = np.int64(uniform_value("detector", "threshold", threshold))  # u_threshold2
+    is_atom = (mag2 >= t2) & (mag2 > m_minus) & (mag2 >= m_plus)
+
+    m0 = np.sqrt(mag2.astype(np.float32))
+    mp = np.sqrt(m_plus.astype(np.float32))
+    mm = np.sqrt(m_minus.astype(np.float32))
+    denom = mm - np.float32(2.0) * m0 + mp
+    with np.errstate(divide="ignore", invalid="ignore"):
+        delta = np.where(denom < 0, np.float32(0.5) * (mm - mp) / denom, np.float32(0.0))
+    delta = np.clip(delta, -0.5, 0.5).astype(np.float32)
+    offset = np.stack([delta * dx, delta * dy], axis=2).astype(np.float32)
+
+    ox, oy = orientation_gradient(gx, gy)
+    b = np.where(is_atom, angle_bins(ox, oy, bins), -1).astype(np.int32)
+    offset[~is_atom] = 0.0
+    return Atoms(bin=b, offset=offset, magnitude=np.where(is_atom, m0, 0).astype(np.float32))
