@@ -30,8 +30,7 @@ from typing import Any, TypeVar
 import numpy as np
 from aiohttp import web
 
-import server
-
+from . import server
 from .primitives import Parallels, Quads
 from .result import Detection
 

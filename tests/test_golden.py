@@ -13,7 +13,9 @@ import pytest
 
 from harness import Detection, Harness
 from harness.browser import BrowserInfo
-from harness.golden import (
+from harness.reference import FIELDS, validate_options
+
+from .golden import (
     OTHER_RENDERER,
     SAME_RENDERER,
     UPDATE_HINT,
@@ -24,8 +26,6 @@ from harness.golden import (
     read_golden,
     write_golden,
 )
-from harness.reference import FIELDS, validate_options
-
 from .golden_cases import CASES, GOLDEN_DIR, PHOTO_FILES, SYNTHETIC, case_image, golden_path
 
 ROOT = Path(__file__).resolve().parent.parent

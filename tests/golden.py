@@ -41,7 +41,8 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .browser import to_rgba
+from harness.browser import to_rgba
+from harness.reference import INT_FIELDS as _INT_FIELDS
 
 if TYPE_CHECKING:
     from .browser import BrowserInfo
@@ -67,7 +68,7 @@ __all__ = [
     "write_golden",
 ]
 
-INT_FIELDS = frozenset({"bin", "polarity", "run", "atoms"})
+INT_FIELDS = frozenset(_INT_FIELDS)
 """Fields that hold integers: written as ints, compared for equality."""
 
 DECIMALS = 4
@@ -333,7 +334,7 @@ def _describe(row: np.ndarray, fields: tuple[str, ...] | None) -> str:
     length = math.hypot(float(row[2] - row[0]), float(row[3] - row[1]))
     text = f"{_endpoints(row, 1)} len {length:.1f}"
     if fields is not None:
-        for name in ("bin", "polarity", "atoms"):
+        for name in _INT_FIELDS:
             if name in fields:
                 text += f" {name} {round(float(row[fields.index(name)]))}"
     return text
