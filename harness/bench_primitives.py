@@ -211,7 +211,7 @@ def write_doc(out: Path, table: str, made: list, renderer: str, args: argparse.N
     text = f"""# Primitives — measured
 
 Reproduce with `python -m harness bench-primitives` (`--count {args.count} --seed {args.seed}`;
-renderer: {renderer}). The rules are in `docs/ALGORITHM.md` ("Primitives").
+renderer: {renderer}). The rules are in `docs/ALGORITHM.md` ("6. primitives").
 
 ## Quadrilaterals on synthetic scenes
 

@@ -3,7 +3,7 @@
 // of 16-bit signed halves: high · 2^16 + (low & 0xffff). The pairs fit: |half| < 2^15 by the
 // bounds in gradient_x.frag and gradient_y.frag.
 // SwiftShader's JIT shifts each lane on its own: a shift costs about seven additions (an AND
-// or XOR one, a multiplication three, a select four; docs/ALGORITHM.md). So these pack by
+// or XOR one, a multiplication three, a select four; docs/COST-MODEL.md). So these pack by
 // multiplying and sign-extend a low half by masks, ((v & 0xffff) ^ 0x8000) - 0x8000; only a
 // high half takes a shift.
 
