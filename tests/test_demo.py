@@ -752,3 +752,32 @@ def test_a_video_file_from_the_picker_is_played_and_detected(demo: Demo) -> None
     assert result["count"] > 10
     assert "holiday.webm" in demo.js("() => document.getElementById('status').textContent")
     demo.js("() => window.lineMapsDemo.setSource('clip')")
+
+
+def test_option_controls_come_from_the_schema(demo: Demo) -> None:
+    """One control per detector option of web/lib/options.schema.json, with its label, its
+    help text and default, and (for numbers) its limits."""
+    from harness import options as schema
+
+    controls = demo.js(
+        """() => [...document.querySelectorAll('#options [id^="opt-"]')]
+            .filter((el) => !el.id.endsWith('-help'))
+            .map((el) => ({ key: el.name, label: el.labels[0].textContent, min: el.min,
+              max: el.max, step: el.step, tag: el.tagName,
+              help: document.getElementById(`${el.id}-help`).textContent }))"""
+    )
+    specs = schema.specs("detector")
+    assert [c["key"] for c in controls] == list(specs)
+    for control in controls:
+        spec = specs[control["key"]]
+        assert control["label"] == spec["label"]
+        assert spec["help"][1:] in control["help"]
+        assert f"Default {schema.as_js(spec['default'])}." in control["help"]
+        if "choices" in spec:
+            assert control["tag"] == "SELECT"
+        else:
+            assert (control["min"], control["max"]) == (
+                schema.as_js(spec["min"]),
+                schema.as_js(spec["max"]),
+            )
+            assert control["step"] == ("1" if spec["type"] == "integer" else "any")
