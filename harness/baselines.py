@@ -1,7 +1,14 @@
-"""OpenCV line segment detectors, as comparators for the benchmark.
+"""Classical line segment detectors, as comparators for the benchmark.
 
-OpenCV is an optional extra (``pip install -e '.[bench]'``, which brings
-``opencv-contrib-python-headless``), so ``cv2`` is imported only when a detector runs.
+OpenCV's LSD, FLD and EDLines, and pytlsd (the reference LSD C code of von Gioi et al.
+with thin Python bindings). Both come with the optional bench extra
+(``pip install -e '.[bench]'``, which brings ``opencv-contrib-python-headless`` and
+``pytlsd``), so ``cv2`` and ``pytlsd`` are imported only when a detector runs.
+
+Why pytlsd beside OpenCV's LSD: it runs the original C implementation with its own
+defaults (no region-density refinement, ``density_th`` 0), which finds many more short,
+faint segments than OpenCV's ``LSD_REFINE_STD``; on YorkUrban it is the strongest classical
+peer. ELSED has no Python binding on PyPI (``pyelsed`` does not resolve), so it is not here.
 
 Every detector takes a uint8 gray image (H, W) and returns ``(segments, scores)``:
 float64 (N, 4) ``x1, y1, x2, y2`` and float64 (N,), higher score = more confident.
@@ -36,6 +43,7 @@ __all__ = [
     "opencv_edlines",
     "opencv_fld",
     "opencv_lsd",
+    "pytlsd",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -120,23 +128,56 @@ def opencv_edlines(gray: NDArray[np.uint8]) -> tuple[FloatArray, FloatArray]:
     return seg, _lengths(seg)
 
 
+def pytlsd(gray: NDArray[np.uint8]) -> tuple[FloatArray, FloatArray]:
+    """LSD via ``pytlsd.lsd`` with the binding's defaults (scale 0.8, sigma_scale 0.6,
+    density_th 0), scored by length.
+
+    The C code reports ``x1, y1, x2, y2, width, p, -log10(NFA)`` with the origin at the
+    top-left *corner* of pixel (0, 0); the binding returns five columns of which the fifth
+    is ``p`` (the angle tolerance, 0.125 for every segment), not the NFA, so there is no
+    confidence to rank by. The 0.5 px shift puts pixel centres at integers: on
+    ``synthetic.edge_at_angle`` steps at x = 52.5 / 202.5 the raw output is 53.11 / 203.14,
+    i.e. +0.5 plus the same -0.13...+0.1 px sub-pixel bias as OpenCV's LSD.
+    """
+    module = _pytlsd()
+    out = np.asarray(module.lsd(_gray_u8(gray).astype(np.float64)), dtype=np.float64)
+    seg = out.reshape(-1, out.shape[-1] if out.size else 5)[:, :4] - 0.5
+    return seg, _lengths(seg)
+
+
+def _pytlsd() -> ModuleType:
+    try:
+        return importlib.import_module("pytlsd")
+    except ImportError as exc:
+        raise RuntimeError(
+            "pytlsd is not installed; install the benchmark extra: pip install -e '.[bench]'"
+        ) from exc
+
+
 DETECTORS: dict[str, Detector] = {
     "opencv_lsd": opencv_lsd,
     "opencv_fld": opencv_fld,
     "opencv_edlines": opencv_edlines,
+    "pytlsd": pytlsd,
 }
 """The comparators by name."""
 
 
 def available() -> dict[str, bool]:
-    """Which comparators can run here (cv2 importable, with the contrib modules)."""
+    """Which comparators can run here (cv2 importable, with the contrib modules; pytlsd)."""
+    try:
+        importlib.import_module("pytlsd")
+        have_pytlsd = True
+    except ImportError:
+        have_pytlsd = False
     try:
         cv2 = importlib.import_module("cv2")
     except ImportError:
-        return dict.fromkeys(DETECTORS, False)
+        return {**dict.fromkeys(DETECTORS, False), "pytlsd": have_pytlsd}
     ximgproc = getattr(cv2, "ximgproc", None)
     return {
         "opencv_lsd": hasattr(cv2, "createLineSegmentDetector"),
         "opencv_fld": ximgproc is not None and hasattr(ximgproc, "createFastLineDetector"),
         "opencv_edlines": ximgproc is not None and hasattr(ximgproc, "createEdgeDrawing"),
+        "pytlsd": have_pytlsd,
     }

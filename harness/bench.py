@@ -22,6 +22,7 @@ import argparse
 import contextlib
 import csv
 import datetime as dt
+import itertools
 import os
 import platform
 import shutil
@@ -51,10 +52,22 @@ OPENCVJS_PACKAGE = OPENCVJS.parent.parent / "package.json"
 SIZES: tuple[tuple[int, int], ...] = ((640, 480), (1280, 720))
 THRESHOLDS: tuple[float, ...] = (5.0, 10.0)
 CURVE_THRESHOLD = 10.0
+# The second scoring convention, beside "every ground truth segment counts": ground truth
+# shorter than this counts neither as hit nor as miss (harness.scoring.score_image).
+SHORT_GT = 10.0
+# Bins for the breakdowns (recall of ground truth, precision of detections), in px and
+# gray levels; the last bin is open.
+LENGTH_BINS: tuple[float, ...] = (0.0, 10.0, 20.0, 40.0, 80.0)
+CONTRAST_BINS: tuple[float, ...] = (0.0, 10.0, 20.0, 40.0, 80.0)
 
 OURS = "ours (WebGL)"
 OURS_ASYNC = "ours (WebGL, detectAsync)"
-BASELINE_NAMES = {"opencv_lsd": "LSD", "opencv_fld": "FLD", "opencv_edlines": "EDLines"}
+BASELINE_NAMES = {
+    "opencv_lsd": "LSD",
+    "opencv_fld": "FLD",
+    "opencv_edlines": "EDLines",
+    "pytlsd": "pytlsd",
+}
 HOUGH = "OpenCV.js Canny+HoughLinesP"
 
 # Canny + probabilistic Hough as commonly used for line segments (OpenCV's tutorial values;
@@ -85,9 +98,38 @@ def log(message: str) -> None:
 
 @dataclass
 class Dataset:
+    """A named list of ``(name, image, gt)``; optionally, per item, an ignore mask (bool
+    H x W, see :func:`harness.scoring.score_image`) and a label per ground truth segment
+    (the scene element it belongs to); ``seeds`` says whether tuning may see it."""
+
     name: str
     items: list[Item]
     description: str = ""
+    masks: list[np.ndarray | None] | None = None
+    labels: list[np.ndarray] | None = None
+    seeds: str = ""
+    _contrast: list[np.ndarray] | None = field(default=None, repr=False)
+
+    def gt_contrast(self) -> list[np.ndarray]:
+        """Per item, the measured gray-level step across each ground truth segment."""
+        if self._contrast is None:
+            self._contrast = [
+                scoring.segment_contrast(gray_of(image), gt) for _, image, gt in self.items
+            ]
+        return self._contrast
+
+
+@dataclass
+class ImageDetail:
+    """One image of one detector matched at 10 px with every ground truth segment counted:
+    what the breakdowns by length, contrast and scene element are aggregated from."""
+
+    score: scoring.ImageScore
+    det_length: np.ndarray
+    gt_length: np.ndarray
+    gt_contrast: np.ndarray | None
+    gt_label: np.ndarray | None
+    gt_error: np.ndarray  # per gt: endpoint distance to the detection that took it, or nan
 
 
 @dataclass
@@ -104,27 +146,123 @@ class AccuracyResult:
     precision: np.ndarray = field(repr=False)
     recall: np.ndarray = field(repr=False)
     duplicates: int = 0  # false positives at 10 px that lie within 10 px of a matched gt
+    # sAP10 and P/R/F at 10 px with ground truth shorter than SHORT_GT ignored.
+    sap_short_ignored: float = float("nan")
+    prf_short_ignored: scoring.PRF | None = None
+    seeds: str = ""
+    details: list[ImageDetail] = field(default_factory=list, repr=False)
+
+
+def _sap(
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+    threshold: float,
+    masks: Sequence[np.ndarray | None] | None,
+    matched: Sequence[scoring.ImageScore],
+    min_gt_length: float = 0.0,
+) -> float:
+    try:
+        return scoring.structural_ap(
+            detections,
+            threshold,
+            min_gt_length=min_gt_length,
+            ignore_masks=masks,
+            matched=matched,
+        )
+    except ValueError:  # no ground truth at all
+        return float("nan")
+
+
+def _match_all(
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+    threshold: float,
+    masks: Sequence[np.ndarray | None],
+    min_gt_length: float = 0.0,
+) -> list[scoring.ImageScore]:
+    """Each image matched once per threshold and convention (the slow part on YorkUrban);
+    scores default to lengths, as in :func:`harness.scoring.pr_curve`."""
+    out = []
+    for (det, gt, scores), mask in zip(detections, masks, strict=True):
+        d = np.asarray(det, np.float64).reshape(-1, 4)
+        key = scoring.segment_lengths(d) if scores is None else scores
+        out.append(
+            scoring.score_image(
+                d, gt, threshold, key, min_gt_length=min_gt_length, ignore_mask=mask
+            )
+        )
+    return out
+
+
+def _prf_of(matched: Sequence[scoring.ImageScore]) -> scoring.PRF:
+    return scoring.aggregate(
+        {
+            "tp": int(r.tp.sum()),
+            "n_det": int(r.det_counted.sum()),
+            "n_gt": int(r.gt_counted.sum()),
+        }
+        for r in matched
+    )
+
+
+def image_details(
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+    matched: Sequence[scoring.ImageScore],
+    contrast: Sequence[np.ndarray] | None = None,
+    labels: Sequence[np.ndarray] | None = None,
+) -> list[ImageDetail]:
+    """Per image, the 10 px matching with every ground truth counted, for the breakdowns."""
+    out = []
+    for k, ((det, gt, _scores), r) in enumerate(zip(detections, matched, strict=True)):
+        d = np.asarray(det, np.float64).reshape(-1, 4)
+        g = np.asarray(gt, np.float64).reshape(-1, 4)
+        error = np.full(g.shape[0], np.nan)
+        hit = np.flatnonzero(r.matched >= 0)
+        if hit.size:
+            dist = scoring.endpoint_distance(d[hit], g[r.matched[hit]])
+            error[r.matched[hit]] = np.diagonal(dist)
+        out.append(
+            ImageDetail(
+                score=r,
+                det_length=scoring.segment_lengths(d),
+                gt_length=scoring.segment_lengths(g),
+                gt_contrast=None if contrast is None else np.asarray(contrast[k]),
+                gt_label=None if labels is None else np.asarray(labels[k]),
+                gt_error=error,
+            )
+        )
+    return out
 
 
 def score_set(
     dataset: str,
     detector: str,
     detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+    masks: Sequence[np.ndarray | None] | None = None,
+    contrast: Sequence[np.ndarray] | None = None,
+    labels: Sequence[np.ndarray] | None = None,
+    seeds: str = "",
 ) -> AccuracyResult:
-    """Scores ``(det, gt, scores)`` per image: sAP and micro-averaged P/R/F per threshold."""
+    """Scores ``(det, gt, scores)`` per image: sAP and micro-averaged P/R/F per threshold,
+    both with every ground truth segment and with those shorter than ``SHORT_GT`` ignored;
+    ``masks`` (one per image, or None) are ignore regions."""
+    mask_of = list(masks) if masks is not None else [None] * len(detections)
     sap: dict[float, float] = {}
     prf: dict[float, scoring.PRF] = {}
+    matched: dict[float, list[scoring.ImageScore]] = {}
     for t in THRESHOLDS:
-        try:
-            sap[t] = scoring.structural_ap(detections, t)
-        except ValueError:  # no ground truth at all
-            sap[t] = float("nan")
-        prf[t] = scoring.aggregate(
-            scoring.precision_recall_f(det, gt, t, scores) for det, gt, scores in detections
-        )
-    precision, recall = scoring.pr_curve(detections, CURVE_THRESHOLD)
+        matched[t] = _match_all(detections, t, mask_of)
+        sap[t] = _sap(detections, t, mask_of, matched[t])
+        prf[t] = _prf_of(matched[t])
+    at10 = matched.get(CURVE_THRESHOLD) or _match_all(detections, CURVE_THRESHOLD, mask_of)
+    short = _match_all(detections, CURVE_THRESHOLD, mask_of, SHORT_GT)
+    precision, recall = scoring.pr_curve(
+        detections, CURVE_THRESHOLD, ignore_masks=mask_of, matched=at10
+    )
     return AccuracyResult(
-        duplicates=count_duplicates(detections, CURVE_THRESHOLD),
+        sap_short_ignored=_sap(detections, CURVE_THRESHOLD, mask_of, short, SHORT_GT),
+        prf_short_ignored=_prf_of(short),
+        seeds=seeds,
+        details=image_details(detections, at10, contrast, labels),
+        duplicates=count_duplicates(detections, CURVE_THRESHOLD, at10),
         dataset=dataset,
         detector=detector,
         images=len(detections),
@@ -138,19 +276,26 @@ def score_set(
 
 
 def count_duplicates(
-    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]], threshold: float
+    detections: Sequence[tuple[Segments, np.ndarray, np.ndarray | None]],
+    threshold: float,
+    matched: Sequence[scoring.ImageScore] | None = None,
 ) -> int:
     """False positives that are within ``threshold`` of some ground truth segment: they lost
-    only because a better-ranked detection had already taken it (double reports)."""
+    only because a better-ranked detection had already taken it (double reports).
+    ``matched``: the images' matching at ``threshold``, when the caller has it."""
     total = 0
-    for det, gt, scores in detections:
+    for k, (det, gt, scores) in enumerate(detections):
         d = np.asarray(det, np.float64).reshape(-1, 4)
         g = np.asarray(gt, np.float64).reshape(-1, 4)
         if d.shape[0] == 0 or g.shape[0] == 0:
             continue
-        tp, _ = scoring.match(d, g, threshold, scores)
+        if matched is not None:
+            tp, counted = matched[k].tp, matched[k].det_counted
+        else:
+            tp, _ = scoring.match(d, g, threshold, scores)
+            counted = np.ones(d.shape[0], dtype=bool)
         near = scoring.endpoint_distance(d, g).min(axis=1) < threshold
-        total += int(np.count_nonzero(near & ~tp))
+        total += int(np.count_nonzero(near & ~tp & counted))
     return total
 
 
@@ -160,7 +305,15 @@ def evaluate(dataset: Dataset, detector: str, detect: DetectFn) -> AccuracyResul
     for _name, image, gt in dataset.items:
         segments, scores = detect(image)
         detections.append((np.asarray(segments, np.float64).reshape(-1, 4), gt, scores))
-    return score_set(dataset.name, detector, detections)
+    return score_set(
+        dataset.name,
+        detector,
+        detections,
+        masks=dataset.masks,
+        contrast=dataset.gt_contrast(),
+        labels=dataset.labels,
+        seeds=dataset.seeds,
+    )
 
 
 def our_options() -> dict[str, Any]:
@@ -506,6 +659,158 @@ def accuracy_table(results: Sequence[AccuracyResult]) -> str:
     return markdown_table(ACCURACY_HEADERS, rows)
 
 
+CONVENTION_HEADERS = (
+    "Set",
+    "Seeds",
+    "Detector",
+    "GT",
+    "Det/img",
+    "P@10",
+    "R@10",
+    "F@10",
+    "sAP10",
+    "GT ≥10 px",
+    "F@10 (GT ≥10)",
+    "sAP10 (GT ≥10)",
+)
+
+
+def convention_table(results: Sequence[AccuracyResult]) -> str:
+    """F@10 and sAP10 under both conventions: every ground truth segment counts, and
+    ground truth shorter than ``SHORT_GT`` counts neither as hit nor as miss."""
+    rows = []
+    for r in results:
+        p10 = r.prf[10.0]
+        short = r.prf_short_ignored
+        rows.append(
+            [
+                r.dataset,
+                r.seeds or "–",
+                r.detector,
+                p10["n_gt"],
+                f"{r.n_det / max(r.images, 1):.1f}",
+                _f3(p10["precision"]),
+                _f3(p10["recall"]),
+                _f3(p10["f"]),
+                _pct(r.sap[10.0]),
+                "–" if short is None else short["n_gt"],
+                "–" if short is None else _f3(short["f"]),
+                _pct(r.sap_short_ignored),
+            ]
+        )
+    return markdown_table(CONVENTION_HEADERS, rows)
+
+
+def _bin_labels(edges: Sequence[float]) -> list[str]:
+    """``a–b`` for each pair of edges (a ≤ value < b), ``≥last`` for the open bin."""
+    return [*(f"{a:g}–{b:g}" for a, b in itertools.pairwise(edges)), f"≥{edges[-1]:g}"]
+
+
+def _bin_index(values: np.ndarray, edges: Sequence[float]) -> np.ndarray:
+    return np.searchsorted(np.asarray(edges[1:], np.float64), values, side="right")
+
+
+def binned_recall(
+    result: AccuracyResult, key: str, edges: Sequence[float] = ()
+) -> dict[str, tuple[int, int]]:
+    """Ground truth found at 10 px (every segment counted) per bin: ``{bin: (tp, n_gt)}``.
+
+    ``key`` is ``length`` or ``contrast`` (binned by ``edges``) or ``element`` (the
+    dataset's per-segment labels). Bins without ground truth are left out."""
+    counts: dict[str, list[int]] = {}
+    names = _bin_labels(edges) if edges else []
+    for detail in result.details:
+        if key == "length":
+            values = detail.gt_length
+        elif key == "contrast":
+            if detail.gt_contrast is None:
+                return {}
+            values = detail.gt_contrast
+        elif key == "element":
+            if detail.gt_label is None:
+                return {}
+            values = detail.gt_label
+        else:
+            raise ValueError(f"unknown breakdown {key!r}")
+        found = np.zeros(detail.gt_length.shape[0], dtype=bool)
+        taken = detail.score.matched[detail.score.tp]
+        found[taken] = True
+        groups = values if key == "element" else np.asarray(names)[_bin_index(values, edges)]
+        for group, hit in zip(groups.tolist(), found.tolist(), strict=True):
+            c = counts.setdefault(str(group), [0, 0])
+            c[0] += int(hit)
+            c[1] += 1
+    order = names if key != "element" else sorted(counts)
+    return {g: (counts[g][0], counts[g][1]) for g in order if g in counts}
+
+
+def binned_precision(
+    result: AccuracyResult, edges: Sequence[float] = LENGTH_BINS
+) -> dict[str, tuple[int, int]]:
+    """Counted detections that matched at 10 px, per detection length bin:
+    ``{bin: (tp, n_det)}``."""
+    names = _bin_labels(edges)
+    counts = {n: [0, 0] for n in names}
+    for detail in result.details:
+        counted = detail.score.det_counted
+        idx = _bin_index(detail.det_length[counted], edges)
+        tp = detail.score.tp[counted]
+        for i, hit in zip(idx.tolist(), tp.tolist(), strict=True):
+            counts[names[i]][0] += int(hit)
+            counts[names[i]][1] += 1
+    return {n: (c[0], c[1]) for n, c in counts.items() if c[1]}
+
+
+def median_endpoint_error(result: AccuracyResult) -> dict[str, float]:
+    """Per scene element, the median endpoint distance of found ground truth (px)."""
+    errors: dict[str, list[float]] = defaultdict(list)
+    for detail in result.details:
+        if detail.gt_label is None:
+            return {}
+        found = np.zeros(detail.gt_length.shape[0], dtype=bool)
+        found[detail.score.matched[detail.score.tp]] = True
+        for label, err in zip(
+            detail.gt_label[found].tolist(), detail.gt_error[found].tolist(), strict=True
+        ):
+            errors[str(label)].append(err)
+    return {k: float(np.median(v)) for k, v in sorted(errors.items())}
+
+
+def breakdown_table(
+    results: Sequence[AccuracyResult], key: str, edges: Sequence[float] = ()
+) -> str:
+    """Rows: set and detector; columns: bins, each ``recall (n)`` (``precision (n)`` for
+    ``det-length``); ``element`` adds the median endpoint error of found ground truth."""
+    cells: list[tuple[AccuracyResult, dict[str, tuple[int, int]]]] = []
+    for r in results:
+        is_det = key == "det-length"
+        table = binned_precision(r, edges) if is_det else binned_recall(r, key, edges)
+        if table:
+            cells.append((r, table))
+    if not cells:
+        return ""
+    bins: list[str] = []
+    for _, table in cells:
+        bins += [b for b in table if b not in bins]
+    if key != "element":
+        ref = _bin_labels(edges)
+        bins = [b for b in ref if b in bins]
+    rows = []
+    for r, table in cells:
+        row = [r.dataset, r.detector]
+        for b in bins:
+            hit, n = table.get(b, (0, 0))
+            row.append(f"{hit / n:.2f} ({n})" if n else "–")
+        if key == "element":
+            err = median_endpoint_error(r)
+            row += [f"{err[b]:.2f}" if b in err else "–" for b in bins]
+        rows.append(row)
+    headers = ["Set", "Detector", *bins]
+    if key == "element":
+        headers += [f"err {b}" for b in bins]
+    return markdown_table(headers, rows)
+
+
 SPEED_HEADERS = (
     "Method",
     "Size",
@@ -646,6 +951,7 @@ class Report:
     profiles: list[ProfileResult] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
     plots: dict[str, str] = field(default_factory=dict)  # caption -> path relative to report
+    accuracy_notes: list[str] = field(default_factory=list)  # shown inside the accuracy block
     command: str = ""
 
 
@@ -670,6 +976,115 @@ def profile_comparison(report: Report) -> str:
     return text + "."
 
 
+ACCURACY_BEGIN = "<!-- bench:accuracy:begin (python -m harness bench --no-speed rewrites this) -->"
+ACCURACY_END = "<!-- bench:accuracy:end -->"
+
+
+def loss_lines(results: Sequence[AccuracyResult], margin: float = 0.05) -> list[str]:
+    """Where ours finds less than the best classical peer: per set and breakdown, the bins
+    with at least 20 ground truth segments where our recall trails by more than ``margin``."""
+    lines = []
+    by_set: dict[str, list[AccuracyResult]] = defaultdict(list)
+    for r in results:
+        by_set[r.dataset].append(r)
+    for name, rs in by_set.items():
+        ours = next((r for r in rs if r.detector == OURS), None)
+        peers = [r for r in rs if r.detector != OURS]
+        if ours is None or not peers:
+            continue
+        for key, edges in (("length", LENGTH_BINS), ("contrast", CONTRAST_BINS), ("element", ())):
+            mine = binned_recall(ours, key, edges)
+            gaps = []
+            for b, (hit, n) in mine.items():
+                if n < 20:
+                    continue
+                best = max(
+                    ((binned_recall(p, key, edges).get(b, (0, 1)), p.detector) for p in peers),
+                    key=lambda t: t[0][0] / max(t[0][1], 1),
+                )
+                (phit, pn), who = best
+                if phit / max(pn, 1) - hit / n > margin:
+                    gaps.append(f"{b}: {hit / n:.2f} vs {who} {phit / max(pn, 1):.2f} (n {n})")
+            if gaps:
+                lines.append(f"**{name}**, by {key}: " + "; ".join(gaps))
+    return lines
+
+
+def breakdown_section(report: Report) -> list[str]:
+    """Both scoring conventions, then recall by ground truth length, contrast and scene
+    element and precision by detection length, all at 10 px."""
+    out = [
+        "## Accuracy by convention, length, contrast and scene element",
+        "",
+        f"F@10 and sAP10 under two conventions: every ground truth segment counts (as above), "
+        f"and ground truth shorter than {SHORT_GT:g} px counts neither as hit nor as miss (a "
+        "detection that takes such a segment is left out of the detection count too). "
+        "*Seeds*: `tuning` sets may be looked at while tuning the detector, `held-out` ones "
+        "only to report (see `harness.synthetic.HELD_OUT_SEED`). The breakdowns are at 10 px "
+        "with every segment counted; a cell is `recall (ground truth count)`, or "
+        "`precision (detection count)` for detection length. Contrast is the gray-level step "
+        "measured in the image across the middle 60 % of each ground truth segment, ±1.5 px "
+        "off the line (`harness.scoring.segment_contrast`; bars thinner than 3 px read low). "
+        "`err` columns: median endpoint distance (px) of the found ground truth.",
+        "",
+        convention_table(report.accuracy),
+        "",
+    ]
+    for title, key, edges in (
+        ("Recall by ground truth length (px)", "length", LENGTH_BINS),
+        ("Recall by ground truth contrast (gray levels)", "contrast", CONTRAST_BINS),
+        ("Recall and endpoint error by scene element (synthetic)", "element", ()),
+        ("Precision by detection length (px)", "det-length", LENGTH_BINS),
+    ):
+        table = breakdown_table(report.accuracy, key, edges)
+        if table:
+            out += [f"### {title}", "", table, ""]
+    gaps = loss_lines(report.accuracy)
+    if gaps:
+        out += [
+            "### Where ours trails the best classical peer (recall, by more than 0.05)",
+            "",
+            *(f"- {g}" for g in gaps),
+            "",
+        ]
+    return out
+
+
+def accuracy_run_note(report: Report) -> str:
+    """One line naming the accuracy-only run, for a block spliced into an older report."""
+    keys = ("Date", "Source", "Renderer", "Load average at start", "Run time")
+    return "Accuracy block from a separate `--no-speed` run: " + "; ".join(
+        f"{k.lower()} {report.meta[k]}" for k in keys if k in report.meta
+    )
+
+
+def splice_accuracy(old: str, new: str) -> str:
+    """``old`` with its accuracy block replaced by ``new``'s (for runs without speed).
+
+    The block lies between ``ACCURACY_BEGIN`` and ``ACCURACY_END``; a report written before
+    the markers existed has it from ``## Accuracy`` up to the next section that is not about
+    accuracy. Without an accuracy block in ``old`` the new one goes before ``## Speed`` (or
+    at the end)."""
+    nb, ne = new.find(ACCURACY_BEGIN), new.find(ACCURACY_END)
+    if nb < 0 or ne < 0:
+        return old
+    block = new[nb : ne + len(ACCURACY_END)]
+    ob, oe = old.find(ACCURACY_BEGIN), old.find(ACCURACY_END)
+    if ob >= 0 and oe > ob:
+        return old[:ob] + block + old[oe + len(ACCURACY_END) :]
+    start = old.find("\n## Accuracy\n")
+    if start >= 0:
+        end = old.find("\n## ", start + 1)
+        while end >= 0 and old.startswith("\n## Accuracy", end):
+            end = old.find("\n## ", end + 1)
+        end = len(old) if end < 0 else end
+        return old[: start + 1] + block + "\n" + old[end:]
+    speed = old.find("\n## Speed\n")
+    if speed >= 0:
+        return old[: speed + 1] + block + "\n" + old[speed:]
+    return old.rstrip("\n") + "\n\n" + block + "\n"
+
+
 def render_report(report: Report) -> str:
     out = ["# Benchmarks", ""]
     out += [
@@ -687,8 +1102,11 @@ def render_report(report: Report) -> str:
         out.append("")
     if report.accuracy:
         out += [
+            ACCURACY_BEGIN,
             "## Accuracy",
             "",
+            *(f"- {note}" for note in report.accuracy_notes),
+            *([""] if report.accuracy_notes else []),
             "Greedy one-to-one matching by each detector's ranking (ours: the `score` column; "
             "LSD: NFA when OpenCV reports it, else length; FLD, EDLines: length), endpoint "
             "distance in pixels (`harness.scoring`). sAP*t* is the structural AP ×100 at *t* "
@@ -704,6 +1122,8 @@ def render_report(report: Report) -> str:
         for d in report.datasets:
             out.append(f"- **{d.name}:** {d.description}")
         out += ["", accuracy_table(report.accuracy), ""]
+        out += breakdown_section(report)
+        out += [ACCURACY_END, ""]
     if report.speed:
         out += [
             "## Speed",
@@ -880,6 +1300,8 @@ def run_accuracy(
             )
     print("\n## Accuracy\n")
     print(accuracy_table(report.accuracy))
+    print()
+    print("\n".join(breakdown_section(report)))
 
 
 def run_speed(harness: Harness, report: Report, frames: int, warmup: int, opencvjs: bool) -> None:
@@ -1098,6 +1520,13 @@ def main(args: argparse.Namespace) -> int:
     report.meta["Run time"] = f"{elapsed:.0f} s"
     if out is None:
         log(f"done in {elapsed:.0f} s (--quick: no report written; give --out to write one)")
+        return 0
+    if args.no_speed and out.is_file():
+        # Only the accuracy block is new: keep the speed figures (and the machine they were
+        # measured on) that the file already has; the block names its own run.
+        report.accuracy_notes = [accuracy_run_note(report), *report.notes]
+        out.write_text(splice_accuracy(out.read_text(), render_report(report)))
+        log(f"done in {elapsed:.0f} s; rewrote the accuracy block of {out}")
         return 0
     _write_plots(report, out)
     write_report(report, out)

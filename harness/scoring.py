@@ -15,18 +15,31 @@ truth segment. Here the distance is ``sqrt`` of that sum, in the image's own pix
 a detection takes the nearest ground truth segment that is *still unmatched* and within
 the threshold. ``structural_ap(..., threshold=10)`` is therefore "sAP@10 px" for this
 benchmark, comparable between detectors here but not numerically with published sAP10.
+
+Ignored ground truth and ignore regions (``min_gt_length``, ``ignore_mask``): human
+annotations such as YorkUrban's mark many edges a few pixels long that no detector with a
+minimum length reports, and curved outlines have no single right polyline. With
+``min_gt_length = L`` a ground truth segment shorter than ``L`` counts neither as a hit
+nor as a miss: it is left out of the ground truth count, and a detection that matches it
+(greedily, after no counted segment was within the threshold) is left out of the
+detection count, so it is not a false positive either. With an ``ignore_mask`` (bool,
+H x W, True where the scene has no straight ground truth, e.g. a band along an ellipse) an
+unmatched detection whose samples lie mostly (``IGNORE_FRACTION``) inside the mask is
+left out of the detection count. Both default off, which is the original convention.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from typing import TypedDict
+from typing import NamedTuple, TypedDict
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "IGNORE_FRACTION",
     "PRF",
+    "ImageScore",
     "aggregate",
     "average_precision",
     "endpoint_distance",
@@ -34,9 +47,14 @@ __all__ = [
     "pr_curve",
     "precision_recall_f",
     "rank_order",
+    "score_image",
+    "segment_contrast",
     "segment_lengths",
     "structural_ap",
 ]
+
+IGNORE_FRACTION = 0.8
+"""Share of a detection's samples inside the ignore mask that makes it ignored."""
 
 FloatArray = NDArray[np.float64]
 
@@ -126,28 +144,133 @@ def match(
     Returns ``(tp_mask, matched_gt)``, both indexed like ``det``: ``tp_mask[i]`` is True
     when detection ``i`` matched, and ``matched_gt[i]`` is the gt index or -1.
     """
+    result = score_image(det, gt, threshold, scores)
+    return result.tp, result.matched
+
+
+class ImageScore(NamedTuple):
+    """One image matched at one threshold (see :func:`score_image`)."""
+
+    tp: NDArray[np.bool_]
+    """Per detection: matched a counted ground truth segment."""
+    matched: NDArray[np.intp]
+    """Per detection: the ground truth index it took (counted or not), or -1."""
+    det_counted: NDArray[np.bool_]
+    """Per detection: counts towards precision (False: matched ignored gt, or in the mask)."""
+    gt_counted: NDArray[np.bool_]
+    """Per ground truth segment: counts towards recall (False: shorter than the minimum)."""
+
+
+def _in_mask_fraction(seg: FloatArray, mask: NDArray[np.bool_]) -> FloatArray:
+    """Per segment, the share of points sampled about 1 px apart that fall on a True pixel
+    (nearest pixel centre; points outside the image count as outside the mask)."""
+    h, w = mask.shape
+    out = np.zeros(seg.shape[0])
+    for k, (x1, y1, x2, y2) in enumerate(seg):
+        n = max(2, int(np.ceil(np.hypot(x2 - x1, y2 - y1))) + 1)
+        t = np.linspace(0.0, 1.0, n)
+        ix = np.rint(x1 + t * (x2 - x1)).astype(np.int64)
+        iy = np.rint(y1 + t * (y2 - y1)).astype(np.int64)
+        ok = (ix >= 0) & (ix < w) & (iy >= 0) & (iy < h)
+        hit = np.zeros(n, dtype=bool)
+        hit[ok] = mask[iy[ok], ix[ok]]
+        out[k] = hit.mean()
+    return out
+
+
+def score_image(
+    det: ArrayLike,
+    gt: ArrayLike,
+    threshold: float,
+    scores: ArrayLike | None = None,
+    *,
+    min_gt_length: float = 0.0,
+    ignore_mask: ArrayLike | None = None,
+) -> ImageScore:
+    """Greedy one-to-one matching with ignored ground truth and an ignore mask.
+
+    Detections are visited in rank order; each takes the nearest *counted* ground truth
+    segment still free and strictly within ``threshold``; failing that, the nearest free
+    ignored one (shorter than ``min_gt_length``), which drops the detection from the
+    counts. Unmatched detections mostly inside ``ignore_mask`` are dropped too. Without
+    ``min_gt_length`` and mask this is exactly :func:`match`.
+    """
     d = _as_segments(det, "det")
     g = _as_segments(gt, "gt")
     n, m = d.shape[0], g.shape[0]
     tp = np.zeros(n, dtype=bool)
     matched = np.full(n, -1, dtype=np.intp)
-    if n == 0 or m == 0:
-        return tp, matched
-    dist = endpoint_distance(d, g)
-    dist[~(dist < threshold)] = np.inf  # also discards NaN
-    gt_taken = np.zeros(m, dtype=bool)
-    order = rank_order(d, scores)
-    # Only detections with some candidate can match; visiting just those keeps the
-    # Python loop short when most detections are far from any ground truth.
-    has_candidate = np.isfinite(dist).any(axis=1)
-    for i in order[has_candidate[order]]:
-        row = np.where(gt_taken, np.inf, dist[i])
-        j = int(np.argmin(row))
-        if np.isfinite(row[j]):
+    gt_counted = segment_lengths(g) >= min_gt_length if min_gt_length > 0 else np.ones(m, bool)
+    det_counted = np.ones(n, dtype=bool)
+    if n > 0 and m > 0:
+        dist = endpoint_distance(d, g)
+        dist[~(dist < threshold)] = np.inf  # also discards NaN
+        gt_taken = np.zeros(m, dtype=bool)
+        order = rank_order(d, scores)
+        # Only detections with some candidate can match; visiting just those keeps the
+        # Python loop short when most detections are far from any ground truth.
+        has_candidate = np.isfinite(dist).any(axis=1)
+        for i in order[has_candidate[order]]:
+            row = np.where(gt_taken, np.inf, dist[i])
+            counted_row = np.where(gt_counted, row, np.inf)
+            j = int(np.argmin(counted_row))
+            if not np.isfinite(counted_row[j]):
+                j = int(np.argmin(row))
+                if not np.isfinite(row[j]):
+                    continue
             gt_taken[j] = True
-            tp[i] = True
             matched[i] = j
-    return tp, matched
+            tp[i] = bool(gt_counted[j])
+            det_counted[i] = bool(gt_counted[j])
+    if ignore_mask is not None and n > 0:
+        mask = np.asarray(ignore_mask, dtype=bool)
+        if mask.ndim != 2:
+            raise ValueError(f"ignore_mask must be (H, W), got shape {mask.shape}")
+        free = np.flatnonzero(matched < 0)
+        if free.size:
+            inside = _in_mask_fraction(d[free], mask) >= IGNORE_FRACTION
+            det_counted[free[inside]] = False
+    return ImageScore(tp, matched, det_counted, gt_counted)
+
+
+def segment_contrast(gray: ArrayLike, segments: ArrayLike, offset: float = 1.5) -> FloatArray:
+    """Gray-level step across each segment, measured in the image.
+
+    At points from 20 % to 80 % along the segment (away from corners, at least 3, about
+    1 px apart), bilinear samples ``offset`` px either side along the normal; the contrast
+    is ``|mean(left - right)|``. The signed mean cancels noise along a straight edge, so
+    this reads the edge's step rather than the noise level. A bar thinner than
+    ``2 * offset`` reads low, since both samples may land off the bar.
+    """
+    img = np.asarray(gray, dtype=np.float64)
+    if img.ndim != 2:
+        raise ValueError(f"expected a gray image (H, W), got shape {img.shape}")
+    seg = _as_segments(segments, "segments")
+    h, w = img.shape
+
+    def bilinear(x: FloatArray, y: FloatArray) -> FloatArray:
+        x = np.clip(x, 0.0, w - 1.0)
+        y = np.clip(y, 0.0, h - 1.0)
+        x0 = np.minimum(np.floor(x).astype(np.int64), w - 2 if w > 1 else 0)
+        y0 = np.minimum(np.floor(y).astype(np.int64), h - 2 if h > 1 else 0)
+        x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+        fx, fy = x - x0, y - y0
+        top = img[y0, x0] * (1 - fx) + img[y0, x1] * fx
+        bottom = img[y1, x0] * (1 - fx) + img[y1, x1] * fx
+        return top * (1 - fy) + bottom * fy
+
+    out = np.zeros(seg.shape[0])
+    for k, (x1, y1, x2, y2) in enumerate(seg):
+        length = float(np.hypot(x2 - x1, y2 - y1))
+        if length == 0:
+            continue
+        t = np.linspace(0.2, 0.8, max(3, int(np.ceil(0.6 * length))))
+        px, py = x1 + t * (x2 - x1), y1 + t * (y2 - y1)
+        nx, ny = -(y2 - y1) / length, (x2 - x1) / length
+        left = bilinear(px + offset * nx, py + offset * ny)
+        right = bilinear(px - offset * nx, py - offset * ny)
+        out[k] = abs(float(np.mean(left - right)))
+    return out
 
 
 def _prf(tp: int, n_det: int, n_gt: int) -> PRF:
@@ -178,12 +301,16 @@ def precision_recall_f(
     gt: ArrayLike,
     threshold: float,
     scores: ArrayLike | None = None,
+    *,
+    min_gt_length: float = 0.0,
+    ignore_mask: ArrayLike | None = None,
 ) -> PRF:
-    """Precision, recall and F-score of one image at a distance threshold in pixels."""
-    d = _as_segments(det, "det")
-    g = _as_segments(gt, "gt")
-    tp, _ = match(d, g, threshold, scores)
-    return _prf(int(tp.sum()), d.shape[0], g.shape[0])
+    """Precision, recall and F-score of one image at a distance threshold in pixels,
+    counting only what :func:`score_image` counts."""
+    r = score_image(
+        det, gt, threshold, scores, min_gt_length=min_gt_length, ignore_mask=ignore_mask
+    )
+    return _prf(int(r.tp.sum()), int(r.det_counted.sum()), int(r.gt_counted.sum()))
 
 
 def aggregate(per_image_results: Iterable[Mapping[str, float | int]]) -> PRF:
@@ -206,6 +333,10 @@ ImageDetections = tuple[ArrayLike, ArrayLike, ArrayLike | None]
 def pr_curve(
     images: Sequence[ImageDetections],
     threshold: float,
+    *,
+    min_gt_length: float = 0.0,
+    ignore_masks: Sequence[ArrayLike | None] | None = None,
+    matched: Sequence[ImageScore] | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """Precision/recall curve over a whole set, the standard sAP way.
 
@@ -216,20 +347,30 @@ def pr_curve(
     score keep image order, then the in-image rank order.
 
     Scores must be comparable across images for the curve to mean anything; lengths are.
+    ``min_gt_length`` and ``ignore_masks`` (one per image, or None) leave out what
+    :func:`score_image` does not count. ``matched``: the :func:`score_image` results
+    of these images at this threshold and convention, when the caller has them already.
     """
     all_scores: list[FloatArray] = []
     all_tp: list[NDArray[np.bool_]] = []
     total_gt = 0
-    for det, gt, scores in images:
+    masks = list(ignore_masks) if ignore_masks is not None else [None] * len(images)
+    if len(masks) != len(images):
+        raise ValueError(f"{len(masks)} ignore masks for {len(images)} images")
+    for (det, gt, scores), mask in zip(images, masks, strict=True):
         d = _as_segments(det, "det")
-        g = _as_segments(gt, "gt")
         s = _as_scores(scores, d.shape[0])
         key = segment_lengths(d) if s is None else s
-        tp, _ = match(d, g, threshold, key)
+        r = (
+            matched[len(all_scores)]
+            if matched is not None
+            else score_image(d, gt, threshold, key, min_gt_length=min_gt_length, ignore_mask=mask)
+        )
         order = rank_order(d, key)
+        order = order[r.det_counted[order]]
         all_scores.append(key[order])
-        all_tp.append(tp[order])
-        total_gt += g.shape[0]
+        all_tp.append(r.tp[order])
+        total_gt += int(r.gt_counted.sum())
     if not all_scores:
         return np.zeros(0), np.zeros(0)
     scores_cat = np.concatenate(all_scores)
@@ -258,13 +399,25 @@ def average_precision(precision: ArrayLike, recall: ArrayLike) -> float:
     return float(np.sum((r[steps + 1] - r[steps]) * p[steps + 1]))
 
 
-def structural_ap(images: Sequence[ImageDetections], threshold: float = 10.0) -> float:
+def structural_ap(
+    images: Sequence[ImageDetections],
+    threshold: float = 10.0,
+    *,
+    min_gt_length: float = 0.0,
+    ignore_masks: Sequence[ArrayLike | None] | None = None,
+    matched: Sequence[ImageScore] | None = None,
+) -> float:
     """Structural average precision over a set: :func:`average_precision` of
     :func:`pr_curve`. ``threshold`` is the endpoint distance in pixels (see the module
     docstring for how this differs from L-CNN's sAP10). Raises ValueError when the set
-    has no ground truth at all, since recall is then undefined.
+    has no (counted) ground truth at all, since recall is then undefined.
     """
-    if sum(_as_segments(gt, "gt").shape[0] for _, gt, _ in images) == 0:
+    counted = sum(
+        int(np.count_nonzero(segment_lengths(gt) >= min_gt_length)) for _, gt, _ in images
+    )
+    if counted == 0:
         raise ValueError("structural AP is undefined without ground truth segments")
-    precision, recall = pr_curve(images, threshold)
+    precision, recall = pr_curve(
+        images, threshold, min_gt_length=min_gt_length, ignore_masks=ignore_masks, matched=matched
+    )
     return average_precision(precision, recall)

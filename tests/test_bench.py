@@ -172,3 +172,63 @@ def test_cli_has_the_bench_flags() -> None:
     assert args.command == "bench"
     assert (args.quick, args.no_speed, args.no_accuracy) == (True, True, False)
     assert (args.images, args.frames, args.out) == (2, 4, Path("x.md"))
+
+
+def test_both_conventions_and_breakdowns(tiny_set: bench.Dataset) -> None:
+    """A detector that finds only the long sides: the short-GT convention drops the short
+    ones from the counts, and the length bins show where recall was lost."""
+    gts = _lookup(tiny_set)
+    extra_short = np.array([[90.0, 5.0, 90.0, 12.0]])  # 7 px, in no shape: a short GT
+
+    def with_short(items: list) -> list:
+        return [(n, img, np.vstack([gt, extra_short])) for n, img, gt in items]
+
+    dataset = bench.Dataset("tiny+short", with_short(tiny_set.items), seeds="held-out")
+    result = bench.evaluate(dataset, "fake", lambda image: (gts[image.tobytes()], None))
+    n_long = sum(len(gt) for _, _, gt in tiny_set.items)
+    assert result.prf[10.0]["n_gt"] == n_long + 2
+    assert result.prf[10.0]["recall"] == pytest.approx(n_long / (n_long + 2))
+    assert result.prf_short_ignored is not None
+    assert result.prf_short_ignored["n_gt"] == n_long
+    assert result.prf_short_ignored["f"] == 1.0
+    assert result.sap_short_ignored == pytest.approx(1.0)
+
+    by_length = bench.binned_recall(result, "length", bench.LENGTH_BINS)
+    assert by_length["0–10"] == (0, 2)
+    assert sum(n for _, n in by_length.values()) == n_long + 2
+    assert all(hit == n for b, (hit, n) in by_length.items() if b != "0–10")
+    by_contrast = bench.binned_recall(result, "contrast", bench.CONTRAST_BINS)
+    assert by_contrast["0–10"] == (0, 2)  # the short GT lies on flat background
+    assert bench.binned_precision(result) == {
+        b: (n, n) for b, (_, n) in by_length.items() if b != "0–10"
+    }
+
+    rows = _table_after(bench.convention_table([result]), "| Set |")
+    assert rows[0] == list(bench.CONVENTION_HEADERS)
+    assert rows[2][:3] == ["tiny+short", "held-out", "fake"]
+    assert rows[2][bench.CONVENTION_HEADERS.index("F@10 (GT ≥10)")] == "1.000"
+    assert rows[2][bench.CONVENTION_HEADERS.index("sAP10 (GT ≥10)")] == "100.0"
+
+
+def test_no_speed_run_replaces_only_the_accuracy_block(
+    tiny_set: bench.Dataset, tmp_path: Path
+) -> None:
+    full = bench.render_report(_report(tiny_set))
+    old_speed = full[full.index("## Speed") :]
+    gts = _lookup(tiny_set)
+    half = bench.evaluate(tiny_set, "half", lambda image: (gts[image.tobytes()][:2], None))
+    accuracy_only = bench.Report(
+        meta={"Date": "today"}, accuracy=[half], datasets=[tiny_set], accuracy_notes=["run x"]
+    )
+    spliced = bench.splice_accuracy(full, bench.render_report(accuracy_only))
+    assert spliced[spliced.index("## Speed") :] == old_speed
+    assert spliced.startswith(full[: full.index(bench.ACCURACY_BEGIN)])
+    assert "| tiny | half |" in spliced
+    assert "| tiny | fake |" not in spliced
+    assert "- run x" in spliced
+    # A report from before the markers: the old "## Accuracy" section is replaced.
+    legacy = full.replace(bench.ACCURACY_BEGIN + "\n", "").replace(bench.ACCURACY_END + "\n", "")
+    spliced = bench.splice_accuracy(legacy, bench.render_report(accuracy_only))
+    assert spliced.count("## Accuracy\n") == 1
+    assert "| tiny | half |" in spliced
+    assert spliced[spliced.index("## Speed") :] == old_speed

@@ -158,3 +158,96 @@ def test_bad_shapes_raise() -> None:
         scoring.endpoint_distance(np.zeros((3, 3)), np.zeros((1, 4)))
     with pytest.raises(ValueError, match="scores"):
         scoring.match(np.zeros((2, 4)), np.zeros((1, 4)), 10, scores=[1.0])
+
+
+# ---------------------------------------------------------------- ignored short ground truth
+
+
+def test_short_gt_counts_neither_as_hit_nor_miss() -> None:
+    """GT shorter than the minimum leaves the GT count, and so does the detection on it."""
+    gt = np.array([[0.0, 0.0, 100.0, 0.0], [0.0, 50.0, 6.0, 50.0], [0.0, 80.0, 8.0, 80.0]])
+    det = np.array([[0.0, 1.0, 100.0, 1.0], [0.0, 51.0, 6.0, 51.0], [50.0, 200.0, 90.0, 200.0]])
+    every = scoring.precision_recall_f(det, gt, 10)
+    assert (every["tp"], every["n_det"], every["n_gt"]) == (2, 3, 3)
+    short = scoring.precision_recall_f(det, gt, 10, min_gt_length=10)
+    # The long edge is a hit; the 6 px detection took an ignored GT (no TP, no FP); the
+    # far detection is a false positive; the missed 8 px GT is not a miss.
+    assert (short["tp"], short["n_det"], short["n_gt"]) == (1, 2, 1)
+    assert short["precision"] == pytest.approx(0.5)
+    assert short["recall"] == pytest.approx(1.0)
+
+
+def test_counted_gt_is_preferred_over_an_ignored_one() -> None:
+    """A detection within reach of a long and a short GT takes the long one even when the
+    short one is nearer, so ignoring short GT never costs a hit."""
+    long_gt = [0.0, 0.0, 12.0, 0.0]
+    short_gt = [0.0, 1.0, 9.0, 1.0]
+    det = np.array([[0.0, 1.0, 10.0, 1.0]])
+    r = scoring.score_image(det, [long_gt, short_gt], 10, min_gt_length=10)
+    assert r.tp.tolist() == [True]
+    assert r.matched.tolist() == [0]
+    assert r.gt_counted.tolist() == [True, False]
+    plain = scoring.score_image(det, [long_gt, short_gt], 10)
+    assert plain.matched.tolist() == [1]  # the nearest, without the convention
+
+
+def test_default_score_image_is_match() -> None:
+    rng = np.random.default_rng(11)
+    gt = rng.uniform(0, 60, (30, 4))
+    det = gt[rng.permutation(30)[:20]] + rng.normal(0, 3, (20, 4))
+    det = np.vstack([det, rng.uniform(0, 60, (10, 4))])
+    scores = rng.uniform(0, 1, 30)
+    tp, matched = scoring.match(det, gt, 8, scores)
+    r = scoring.score_image(det, gt, 8, scores)
+    assert np.array_equal(tp, r.tp)
+    assert np.array_equal(matched, r.matched)
+    assert r.det_counted.all()
+    assert r.gt_counted.all()
+
+
+def test_ignore_mask_drops_unmatched_detections_inside_it() -> None:
+    mask = np.zeros((50, 100), dtype=bool)
+    mask[10:20, :] = True  # a band where the scene has no straight ground truth
+    gt = np.array([[0.0, 40.0, 90.0, 40.0]])
+    det = np.array(
+        [
+            [5.0, 15.0, 60.0, 15.0],  # inside the band: ignored
+            [5.0, 15.0, 60.0, 30.0],  # leaves the band: a false positive
+            [0.0, 41.0, 90.0, 41.0],  # a hit
+        ]
+    )
+    r = scoring.score_image(det, gt, 10, ignore_mask=mask)
+    assert r.det_counted.tolist() == [False, True, True]
+    prf = scoring.precision_recall_f(det, gt, 10, ignore_mask=mask)
+    assert (prf["tp"], prf["n_det"], prf["n_gt"]) == (1, 2, 1)
+    with pytest.raises(ValueError, match="ignore_mask"):
+        scoring.score_image(det, gt, 10, ignore_mask=np.zeros(5, bool))
+
+
+def test_sap_with_short_gt_ignored() -> None:
+    """The ignored detection leaves the PR curve: a perfect ranking of the counted ones."""
+    gt = np.array([[0.0, 0.0, 100.0, 0.0], [0.0, 50.0, 5.0, 50.0]])
+    det = np.array([[0.0, 50.0, 5.0, 50.0], [0.0, 1.0, 100.0, 1.0]])
+    scores = np.array([2.0, 1.0])  # the short one ranks first
+    images = [(det, gt, scores)]
+    assert scoring.structural_ap(images, 10) == pytest.approx(1.0)
+    precision, recall = scoring.pr_curve(images, 10, min_gt_length=10)
+    assert precision.tolist() == [1.0]
+    assert recall.tolist() == [1.0]
+    assert scoring.structural_ap(images, 10, min_gt_length=10) == pytest.approx(1.0)
+    junk_first = [(np.vstack([[0.0, 200.0, 50.0, 200.0], det]), gt, np.array([3.0, 2.0, 1.0]))]
+    assert scoring.structural_ap(junk_first, 10, min_gt_length=10) == pytest.approx(0.5)
+    with pytest.raises(ValueError, match="undefined"):
+        scoring.structural_ap([(det, gt[1:], None)], 10, min_gt_length=10)
+
+
+def test_segment_contrast_reads_the_step() -> None:
+    image = np.full((40, 60), 100.0)
+    image[:, 30:] = 160.0  # a vertical step between x = 29 and x = 30
+    rng = np.random.default_rng(0)
+    noisy = image + rng.normal(0, 10, image.shape)
+    on_edge = np.array([[29.5, 2.0, 29.5, 37.0]])
+    off_edge = np.array([[10.0, 2.0, 10.0, 37.0]])
+    assert scoring.segment_contrast(image, on_edge)[0] == pytest.approx(60.0)
+    assert scoring.segment_contrast(noisy, on_edge)[0] == pytest.approx(60.0, abs=8)
+    assert scoring.segment_contrast(image, off_edge)[0] == 0.0

@@ -189,10 +189,32 @@ def test_baselines_return_segments_and_scores() -> None:
         assert result["recall"] > 0, name
 
 
+def test_pytlsd_puts_pixel_centres_at_integers() -> None:
+    """pytlsd's C code counts from the corner of pixel (0, 0); shifted by 0.5, an
+    axis-aligned step at x = 52.5 (between pixel centres 52 and 53) is found within LSD's
+    own sub-pixel bias, not 0.5 px off to one side."""
+    pytest.importorskip("pytlsd")
+    from harness import baselines
+
+    scene = synthetic.edge_at_angle(0.0, length=150.0, size=256, width=60.0)
+    segments, scores = baselines.pytlsd(scene.image)
+    assert segments.shape == (4, 4)
+    np.testing.assert_array_equal(scores, scoring.segment_lengths(segments))
+    for side in scene.gt:
+        d = scoring.endpoint_distance(segments, side[None, :])[:, 0]
+        nearest = segments[int(np.argmin(d))]
+        if side[1] == side[3]:  # horizontal: compare y
+            offset = (nearest[1] + nearest[3]) / 2 - side[1]
+        else:
+            offset = (nearest[0] + nearest[2]) / 2 - side[0]
+        assert abs(offset) < 0.3, f"side {side}: off by {offset:.2f} px"
+
+
 def test_baselines_without_cv2_raise_with_install_hint(monkeypatch: pytest.MonkeyPatch) -> None:
     from harness import baselines
 
     monkeypatch.setitem(sys.modules, "cv2", None)  # makes `import cv2` fail
+    monkeypatch.setitem(sys.modules, "pytlsd", None)
     assert baselines.available() == dict.fromkeys(baselines.DETECTORS, False)
     image = synthetic.edge_at_angle(0.0).image
     for detector in baselines.DETECTORS.values():
