@@ -10,6 +10,11 @@ import {
   ShaderError, validateOptions,
 } from './lib/linemaps.js';
 import { createStageViews, VIEWS } from './lib/views.js';
+import { setStrict } from './lib/gl.js';
+
+// The project's own page runs with the development checks (gl.js setStrict): a pass given an
+// input or uniform its shaders do not declare throws here, and in the demo's tests.
+setStrict(true);
 
 // The clip in VP9 WebM, and in H.264 MP4 for browsers without WebM (older Safari on iOS).
 const CLIP_URLS = {

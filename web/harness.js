@@ -11,8 +11,12 @@
 //   primitiveMaps(key, w, h, options, primitives) → the primitive stage's lookup maps.
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
 // out as base64 of typed arrays: arrays of numbers are slow through CDP.
-import { readTexture } from './lib/gl.js';
+import { readTexture, setStrict } from './lib/gl.js';
 import { DEFAULT_OPTIONS, createLineDetector } from './lib/linemaps.js';
+
+// Tests run with the development checks: a pass given an input or uniform its shaders do not
+// declare throws (gl.js setStrict).
+setStrict(true);
 
 const page = { state: 'loading', error: null };
 window.harnessPage = page;

@@ -2,23 +2,30 @@
 // named textures and framebuffers, and "a pass is a value" (one fragment shader, named inputs,
 // named outputs, run with per-call uniforms).
 
-/**
- * Prepended to every shader file, so the files themselves hold only the body. `prelude` is the
- * text of the files the body names with `// @include NAME` (shared functions); it goes before
- * `#line 1`, so compile errors in the body carry the body file's own line numbers.
- */
-export function shaderHeader(defines = {}, prelude = '') {
-  const lines = ['#version 300 es', 'precision highp float;', 'precision highp int;',
-    'precision highp sampler2D;', 'precision highp usampler2D;', 'precision highp isampler2D;'];
-  for (const [key, value] of Object.entries(defines)) {
-    lines.push(`#define ${key} ${value}`);
-  }
-  return lines.join('\n') + '\n' + prelude + '\n#line 1\n';
-}
+import {
+  declaredUniforms, describeCompileError, loadShaderFiles, resolveIncludes, shaderHeader,
+  ShaderError,
+} from './shaders.js';
 
-/** The files a shader body includes with `// @include NAME` lines. */
-export function shaderIncludes(body) {
-  return [...body.matchAll(/^\/\/ @include (\S+)\s*$/gm)].map((m) => m[1]);
+export {
+  describeCompileError, resolveIncludes, shaderHeader, shaderIncludes, ShaderError,
+} from './shaders.js';
+
+// Development checks (see setStrict): off unless a page turns them on.
+let strict = false;
+
+/**
+ * Turns the development checks of every pass on or off (returns the previous setting). On, a
+ * texture or uniform that a pass is given but its shaders do not declare, or a uniform value
+ * of the wrong shape, throws, naming the pass: a wiring mistake that WebGL would pass over in
+ * silence. The test harness page and the demo turn them on. Off (the default, a library in a
+ * page), such inputs are ignored: an input the program does not declare cannot change what it
+ * computes, and the check would cost a loop over every pass's inputs each frame.
+ */
+export function setStrict(on = true) {
+  const previous = strict;
+  strict = Boolean(on);
+  return previous;
 }
 
 const VERTEX_SOURCE = `#version 300 es
@@ -34,10 +41,7 @@ void main() {
 // list — as many as the top of a HistoPyramid counts, at most u_countCap, u_rowWidth a row,
 // u_rowsPer rows each — so the GPU decides how much is drawn, with no read-back (see `run`'s
 // `target.count`).
-const COUNTED_VERTEX = {
-  file: '(counted vertex)',
-  prelude: '',
-  body: `uniform isampler2D u_countPyramid;
+const COUNTED_VERTEX = resolveIncludes('(counted vertex)', () => `uniform isampler2D u_countPyramid;
 uniform ivec2 u_countTop;  // its top texel (histopyramid.js: the pyramid's top)
 uniform int u_countLevel;  // and that texel's mip
 uniform int u_countCap;
@@ -54,17 +58,7 @@ void main() {
   vec2 p = vec2(float(v & 1), float(v >> 1));
   gl_Position = vec4(p.x * 2.0 - 1.0, p.y * 2.0 * h - 1.0, 0.0, 1.0);
 }
-`,
-};
-const COUNT_INTS = ['u_countTop', 'u_countLevel', 'u_countCap', 'u_rowWidth', 'u_rowsPer', 'u_targetRows'];
-
-export class ShaderError extends Error {
-  constructor(message, details) {
-    super(message);
-    this.name = 'ShaderError';
-    Object.assign(this, details);
-  }
-}
+`);
 
 export class CapabilityError extends Error {
   constructor(message) {
@@ -73,27 +67,34 @@ export class CapabilityError extends Error {
   }
 }
 
-/** Shader files live beside this module in ../shaders/, one file per pass. */
+/** Shader files live beside this module in ../shaders/ (paths under it, e.g. `common/x.glsl`). */
 export function shaderUrl(file) {
   return new URL(`../shaders/${file}`, import.meta.url).href;
 }
 
 const sourceCache = new Map();
 
-/** Fetches a shader body and the text of the files it includes: `{body, prelude}`. */
+/**
+ * Fetches shader `file` and, recursively, the files it includes, and resolves the includes
+ * (shaders.js resolveIncludes): `{file, source, files}`. An include that is not there throws
+ * a ShaderError naming it and the line that includes it.
+ */
 export async function fetchShader(file) {
-  const body = await fetchShaderSource(file);
-  const included = await Promise.all(shaderIncludes(body).map(fetchShaderSource));
-  return { body, prelude: included.join('\n') };
+  const texts = await loadShaderFiles(file, (name) => fetchShaderSource(name).catch((error) => {
+    if (name !== file && error.status === 404) return undefined; // resolveIncludes names it
+    throw error;
+  }));
+  return resolveIncludes(file, (name) => texts.get(name));
 }
 
-/** Fetches the body of a shader file (cached per URL). */
+/** Fetches the text of a shader file (cached per URL). */
 export async function fetchShaderSource(file) {
   const url = shaderUrl(file);
   if (!sourceCache.has(url)) {
     sourceCache.set(url, fetch(url).then(async (response) => {
       if (!response.ok) {
-        throw new ShaderError(`cannot load shader ${file}: HTTP ${response.status}`, { file, url });
+        throw new ShaderError(`cannot load shader ${file}: HTTP ${response.status}`,
+          { file, url, status: response.status });
       }
       return response.text();
     }).catch((error) => {
@@ -104,34 +105,7 @@ export async function fetchShaderSource(file) {
   return sourceCache.get(url);
 }
 
-/**
- * Formats a compile log with the numbered source and a marker under the failing line.
- * Line numbers are those of the shader file: the header ends in `#line 1`.
- */
-export function describeCompileError(passName, file, body, log) {
-  const match = /ERROR:\s*\d+:(\d+):\s*(.*)/.exec(log);
-  const line = match ? Number(match[1]) : null;
-  const reason = match ? match[2].trim() : log.trim();
-  const lines = body.split('\n');
-  let excerpt = '';
-  if (line !== null) {
-    const from = Math.max(1, line - 2);
-    const to = Math.min(lines.length, line + 2);
-    for (let i = from; i <= to; i++) {
-      excerpt += `${String(i).padStart(4)} | ${lines[i - 1]}\n`;
-      if (i === line) excerpt += `     | ${'^'.repeat(Math.max(1, lines[i - 1].trim().length))}\n`;
-    }
-  }
-  const where = line !== null ? `${file}:${line}` : file;
-  return {
-    message: `shader compile error in pass "${passName}" (${where}): ${reason}` +
-      (excerpt ? `\n${excerpt}` : ''),
-    line,
-    reason,
-  };
-}
-
-function compileShader(gl, type, source, passName, file, body) {
+function compileShader(gl, type, source, passName, files) {
   const shader = gl.createShader(type);
   gl.shaderSource(shader, source);
   gl.compileShader(shader);
@@ -140,39 +114,40 @@ function compileShader(gl, type, source, passName, file, body) {
     gl.deleteShader(shader);
     if (gl.isContextLost()) {
       throw new ShaderError(`WebGL context lost while compiling pass "${passName}"`,
-        { pass: passName, file });
+        { pass: passName, file: files[0].file });
     }
-    const described = describeCompileError(passName, file, body, log);
+    const described = describeCompileError(passName, files, log);
     throw new ShaderError(described.message,
-      { pass: passName, file, line: described.line, log });
+      { pass: passName, file: described.file, line: described.line, log });
   }
   return shader;
 }
 
 /**
- * Compiles and links one pass's program. Fails at start-up, with the pass name and file line.
- * The vertex shader is the full-screen triangle unless `vertex` ({file, body, prelude}) gives
- * one (point scatters), which gets the same header and defines.
+ * Compiles and links one pass's program from resolved shaders (`{file, source, files}`, see
+ * fetchShader), each given the header with `defines`. Fails at start-up, with the pass name
+ * and the file and line. The vertex shader is the full-screen triangle unless `vertex` gives
+ * one (point scatters, counted passes).
  */
-export function createProgram(gl, passName, file, body, defines = {}, prelude = '',
-  vertex = null) {
+export function createProgram(gl, passName, fragment, defines = {}, vertex = null) {
   const vertexShader = vertex
-    ? compileShader(gl, gl.VERTEX_SHADER, shaderHeader(defines, vertex.prelude) + vertex.body,
-      passName, vertex.file, vertex.body)
-    : compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName, '(vertex)', VERTEX_SOURCE);
-  const fragment = compileShader(gl, gl.FRAGMENT_SHADER, shaderHeader(defines, prelude) + body,
-    passName, file, body);
+    ? compileShader(gl, gl.VERTEX_SHADER, shaderHeader(defines) + vertex.source, passName,
+      vertex.files)
+    : compileShader(gl, gl.VERTEX_SHADER, VERTEX_SOURCE, passName,
+      [{ file: '(vertex)', body: VERTEX_SOURCE }]);
+  const fragmentShader = compileShader(gl, gl.FRAGMENT_SHADER,
+    shaderHeader(defines) + fragment.source, passName, fragment.files);
   const program = gl.createProgram();
   gl.attachShader(program, vertexShader);
-  gl.attachShader(program, fragment);
+  gl.attachShader(program, fragmentShader);
   gl.linkProgram(program);
   gl.deleteShader(vertexShader);
-  gl.deleteShader(fragment);
+  gl.deleteShader(fragmentShader);
   if (!gl.getProgramParameter(program, gl.LINK_STATUS)) {
     const log = gl.getProgramInfoLog(program);
     gl.deleteProgram(program);
-    throw new ShaderError(`shader link error in pass "${passName}" (${file}): ${log}`,
-      { pass: passName, file, log });
+    throw new ShaderError(`shader link error in pass "${passName}" (${fragment.file}): ${log}`,
+      { pass: passName, file: fragment.file, log });
   }
   return program;
 }
@@ -234,47 +209,128 @@ export function deleteTarget(gl, target) {
   if (target) gl.deleteFramebuffer(target.framebuffer);
 }
 
+/** Components of a uniform type, and whether it is set with integers (getActiveUniform's type). */
+function uniformKind(gl, type) {
+  const kinds = {
+    [gl.FLOAT]: [1, 'f'], [gl.FLOAT_VEC2]: [2, 'f'], [gl.FLOAT_VEC3]: [3, 'f'],
+    [gl.FLOAT_VEC4]: [4, 'f'],
+    [gl.INT]: [1, 'i'], [gl.INT_VEC2]: [2, 'i'], [gl.INT_VEC3]: [3, 'i'], [gl.INT_VEC4]: [4, 'i'],
+    [gl.BOOL]: [1, 'i'], [gl.BOOL_VEC2]: [2, 'i'], [gl.BOOL_VEC3]: [3, 'i'],
+    [gl.BOOL_VEC4]: [4, 'i'],
+    [gl.UNSIGNED_INT]: [1, 'ui'], [gl.UNSIGNED_INT_VEC2]: [2, 'ui'],
+    [gl.UNSIGNED_INT_VEC3]: [3, 'ui'], [gl.UNSIGNED_INT_VEC4]: [4, 'ui'],
+  };
+  return kinds[type] || null;
+}
+
+/** Whether a getActiveUniform type is a sampler (a texture input). */
+function isSampler(gl, type) {
+  return [gl.SAMPLER_2D, gl.INT_SAMPLER_2D, gl.UNSIGNED_INT_SAMPLER_2D, gl.SAMPLER_3D,
+    gl.SAMPLER_2D_ARRAY, gl.INT_SAMPLER_2D_ARRAY, gl.UNSIGNED_INT_SAMPLER_2D_ARRAY,
+    gl.SAMPLER_CUBE, gl.SAMPLER_2D_SHADOW].includes(type);
+}
+
+/**
+ * The active uniforms of a linked program, from its own reflection: `samplers` (names, in
+ * texture-unit order) and `uniforms` (name → {location, set(value)}, the setter chosen by
+ * the declared type: float, int, bool, uint, their vectors and arrays). Locations are looked
+ * up once, here.
+ */
+function reflectUniforms(gl, program) {
+  const samplers = [];
+  const uniforms = new Map();
+  const count = gl.getProgramParameter(program, gl.ACTIVE_UNIFORMS);
+  for (let i = 0; i < count; i++) {
+    const info = gl.getActiveUniform(program, i);
+    const name = info.name.replace(/\[0\]$/, '');
+    const location = gl.getUniformLocation(program, info.name);
+    if (isSampler(gl, info.type)) {
+      samplers.push({ name, location });
+      continue;
+    }
+    const kind = uniformKind(gl, info.type);
+    if (!kind) continue; // a matrix: no pass has one
+    const [components, suffix] = kind;
+    const vector = `uniform${components}${suffix}v`;
+    const scalar = `uniform1${suffix}`;
+    const array = info.size > 1 || components > 1;
+    uniforms.set(name, {
+      location, components, length: components * info.size, array,
+      set: array ? (value) => gl[vector](location, value) : (value) => gl[scalar](location, value),
+    });
+  }
+  return { samplers, uniforms };
+}
+
 /**
  * A pass: one fragment program with named sampler inputs. `run(target, inputs, uniforms)` draws
- * a full-screen triangle into `target`. Uniform setters are chosen by JS type: number → float
- * unless the name is listed in `ints`; arrays of 2–4 numbers → vecN / ivecN; names in `arrays`
- * → int arrays. With a `vertex` shader ({file, body, prelude}), `run(…, {points, clear})`
- * instead clears the target's first buffer to `clear` (an Int32Array) and draws `points`
- * gl.POINTS (a scatter: the vertex shader places each point by gl_VertexID). A `counted` pass
- * draws only the rows of its target that hold the first elements of a list, as counted on the
- * GPU: its target must carry `count` = {pyramid (a HistoPyramid texture), top (its top texel:
- * {x, y, lod}, see histopyramid.js), cap, rowWidth, rowsPer} (rows drawn:
- * ⌈min(count, cap) / rowWidth⌉ · rowsPer, at most the target's height).
+ * a full-screen triangle into `target`. The program's own reflection says which textures it
+ * reads (its active samplers: each must be given, by name, in `inputs`) and how each uniform
+ * is set (its declared type: a number for a scalar, an array for a vector or an array). With
+ * setStrict(true), an input or uniform the shaders do not declare throws. With a `vertex`
+ * shader (resolved, as `fetchShader` returns it), `run(…, {points, clear})` instead clears the
+ * target's first buffer to `clear` (an Int32Array) and draws `points` gl.POINTS (a scatter:
+ * the vertex shader places each point by gl_VertexID). A `counted` pass draws only the rows
+ * of its target that hold the first elements of a list, as counted on the GPU: its target must
+ * carry `count` = {pyramid (a HistoPyramid texture), top (its top texel: {x, y, lod}, see
+ * histopyramid.js), cap, rowWidth, rowsPer} (rows drawn: ⌈min(count, cap) / rowWidth⌉ ·
+ * rowsPer, at most the target's height).
  */
 export function createPass(gl, {
-  name, file, body, prelude = '', defines = {}, inputs = [], ints = [], arrays = [],
-  vertex = null, counted = false,
+  name, file, source, files, defines = {}, vertex = null, counted = false,
 }) {
-  const program = createProgram(gl, name, file, body, defines, prelude,
-    counted ? COUNTED_VERTEX : vertex);
-  const arrayNames = new Set(arrays);
+  const fragment = { file, source, files };
+  const vertexShader = counted ? COUNTED_VERTEX : vertex;
+  const program = createProgram(gl, name, fragment, defines, vertexShader);
+  const reflected = reflectUniforms(gl, program);
+  const { uniforms } = reflected;
+  // The counted vertex shader's pyramid is bound by `run` itself, after the inputs.
+  const samplers = reflected.samplers.filter((s) => s.name !== 'u_countPyramid');
+  const countSampler = reflected.samplers.find((s) => s.name === 'u_countPyramid');
+  // What the sources declare, active or not (the compiler drops what a program does not use):
+  // the development checks accept those.
+  const declared = declaredUniforms(fragment.source +
+    (vertexShader ? `\n${vertexShader.source}` : ''));
+  const shaderFiles = vertexShader ? `${file}, ${vertexShader.file}` : file;
   // Sampler i reads texture unit i, set once: a sampler uniform set on every draw makes the
   // driver rebind the program's textures each time. (The caller's program is restored: the
   // context may be the page's own.)
   const callerProgram = gl.getParameter(gl.CURRENT_PROGRAM);
   gl.useProgram(program);
-  inputs.forEach((input, unit) => gl.uniform1i(gl.getUniformLocation(program, input), unit));
-  if (counted) gl.uniform1i(gl.getUniformLocation(program, 'u_countPyramid'), inputs.length);
+  samplers.forEach((sampler, unit) => gl.uniform1i(sampler.location, unit));
+  if (countSampler) gl.uniform1i(countSampler.location, samplers.length);
   gl.useProgram(callerProgram);
-  const intNames = new Set(counted ? [...ints, ...COUNT_INTS] : ints);
-  const uniformLocations = new Map();
   const lastValues = new Map();
-  const location = (uniform) => {
-    if (!uniformLocations.has(uniform)) {
-      uniformLocations.set(uniform, gl.getUniformLocation(program, uniform));
+  const samplerNames = new Set(samplers.map((s) => s.name));
+
+  /** The development checks of one run's inputs and uniforms (setStrict). */
+  function check(textures, values) {
+    for (const input of Object.keys(textures)) {
+      if (!samplerNames.has(input) && !/sampler/i.test(declared.get(input))) {
+        throw new Error(`pass "${name}": input "${input}" is not a sampler of ${shaderFiles}`);
+      }
     }
-    return uniformLocations.get(uniform);
-  };
+    for (const [uniform, value] of Object.entries(values)) {
+      const type = declared.get(uniform);
+      if (type === undefined || /sampler/i.test(type)) {
+        throw new Error(`pass "${name}": uniform "${uniform}" is not declared in ${shaderFiles}`);
+      }
+      const active = uniforms.get(uniform);
+      if (!active) continue; // declared, but the program does not use it
+      const shape = typeof value === 'number' ? 'number' : `${value.length} values`;
+      if (active.array ? typeof value === 'number' || value.length !== active.length
+        : typeof value !== 'number') {
+        throw new Error(`pass "${name}": uniform "${uniform}" (${type}) was given ${shape}`);
+      }
+    }
+  }
+
   return {
     name,
     file,
     program,
-    run(target, textures = {}, uniforms = {}, scatter = null) {
+    run(target, textures = {}, values = {}, scatter = null) {
+      if (strict) check(textures, values);
       gl.useProgram(program);
       gl.bindFramebuffer(gl.FRAMEBUFFER, target ? target.framebuffer : null);
       const width = target ? target.width : gl.drawingBufferWidth;
@@ -282,37 +338,29 @@ export function createPass(gl, {
       // A target may be a rectangle of its framebuffer (x, y: a HistoPyramid's atlas).
       gl.viewport(target && target.x ? target.x : 0, target && target.y ? target.y : 0, width,
         height);
-      inputs.forEach((input, unit) => {
-        const tex = textures[input];
-        if (!tex) throw new Error(`pass "${name}": input "${input}" is missing`);
+      samplers.forEach((sampler, unit) => {
+        const tex = textures[sampler.name];
+        if (!tex) throw new Error(`pass "${name}": input "${sampler.name}" is missing`);
         gl.activeTexture(gl.TEXTURE0 + unit);
         gl.bindTexture(gl.TEXTURE_2D, tex.texture);
       });
       if (counted) {
         const c = target && target.count;
         if (!c) throw new Error(`pass "${name}": a counted pass needs target.count`);
-        gl.activeTexture(gl.TEXTURE0 + inputs.length);
+        gl.activeTexture(gl.TEXTURE0 + samplers.length);
         gl.bindTexture(gl.TEXTURE_2D, c.pyramid.texture);
-        uniforms = { ...uniforms, u_countTop: [c.top.x, c.top.y], u_countLevel: c.top.lod,
+        values = { ...values, u_countTop: [c.top.x, c.top.y], u_countLevel: c.top.lod,
           u_countCap: c.cap,
           u_rowWidth: c.rowWidth, u_rowsPer: c.rowsPer, u_targetRows: height };
       }
-      for (const [uniform, value] of Object.entries(uniforms)) {
-        const loc = location(uniform);
-        if (loc === null) continue;
+      for (const [uniform, value] of Object.entries(values)) {
+        const active = uniforms.get(uniform);
+        if (!active) continue; // declared but unused, or (not strict) not declared
         // A uniform keeps its value in the program: set it only when it changes.
         const key = typeof value === 'number' ? value : Array.from(value).join();
         if (lastValues.get(uniform) === key) continue;
         lastValues.set(uniform, key);
-        const isInt = intNames.has(uniform);
-        if (arrayNames.has(uniform)) {
-          gl.uniform1iv(loc, value);
-        } else if (typeof value === 'number') {
-          if (isInt) gl.uniform1i(loc, value); else gl.uniform1f(loc, value);
-        } else {
-          const setter = `uniform${value.length}${isInt ? 'i' : 'f'}v`;
-          gl[setter](loc, value);
-        }
+        active.set(value);
       }
       if (scatter) {
         gl.clearBufferiv(gl.COLOR, 0, scatter.clear);

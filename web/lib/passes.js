@@ -30,94 +30,53 @@ export const SHADER_CONSTANTS = Object.freeze({
   NODE_WIDTH, NODE_SHIFT, OUT_SHIFT, DIR_BUCKETS, LONG_CAP, ...PYRAMID_DEFINES,
 });
 
-const MERGE_LOOKUP = ['u_blocks', 'u_starts'];
-const MERGE_INPUTS = {
-  'reach.rows': ['u_pyramid', 'u_shape', 'u_starts'],
-  reach: ['u_pyramid', 'u_shape', 'u_dirRows', 'u_longRows', 'u_starts'],
-  absorb: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirMax', 'u_long', ...MERGE_LOOKUP],
-  link: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', ...MERGE_LOOKUP],
-  mark: ['u_pyramid', 'u_links'],
-  blocks: ['u_pyramid', 'u_shape', 'u_starts'],
-  winner: ['u_pyramid', 'u_ends', 'u_shape', 'u_links', 'u_marks', 'u_dirMax', 'u_long',
-    ...MERGE_LOOKUP],
-  init: ['u_pyramid', 'u_ends', 'u_shape', 'u_absorbed', 'u_links', 'u_winners',
-    'u_extra'],
-  step: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
-  out: ['u_pyramid', 'u_ends', 'u_shape', 'u_a', 'u_b'],
-};
-
-/** The passes, in the order of the talk. Each is one file in web/shaders/. */
+/**
+ * The passes, in the order of the talk: a name, its shader file, and where one file is
+ * compiled more than once, the define that makes each variant (scripts/check-shaders.mjs
+ * checks each). What a pass reads and which uniforms it takes are its shaders' declarations
+ * (gl.js reflects them). `counted`: drawn over as many rows as a HistoPyramid counts (gl.js).
+ */
 export const PASSES = [
-  { name: 'luminance', file: 'luminance.frag', inputs: ['u_frame'] },
-  { name: 'gradient.x', file: 'gradient_x.frag', inputs: ['u_frame'] },
-  { name: 'gradient.y', file: 'gradient_y.frag', inputs: ['u_half'] },
-  { name: 'atoms', file: 'atoms.frag', inputs: ['u_gradient'], ints: ['u_threshold2', 'u_width'] },
-  { name: 'pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
-  // Level 1 of the atoms' pyramid, from their mask of four pixels a texel (atoms.frag).
-  { name: 'pyramid.base', file: 'pyramid.frag', inputs: ['u_below'], defines: { PYRAMID_BASE: 2 } },
-  { name: 'pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
-    ints: ['u_levels', 'u_atlasX'] },
-  {
-    name: 'gather', file: 'gather.frag',
-    inputs: ['u_pyramid', 'u_gradient', 'u_bins'],
-    ints: ['u_levels', 'u_width'], counted: true,
-  },
-  {
-    name: 'blocks', file: 'blocks.frag', inputs: ['u_pyramid'],
-    ints: ['u_levels', 'u_blockLevel'],
-  },
-  {
-    name: 'rank', file: 'rank.frag', inputs: ['u_pyramid', 'u_nodes', 'u_blockPrefix'],
-    ints: ['u_levels', 'u_capacity', 'u_blockLevel'],
-  },
-  {
-    name: 'link', file: 'link.frag', inputs: ['u_nodes', 'u_index', 'u_offsets'],
-    ints: ['u_offsetCount'], counted: true,
-  },
-  {
-    name: 'scan.init', file: 'scan_init.frag',
-    inputs: ['u_nodes', 'u_geometry', 'u_index', 'u_links', 'u_offsets'], counted: true,
-  },
-  // Two jumps a pass, or LEAP_JUMPS (jumpSchedule): one file, compiled twice.
-  { name: 'scan.step', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true,
-    defines: { JUMPS: 2 } },
-  { name: 'scan.leap', file: 'scan_step.frag', inputs: ['u_a', 'u_b'], counted: true,
-    defines: { JUMPS: LEAP_JUMPS } },
-  {
-    name: 'scan.last', file: 'scan_last.frag',
-    inputs: ['u_a', 'u_b', 'u_nodes', 'u_index', 'u_links', 'u_offsets', 'u_bins'],
-    ints: ['u_minLength2', 'u_offsetCount'], counted: true, defines: { JUMPS: LEAP_JUMPS },
-  },
-  {
-    name: 'starts', file: 'starts.frag', inputs: ['u_pyramid', 'u_flags'],
-    ints: ['u_levels', 'u_nodeCount'],
-  },
-  {
-    name: 'linelist', file: 'linelist.frag',
-    inputs: ['u_pyramid', 'u_flags', 'u_nodes', 'u_geometry', 'u_a', 'u_b', 'u_bins', 'u_frame'],
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth'], counted: true,
-  },
-  // merge.reach.rows and merge.reach are the two stages of merge_reach.frag (REACH_STAGE 0, 1):
-  // one program each, as SwiftShader would run both stages' arithmetic in one.
-  ...['blocks', 'reach.rows', 'reach', 'absorb', 'link', 'mark', 'winner', 'init', 'step',
-    'out'].map((pass) => ({ pass, step: pass.split('.')[0] })).map(({ pass, step }) => ({
-    name: `merge.${pass}`, file: `merge_${step}.frag`,
-    inputs: ['u_pyramid', 'u_ends', 'u_shape', 'u_blockMax', 'u_dirRows', 'u_dirMax',
-      'u_longRows', 'u_long',
-      'u_absorbed', 'u_links', 'u_marks',
-      'u_winners', 'u_extra', 'u_a', 'u_b', ...MERGE_LOOKUP]
-      .filter((input) => MERGE_INPUTS[pass].includes(input)),
-    ints: ['u_levels', 'u_maxSegments', 'u_outWidth', 'u_blockLevel', 'u_size', 'u_marked',
-      'u_imageSize'],
-    // Over the line list's rows only, as many as its pyramid counts (see listRows).
-    counted: ['absorb', 'link', 'winner', 'init', 'step', 'out'].includes(step),
-    // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
-    vertexFile: step === 'mark' ? 'merge_mark.vert' : null,
-    // merge.step and merge.out make MERGE_JUMPS jumps (mergeSchedule): most chains are a piece
-    // or two; merge.out is the last pass, which writes the merged list.
-    defines: { ...(['step', 'out'].includes(step) ? { JUMPS: MERGE_JUMPS } : {}),
-      ...(step === 'reach' ? { REACH_STAGE: pass === 'reach' ? 1 : 0 } : {}) },
-  })),
+  // 1 luminance (only for detector.luminance(): gradient.x computes the luma it reads)
+  { name: 'luminance', file: 'luminance.frag' },
+  // 2 atoms
+  { name: 'gradient.x', file: 'gradient_x.frag' },
+  { name: 'gradient.y', file: 'gradient_y.frag' },
+  { name: 'atoms', file: 'atoms.frag' },
+  // The HistoPyramid (stages 3 and 5): levels 2.. from the level below; level 1 of the atoms'
+  // pyramid from their mask of four pixels a texel (atoms.frag); the small top levels at once.
+  { name: 'pyramid', file: 'pyramid.frag' },
+  { name: 'pyramid.base', file: 'pyramid.frag', defines: { PYRAMID_BASE: 2 } },
+  { name: 'pyramid.top', file: 'pyramid_top.frag' },
+  // 3 segment-map
+  { name: 'gather', file: 'gather.frag', counted: true },
+  { name: 'blocks', file: 'blocks.frag' },
+  { name: 'rank', file: 'rank.frag' },
+  { name: 'link', file: 'link.frag', counted: true },
+  // 4 scan: two jumps a pass, or LEAP_JUMPS (jumpSchedule): scan_step.frag compiled twice.
+  { name: 'scan.init', file: 'scan_init.frag', counted: true },
+  { name: 'scan.step', file: 'scan_step.frag', counted: true, defines: { JUMPS: 2 } },
+  { name: 'scan.leap', file: 'scan_step.frag', counted: true, defines: { JUMPS: LEAP_JUMPS } },
+  { name: 'scan.last', file: 'scan_last.frag', counted: true, defines: { JUMPS: LEAP_JUMPS } },
+  // 5 line-list
+  { name: 'starts', file: 'starts.frag' },
+  { name: 'linelist', file: 'linelist.frag', counted: true },
+  // 5 line-list: the merge (stages/merge.js). merge.reach.rows and merge.reach are the two
+  // stages of merge_reach.frag (REACH_STAGE 0, 1): one program each, as SwiftShader would run
+  // both stages' arithmetic in one. merge.step and merge.out make MERGE_JUMPS jumps
+  // (mergeSchedule); merge.out is the last pass, which writes the merged list. The counted
+  // ones run over the line list's rows only, as many as its pyramid counts.
+  { name: 'merge.blocks', file: 'merge_blocks.frag' },
+  { name: 'merge.reach.rows', file: 'merge_reach.frag', defines: { REACH_STAGE: 0 } },
+  { name: 'merge.reach', file: 'merge_reach.frag', defines: { REACH_STAGE: 1 } },
+  { name: 'merge.absorb', file: 'merge_absorb.frag', counted: true },
+  { name: 'merge.link', file: 'merge_link.frag', counted: true },
+  // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
+  { name: 'merge.mark', file: 'merge_mark.frag', vertexFile: 'merge_mark.vert' },
+  { name: 'merge.winner', file: 'merge_winner.frag', counted: true },
+  { name: 'merge.init', file: 'merge_init.frag', counted: true },
+  { name: 'merge.step', file: 'merge_step.frag', counted: true, defines: { JUMPS: MERGE_JUMPS } },
+  { name: 'merge.out', file: 'merge_out.frag', counted: true, defines: { JUMPS: MERGE_JUMPS } },
 ];
 
 /** Fetches the shader files of PASSES, in its order (with each pass's vertex shader, if any). */

@@ -75,27 +75,20 @@ export function validateKinds(kinds) {
   return PRIMITIVE_KINDS.filter((k) => kinds.includes(k));
 }
 
-const LIST = ['u_ends', 'u_shape', 'u_listPyramid'];
-const LIST_INTS = ['u_listTop', 'u_listLevel', 'u_maxSegments', 'u_outWidth', 'u_outShift'];
-const PYRAMID = ['u_base', 'u_pyramid'];
-
-const PASSES = [
-  { name: 'quads.next', file: 'quads_next.frag', inputs: [...LIST, 'u_starts'],
-    ints: [...LIST_INTS, 'u_window'] },
-  { name: 'quads.close', file: 'quads_close.frag', inputs: [...LIST, 'u_next'], ints: LIST_INTS },
-  { name: 'quads.out', file: 'quads_out.frag', inputs: [...PYRAMID, ...LIST, 'u_cw', 'u_ccw'],
-    ints: [...LIST_INTS, 'u_levels', 'u_maxQuads'] },
-  { name: 'parallel.partner', file: 'parallel_partner.frag', inputs: [...LIST, 'u_cover'],
-    ints: [...LIST_INTS, 'u_maxDistance'] },
-  { name: 'parallel.mutual', file: 'parallel_mutual.frag', inputs: [...LIST, 'u_partners'],
-    ints: LIST_INTS },
-  { name: 'parallel.out', file: 'parallel_out.frag',
-    inputs: [...PYRAMID, ...LIST, 'u_partners'], ints: [...LIST_INTS, 'u_levels', 'u_maxParallel'] },
-  { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
-  { name: 'primitives.pyramid.base', file: 'pyramid.frag', inputs: ['u_below'],
+// The primitive passes besides the lookup maps' (primitives.map). What each pass reads and
+// which uniforms it takes are its shaders' declarations (gl.js reflects them); every pass gets
+// the line list (primitives.glsl).
+export const PRIMITIVE_PASSES = [
+  { name: 'quads.next', file: 'quads_next.frag' },
+  { name: 'quads.close', file: 'quads_close.frag' },
+  { name: 'quads.out', file: 'quads_out.frag' },
+  { name: 'parallel.partner', file: 'parallel_partner.frag' },
+  { name: 'parallel.mutual', file: 'parallel_mutual.frag' },
+  { name: 'parallel.out', file: 'parallel_out.frag' },
+  { name: 'primitives.pyramid', file: 'pyramid.frag' },
+  { name: 'primitives.pyramid.base', file: 'pyramid.frag',
     defines: { PYRAMID_BASE: 1 } }, // level 1, from a bit mask
-  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
-    ints: ['u_levels', 'u_atlasX'] },
+  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag' },
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
@@ -118,7 +111,7 @@ function deleteListPyramid(gl, p) {
  */
 export async function createPrimitiveStage(gl) {
   const [sources, vertex, idFrag] = await Promise.all([
-    Promise.all(PASSES.map((p) => fetchShader(p.file))),
+    Promise.all(PRIMITIVE_PASSES.map((p) => fetchShader(p.file))),
     fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
   ]);
   const passes = {};
@@ -126,14 +119,13 @@ export async function createPrimitiveStage(gl) {
   const maxPointSize = gl.getParameter(gl.ALIASED_POINT_SIZE_RANGE)[1];
   const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
-    PASSES.forEach((pass, i) => {
+    PRIMITIVE_PASSES.forEach((pass, i) => {
       passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
         defines: { ...PYRAMID_DEFINES, ...pass.defines } });
     });
     // The two lookup maps: points from primitives_points.vert, no vertex buffer.
-    passes.map = createPass(gl, { name: 'primitives.map', file: 'primitives_id.frag', ...idFrag,
-      vertex: { file: 'primitives_points.vert', ...vertex }, defines: { COVER_BLOCK: coverBlock, ...PYRAMID_DEFINES },
-      inputs: LIST, ints: [...LIST_INTS, 'u_mode', 'u_quadrant', 'u_steps', 'u_size'] });
+    passes.map = createPass(gl, { name: 'primitives.map', ...idFrag, vertex,
+      defines: { COVER_BLOCK: coverBlock, ...PYRAMID_DEFINES } });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
     throw error;

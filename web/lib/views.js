@@ -14,25 +14,27 @@ import { createPass, fetchShader } from './gl.js';
 import { PYRAMID_DEFINES } from './histopyramid.js';
 import { NODE_WIDTH } from './linemaps.js';
 
-/** The views, in the order of the pipeline, with the detector textures each one reads. */
+/**
+ * The views, in the order of the pipeline: the detector textures each one reads (`needs`, bound
+ * as u_<name>: the scan's lineSegmentMap as u_a, its `a` texture) and the draw options it uses
+ * (`uses`, as uniforms; every view also takes u_size). One shader file each, in shaders/views/.
+ */
 export const VIEWS = Object.freeze({
-  frame: { file: 'view_frame.frag', label: 'Frame', needs: ['frame'] },
-  luminance: { file: 'view_luminance.frag', label: 'Luminance', needs: ['frame'] },
-  atoms: { file: 'view_atoms.frag', label: 'Line atoms', needs: ['frame', 'index', 'geometry'] },
+  frame: { file: 'view_frame.frag', label: 'Frame', needs: ['frame'], uses: [] },
+  luminance: { file: 'view_luminance.frag', label: 'Luminance', needs: ['frame'], uses: [] },
+  atoms: {
+    file: 'view_atoms.frag', label: 'Line atoms', needs: ['frame', 'index', 'geometry'],
+    uses: ['u_bins'],
+  },
   lineSegmentMap: {
     file: 'view_segment_map.frag', label: 'Line segment map (one layer)',
-    needs: ['frame', 'index', 'lineSegmentMap'],
+    needs: ['frame', 'index', 'lineSegmentMap'], uses: ['u_bins', 'u_layer', 'u_scale'],
   },
-  pyramid: { file: 'view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'pyramid'] },
+  pyramid: {
+    file: 'view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'pyramid'],
+    uses: ['u_level', 'u_levels'],
+  },
 });
-
-const INPUTS = {
-  frame: ['u_frame'],
-  luminance: ['u_frame'],
-  atoms: ['u_frame', 'u_index', 'u_geometry'],
-  lineSegmentMap: ['u_frame', 'u_index', 'u_a'],
-  pyramid: ['u_frame', 'u_pyramid'],
-};
 
 /**
  * Compiles the view passes on the detector's context. `draw(name, {layer, level, scale})` draws
@@ -46,8 +48,7 @@ export async function createStageViews(detector) {
   const passes = {};
   names.forEach((name, i) => {
     passes[name] = createPass(gl, {
-      name: `view.${name}`, file: VIEWS[name].file, ...sources[i], defines: { NODE_WIDTH, ...PYRAMID_DEFINES },
-      inputs: INPUTS[name], ints: ['u_size', 'u_bins', 'u_layer', 'u_level', 'u_levels'],
+      name: `view.${name}`, ...sources[i], defines: { NODE_WIDTH, ...PYRAMID_DEFINES },
     });
   });
 
@@ -57,11 +58,8 @@ export async function createStageViews(detector) {
       throw new Error(`view "${name}": the detector has no ${missing.join(', ')} texture yet ` +
         '(run a frame first)');
     }
-    const map = textures.lineSegmentMap || {};
-    return {
-      u_frame: textures.frame, u_index: textures.index, u_geometry: textures.geometry,
-      u_a: map.a, u_pyramid: textures.pyramid,
-    };
+    return Object.fromEntries(VIEWS[name].needs.map((need) => (need === 'lineSegmentMap'
+      ? ['u_a', textures.lineSegmentMap.a] : [`u_${need}`, textures[need]])));
   }
 
   return {
@@ -81,12 +79,14 @@ export async function createStageViews(detector) {
       if (canvas.height !== height) canvas.height = height;
       const bins = detector.options.angleBins;
       const levels = textures.pyramid ? textures.pyramid.levels : 0;
-      passes[name].run(null, inputs, {
-        u_size: [width, height], u_bins: bins,
+      const values = {
+        u_bins: bins,
         u_layer: ((Math.round(layer) % bins) + bins) % bins,
         u_level: Math.max(0, Math.min(levels, Math.round(level))), u_levels: levels,
         u_scale: Math.max(1, scale),
-      });
+      };
+      passes[name].run(null, inputs, { u_size: [width, height],
+        ...Object.fromEntries(VIEWS[name].uses.map((u) => [u, values[u]])) });
       return { width, height };
     },
     dispose() {

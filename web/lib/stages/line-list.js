@@ -82,7 +82,7 @@ export class LineListStage {
       u_pyramid: p.tex, u_flags: startFlags,
       u_nodes: nodes.nodes, u_geometry: nodes.geometry,
       u_a: scanState.textures[0], u_b: scanState.textures[1],
-      u_offsets: tables.offsets, u_bins: tables.bins, u_frame: frame,
+      u_bins: tables.bins, u_frame: frame,
     }, { u_levels: p.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
       u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     timer.done('linelist', this.target);

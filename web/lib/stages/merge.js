@@ -94,7 +94,8 @@ export class MergeStep {
     passes['merge.link'].run(listRows(m.linksTarget), { ...lookup, u_absorbed: m.absorbed }, u);
     timer.done('merge', m.linksTarget);
     passes['merge.mark'].run(m.marksTarget, { ...pyramidInputs, u_links: m.links },
-      { ...u, u_size: [OUT_WIDTH, rows] }, { points: marked, clear: NO_MARK });
+      { u_levels: u.u_levels, u_maxSegments: maxSegments, u_size: [OUT_WIDTH, rows] },
+      { points: marked, clear: NO_MARK });
     timer.done('merge', m.marksTarget);
     passes['merge.winner'].run(listRows(m.winnersTarget), { ...lookup, u_links: m.links,
       u_marks: m.marks, u_dirMax: m.dirMax, u_long: m.long }, { ...u, u_marked: marked });

@@ -45,7 +45,7 @@ export class ScanStage {
     const nodes = segmentMap.tex;
     const codeRows = (target) => segmentMap.counted(target, 2);
     const linkInputs = { u_nodes: nodes.nodes, u_index: segmentMap.index,
-      u_offsets: tables.offsets, u_bins: tables.bins, u_links: nodes.links };
+      u_offsets: tables.offsets, u_links: nodes.links };
     passes['scan.init'].run(codeRows(nt.ping), { ...linkInputs, u_geometry: nodes.geometry });
     timer.done('scan.init', nt.ping);
     let read = nt.ping;
@@ -60,7 +60,8 @@ export class ScanStage {
       } else {
         // The last pass also flags the segment starts (the third target).
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
-        passes['scan.last'].run(codeRows(write), { ...linkInputs, u_a: a, u_b: b },
+        passes['scan.last'].run(codeRows(write),
+          { ...linkInputs, u_bins: tables.bins, u_a: a, u_b: b },
           { u_minLength2: (minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
         timer.done('scan.last', write);
       }

@@ -96,10 +96,9 @@ export class SegmentMapStage {
   run(passes, { gradient, tables, width }, timer) {
     const p = this.pyramid;
     const nt = this.targets;
-    const common = { u_offsets: tables.offsets, u_bins: tables.bins };
     const pyramidInputs = { u_pyramid: p.tex };
     passes.gather.run(this.counted(nt.gather),
-      { ...pyramidInputs, u_gradient: gradient, ...common },
+      { ...pyramidInputs, u_gradient: gradient, u_bins: tables.bins },
       { u_levels: p.levels, u_width: width });
     timer.done('gather', nt.gather);
     passes.blocks.run(p.blocks, pyramidInputs,
@@ -111,7 +110,7 @@ export class SegmentMapStage {
     timer.done('rank', this.indexTarget);
     // Fill-in and successors, one predecessor per node.
     passes.link.run(this.counted(nt.links),
-      { u_nodes: this.tex.nodes, u_index: this.index, ...common },
+      { u_nodes: this.tex.nodes, u_index: this.index, u_offsets: tables.offsets },
       { u_offsetCount: tables.offsetCount });
     timer.done('link', nt.links);
   }
