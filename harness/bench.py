@@ -1,8 +1,12 @@
 """``python -m harness bench``: accuracy and speed of the detector next to OpenCV's.
 
-Accuracy: our detector (WebGL2 in headless Chromium), OpenCV's LSD, FLD and EDLines
-(:mod:`harness.baselines`) on the synthetic sets of :mod:`harness.synthetic` (``low`` and
-``high`` degradation) and, when it is present, the YorkUrban dev set with Cho's annotations.
+Accuracy: our detector (WebGL2 in headless Chromium), OpenCV's LSD, FLD and EDLines and
+pytlsd (:mod:`harness.baselines`) on the synthetic sets of :mod:`harness.synthetic` (the
+original ``low`` and ``high`` sets, and the broadened scenes at both camera levels for the
+tuning seed and, reported apart, the held-out seed) and, when it is present, the YorkUrban
+dev set with Cho's annotations. Every set is scored twice: with every ground truth segment,
+and with ground truth shorter than 10 px counted neither as hit nor as miss; and broken
+down by ground truth length, contrast and scene element.
 Scores come from :mod:`harness.scoring`: structural AP and precision / recall / F at 5 and
 10 px endpoint distance, greedy one-to-one matching in each detector's rank order (ours: the
 ``score`` column; the baselines: what :mod:`harness.baselines` returns).
@@ -356,12 +360,44 @@ def synthetic_sets(count: int) -> list[Dataset]:
             Dataset(
                 name=f"synthetic-{level}",
                 items=synthetic.benchmark_set(level, count),
+                seeds="tuning",
                 description=(
                     f"{count} scenes 640×480, blur σ {spec.blur_sigma:g}, noise σ "
                     f"{spec.noise_sigma:g}, JPEG q{spec.jpeg_quality}"
                 ),
             )
         )
+    return out
+
+
+def broad_sets(count: int) -> list[Dataset]:
+    """The broadened scenes (``harness.synthetic.broad_set``) at both camera levels, for the
+    tuning seed and, reported apart, the held-out seed."""
+    out = []
+    for level in synthetic.CAMERAS:
+        cam = synthetic.CAMERAS[level]
+        for seeds, seed in (
+            ("tuning", synthetic.TUNING_SEED),
+            ("held-out", synthetic.HELD_OUT_SEED),
+        ):
+            scenes = synthetic.broad_set(level, count, seed=seed)
+            out.append(
+                Dataset(
+                    name=f"broad-{level}-s{seed}",
+                    items=[(name, sc.image, sc.gt) for name, sc in scenes],
+                    masks=[sc.ignore for _, sc in scenes],
+                    labels=[sc.labels for _, sc in scenes],
+                    seeds=seeds,
+                    description=(
+                        f"{count} broadened scenes 640×480 (seed {seed}, {seeds}): blur σ "
+                        f"{cam.blur_sigma[0]:g}–{cam.blur_sigma[1]:g}, vignetting "
+                        f"{cam.vignetting[0]:g}–{cam.vignetting[1]:g}, Bayer shot noise "
+                        f"{cam.shot[0]:g}–{cam.shot[1]:g}·signal + read σ "
+                        f"{cam.read[0]:g}–{cam.read[1]:g}, demosaicked, colour JPEG "
+                        f"q{cam.jpeg_quality[0]}–{cam.jpeg_quality[1]}"
+                    ),
+                )
+            )
     return out
 
 
@@ -390,6 +426,7 @@ def load_yorkurban(root: Path, limit: int | None = None) -> Dataset | None:
     return Dataset(
         name="yorkurban",
         items=items,
+        seeds="dev half",
         description=f"{len(items)} images of the dev set, Cho et al. annotations",
     )
 
@@ -1267,7 +1304,7 @@ def _machine_meta(harness: Harness | None, cv2_version: str | None) -> dict[str,
 def run_accuracy(
     harness: Harness, report: Report, count: int, york: Path, york_limit: int | None
 ) -> None:
-    datasets = synthetic_sets(count)
+    datasets = synthetic_sets(count) + broad_sets(count)
     yorkset = load_yorkurban(york, york_limit)
     if yorkset is None:
         note = f"YorkUrban not found at {york} (needs images/ and cho_gt.csv): skipped."

@@ -232,3 +232,26 @@ def test_no_speed_run_replaces_only_the_accuracy_block(
     assert spliced.count("## Accuracy\n") == 1
     assert "| tiny | half |" in spliced
     assert spliced[spliced.index("## Speed") :] == old_speed
+
+
+def test_broad_sets_report_tuning_and_held_out_apart() -> None:
+    sets = bench.broad_sets(1)
+    assert [(d.name, d.seeds) for d in sets] == [
+        (f"broad-low-s{synthetic.TUNING_SEED}", "tuning"),
+        (f"broad-low-s{synthetic.HELD_OUT_SEED}", "held-out"),
+        (f"broad-high-s{synthetic.TUNING_SEED}", "tuning"),
+        (f"broad-high-s{synthetic.HELD_OUT_SEED}", "held-out"),
+    ]
+    low = sets[0]
+    assert low.masks is not None
+    assert low.labels is not None
+    gts = _lookup(low)
+    result = bench.evaluate(low, "perfect", lambda image: (gts[image.tobytes()], None))
+    assert result.prf[10.0]["f"] == 1.0
+    by_element = bench.binned_recall(result, "element")
+    assert set(by_element) == set(low.labels[0].tolist())
+    assert all(hit == n for hit, n in by_element.values())
+    assert set(bench.median_endpoint_error(result).values()) == {0.0}
+    table = _table_after(bench.breakdown_table([result], "element"), "| Set |")
+    assert table[0][:2] == ["Set", "Detector"]
+    assert "err thin bars" in table[0]

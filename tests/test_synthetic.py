@@ -220,3 +220,103 @@ def test_baselines_without_cv2_raise_with_install_hint(monkeypatch: pytest.Monke
     for detector in baselines.DETECTORS.values():
         with pytest.raises(RuntimeError, match=r"pip install -e '\.\[bench\]'"):
             detector(image)
+
+
+# ---------------------------------------------------------------- broadened scenes
+
+
+@pytest.fixture(scope="module")
+def broad_clean() -> list[tuple[str, synthetic.BroadScene]]:
+    return synthetic.broad_set("clean", count=2, seed=synthetic.TUNING_SEED)
+
+
+def test_broad_set_is_deterministic_and_shares_scenes_across_levels() -> None:
+    ((name_a, a),) = synthetic.broad_set("low", count=1, seed=5)
+    ((name_b, b),) = synthetic.broad_set("low", count=1, seed=5)
+    ((_, high),) = synthetic.broad_set("high", count=1, seed=5)
+    assert name_a == name_b == "broad-s5-000-low"
+    assert np.array_equal(a.image, b.image)
+    assert np.array_equal(a.gt, b.gt)
+    assert np.array_equal(a.gt, high.gt)
+    assert np.array_equal(a.labels, high.labels)
+    assert np.array_equal(a.ignore, high.ignore)
+    assert not np.array_equal(a.image, high.image)
+    assert a.image.shape == (480, 640, 3)
+    assert a.image.dtype == np.uint8
+
+
+def test_held_out_seed_gives_other_scenes(broad_clean: list) -> None:
+    held = synthetic.broad_set("clean", count=2, seed=synthetic.HELD_OUT_SEED)
+    assert synthetic.HELD_OUT_SEED != synthetic.TUNING_SEED
+    for (_, tuning), (name, other) in zip(broad_clean, held, strict=True):
+        assert name.startswith(f"broad-s{synthetic.HELD_OUT_SEED}-")
+        assert not np.array_equal(tuning.image, other.image)
+        assert tuning.gt.shape != other.gt.shape or not np.allclose(tuning.gt, other.gt)
+    # Nor does it share a random stream with the original generator's scenes.
+    old_image, _ = synthetic.make_scene(np.random.default_rng([synthetic.HELD_OUT_SEED, 0]))
+    assert not np.array_equal(old_image, held[0][1].image[:, :, 0])
+
+
+def test_broad_scenes_hold_every_element(broad_clean: list) -> None:
+    labels = set()
+    for _, scene in broad_clean:
+        assert scene.gt.shape == (scene.labels.shape[0], 4)
+        lengths = scoring.segment_lengths(scene.gt)
+        assert lengths.min() >= synthetic.BROAD_MIN_GT
+        labels |= set(scene.labels.tolist())
+        short = lengths[scene.labels == "short sides"]
+        assert short.size > 0
+        assert short.max() <= 32.0  # small polygons of radius up to 16 px
+        assert scene.ignore.any()  # the curved outlines
+    assert labels == set(synthetic.BROAD_KINDS) - {"ellipse"}
+
+
+def test_broad_gt_lies_on_edges_and_outside_the_ignore_band(broad_clean: list) -> None:
+    """On the clean render every straight side other than a thin bar's is a step of at
+    least 6 gray levels (12 minus the gradients), and no side midpoint is in the mask."""
+    for name, scene in broad_clean:
+        gray = scene.image[:, :, 0]
+        contrast = scoring.segment_contrast(gray, scene.gt)
+        wide = scene.labels != "thin bars"
+        assert contrast[wide].min() >= 6, f"{name}: weakest side {contrast[wide].min():.1f}"
+        mid = (scene.gt[:, :2] + scene.gt[:, 2:]) / 2
+        ix, iy = np.rint(mid[:, 0]).astype(int), np.rint(mid[:, 1]).astype(int)
+        assert not scene.ignore[iy, ix].any()
+        # Off every side, 4 px out, the image is not masked either (the band is narrow).
+        assert scene.ignore.mean() < 0.05
+
+
+def test_thin_bars_are_one_to_three_px_wide(broad_clean: list) -> None:
+    for _, scene in broad_clean:
+        bars = scene.gt[scene.labels == "thin bars"]
+        assert bars.shape[0] % 2 == 0
+        for k in range(0, bars.shape[0], 2):
+            a, b = bars[k], bars[k + 1]  # the two long sides of one bar, in order
+            d = np.array([a[2] - a[0], a[3] - a[1]])
+            n = np.array([-d[1], d[0]]) / np.linalg.norm(d)
+            width = abs(float(np.dot(b[:2] - a[:2], n)))
+            assert 1.0 <= width <= 3.0
+
+
+def test_broad_rectangle_renders_exactly_where_its_ground_truth_is() -> None:
+    """The region renderer and its sides agree: a pixel-aligned square comes out exact."""
+    canvas = np.full((40 * 4, 40 * 4), 100.0, dtype=np.float32)
+    square = np.array([[9.5, 9.5], [29.5, 9.5], [29.5, 29.5], [9.5, 29.5]])
+    synthetic._fill_regions(canvas, [synthetic._polygon_region(square, 200.0, (0.0, 0.0))], 4)
+    image = canvas.reshape(40, 4, 40, 4).mean(axis=(1, 3))
+    assert np.all(image[10:30, 10:30] == 200.0)
+    assert image[9, 10:30].max() == 100.0
+    assert image[10:30, 30].max() == 100.0
+
+
+def test_ignore_mask_excuses_chords_along_an_ellipse(broad_clean: list) -> None:
+    """A detector that follows a curved outline with chords gets no false positives."""
+    for _, scene in broad_clean:
+        ys, xs = np.nonzero(scene.ignore)
+        # Any short chord between two nearby masked pixels stays inside the mask.
+        rng = np.random.default_rng(0)
+        k = rng.integers(len(xs), size=50)
+        chords = np.column_stack([xs[k], ys[k], xs[k] + 1.0, ys[k]])
+        inside = scene.ignore[ys[k], np.minimum(xs[k] + 1, scene.ignore.shape[1] - 1)]
+        r = scoring.score_image(chords[inside], scene.gt, 10, ignore_mask=scene.ignore)
+        assert not r.det_counted[r.matched < 0].any()
