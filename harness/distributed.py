@@ -35,6 +35,7 @@ from __future__ import annotations
 import contextlib
 import json
 import logging
+import os
 import sys
 import tempfile
 import threading
@@ -49,6 +50,7 @@ from pathlib import Path
 from typing import Any, TextIO
 
 try:
+    import dask
     import distributed
     from distributed import WorkerPlugin
 except ImportError as error:  # pragma: no cover - exercised only without the extra
@@ -125,6 +127,7 @@ class BrowserPlugin(WorkerPlugin):
     """
 
     name = PLUGIN_NAME
+    idempotent = True  # registering it again under its name keeps the running browsers
 
     def __init__(
         self,
@@ -168,7 +171,8 @@ class BrowserPlugin(WorkerPlugin):
                 from .browser import Harness
 
                 harness = Harness(**self.harness_options)
-            harness.__enter__()
+            with _browser_environ():
+                harness.__enter__()
             self._harness = harness
             self.launches += 1
         return self._harness
@@ -233,15 +237,36 @@ class BrowserPlugin(WorkerPlugin):
         return detection
 
 
-def _plugin() -> BrowserPlugin:
+@contextlib.contextmanager
+def _browser_environ() -> Iterator[None]:
+    """The environment of the single-machine CLI's browser, while a worker starts its own.
+
+    Dask's nanny starts worker processes with variables meant for NumPy work in them
+    (``distributed.nanny.pre-spawn-environ``: ``MALLOC_TRIM_THRESHOLD_``, one OpenMP/BLAS
+    thread); a browser started from the worker would inherit them — glibc trimming its heap at
+    64 KiB, say — and not run as the single-machine one does. The values the nanny set are
+    taken out for the launch (the worker's own allocator and BLAS read them long before).
+    """
+    nanny = dask.config.get("distributed.nanny.pre-spawn-environ", {}) or {}
+    saved = {k: os.environ[k] for k, v in nanny.items() if os.environ.get(k) == str(v)}
+    for key in saved:
+        del os.environ[key]
+    try:
+        yield
+    finally:
+        os.environ.update(saved)
+
+
+def _plugin(plugin: str) -> BrowserPlugin:
     worker = distributed.get_worker()
-    plugin = worker.plugins.get(PLUGIN_NAME)
-    if plugin is None:
-        raise RuntimeError(f"worker {worker.address} has no {PLUGIN_NAME} plugin")
-    return plugin
+    found = worker.plugins.get(plugin)
+    if found is None:
+        raise RuntimeError(f"worker {worker.address} has no {plugin} plugin")
+    return found
 
 
 def _detect_task(
+    plugin: str,
     name: str,
     location: str | None,
     options: dict[str, Any],
@@ -249,11 +274,11 @@ def _detect_task(
     primitive_options: dict[str, Any] | None,
     overlay: str | None,
 ) -> Detection | Failure:
-    return _plugin().detect(name, location, options, kinds, primitive_options, overlay)
+    return _plugin(plugin).detect(name, location, options, kinds, primitive_options, overlay)
 
 
-def _header_task() -> dict[str, Any]:
-    return _plugin().header()
+def _header_task(plugin: str) -> dict[str, Any]:
+    return _plugin(plugin).header()
 
 
 class LostSchedulerError(RuntimeError):
@@ -270,17 +295,33 @@ def register(
     backend: str = "webgl",
     harness_options: dict[str, Any] | None = None,
     factory: Callable[..., Any] | None = None,
-) -> None:
-    """Installs the browser plugin on every worker of ``client``'s cluster, and on later ones."""
-    client.register_plugin(BrowserPlugin(backend, harness_options, factory), name=PLUGIN_NAME)
+) -> str:
+    """Installs the browser plugin on every worker of ``client``'s cluster, and on later ones;
+    returns its name.
+
+    The name is the configuration's digest: a second batch with the same configuration finds
+    the workers' browsers already running (registering is idempotent), one with another
+    configuration gets browsers of its own beside them (two batches may share a cluster).
+    """
+    import hashlib
+
+    import cloudpickle
+
+    config = (backend, sorted((harness_options or {}).items()), factory)
+    digest = hashlib.sha1(cloudpickle.dumps(config), usedforsecurity=False).hexdigest()[:12]
+    name = f"{PLUGIN_NAME}-{digest}"
+    client.register_plugin(BrowserPlugin(backend, harness_options, factory), name=name)
+    return name
 
 
-def worker_headers(client: Any, timeout: float = 300.0) -> dict[str, dict[str, Any] | str]:
+def worker_headers(
+    client: Any, plugin: str, timeout: float = 300.0
+) -> dict[str, dict[str, Any] | str]:
     """Starts the browser of every current worker (in parallel); its header, or why it failed."""
     client.wait_for_workers(1, timeout=timeout)
     addresses = list(client.scheduler_info(n_workers=-1)["workers"])
     futures = {
-        a: client.submit(_header_task, workers=[a], allow_other_workers=False, pure=False)
+        a: client.submit(_header_task, plugin, workers=[a], allow_other_workers=False, pure=False)
         for a in addresses
     }
     out: dict[str, dict[str, Any] | str] = {}
@@ -295,6 +336,7 @@ def worker_headers(client: Any, timeout: float = 300.0) -> dict[str, dict[str, A
 def stream(
     names: Sequence[str],
     client: Any,
+    plugin: str,
     options: dict[str, Any] | None = None,
     primitives: Sequence[str] | None = None,
     primitive_options: dict[str, Any] | None = None,
@@ -305,7 +347,7 @@ def stream(
 ) -> Iterator[tuple[int, Detection | Failure]]:
     """``(index, result)`` for each of ``names`` (in input order if ``ordered``).
 
-    The plugin must be registered (:func:`register`). At most ``window`` images are in flight
+    ``plugin`` is the name :func:`register` returned. At most ``window`` images are in flight
     (default: four per worker thread, so none waits for its next image); in ordered mode
     finished results wait at most ``8 × window`` images ahead of the oldest unfinished one.
     """
@@ -318,10 +360,28 @@ def stream(
     overlays = list(overlays) if overlays is not None else [None] * len(names)
     run = uuid.uuid4().hex[:8]
     pending = as_completed()
-    in_flight: dict[str, int] = {}
+    in_flight: dict[str, tuple[int, Any]] = {}  # key: (index, future)
     done: dict[int, Detection | Failure] = {}
     next_submit = next_out = 0
     checked, size = 0.0, window or 8
+
+    again: set[int] = set()  # images sent a second time after a KilledWorker
+
+    def submit(i: int, key: str) -> None:
+        future = client.submit(
+            _detect_task,
+            plugin,
+            names[i],
+            locations[i],
+            options,
+            kinds,
+            primitive_options,
+            overlays[i],
+            key=key,
+            retries=2,
+        )
+        in_flight[future.key] = (i, future)
+        pending.add(future)
 
     def refill() -> None:
         nonlocal next_submit, checked, size
@@ -332,36 +392,31 @@ def stream(
         while next_submit < len(names) and len(in_flight) < size:
             if ordered and next_submit - next_out >= 8 * size:
                 break
-            i = next_submit
-            future = client.submit(
-                _detect_task,
-                names[i],
-                locations[i],
-                options,
-                kinds,
-                primitive_options,
-                overlays[i],
-                key=f"linemaps-{run}-{i}",
-                retries=2,
-            )
-            in_flight[future.key] = i
-            pending.add(future)
+            submit(next_submit, f"linemaps-{run}-{next_submit}")
             next_submit += 1
 
     refill()
     try:
         for future in pending:
-            i = in_flight.pop(future.key)
+            i, _ = in_flight.pop(future.key)
             try:
                 result: Detection | Failure = future.result()
             except (FutureCancelledError, distributed.CancelledError, OSError) as error:
                 raise LostSchedulerError(
-                    f"lost the scheduler while {names[i]} was running: {_first_line(error)}"
+                    f"lost while {names[i]} was running: {_first_line(error)}"
                 ) from error
             except distributed.scheduler.KilledWorker as error:
+                # Dask counts a dead worker against every task it held, the queued ones too:
+                # an image that kills workers takes its neighbours' tries with it. So an image
+                # gets a second round before it is given up on.
+                if i not in again:
+                    again.add(i)
+                    submit(i, f"linemaps-{run}-{i}-again")
+                    future.release()
+                    continue
                 result = Failure(
                     names[i],
-                    f"every worker that ran it died ({error.allowed_failures + 1} tries)",
+                    f"every worker that ran it died ({2 * (error.allowed_failures + 1)} tries)",
                 )
             except Exception as error:
                 # The task itself failed, three times: a worker whose browser cannot start.
@@ -379,7 +434,7 @@ def stream(
     finally:
         if in_flight:
             with contextlib.suppress(Exception):
-                client.cancel([f for f in pending.futures if f.key in in_flight])
+                client.cancel([f for _, f in in_flight.values()])
 
 
 def detect_many(
@@ -415,8 +470,8 @@ def detect_many(
     if kinds:
         primitive_options = validate_primitive_options(primitive_options or {})
     client = client if client is not None else distributed.get_client()
-    register(client, backend, harness_options)
-    results = stream(names, client, options, kinds, primitive_options, ordered=False)
+    plugin = register(client, backend, harness_options)
+    results = stream(names, client, plugin, options, kinds, primitive_options)
     if as_completed:
         return results
     out: list[Detection | Failure | None] = [None] * len(names)
@@ -580,9 +635,13 @@ def run_cli(
     cluster = None
     out: TextIO | None = None
     try:
-        cluster, client = _connect(args)
-        register(client, args.backend, harness_options(args))
-        headers = worker_headers(client)
+        try:
+            cluster, client = _connect(args)
+        except ValueError as error:  # an address Dask cannot parse
+            print(f"error: --scheduler {args.scheduler}: {_first_line(error)}", file=sys.stderr)
+            return EXIT_USAGE
+        plugin = register(client, args.backend, harness_options(args))
+        headers = worker_headers(client, plugin)
         good = {a: h for a, h in headers.items() if isinstance(h, dict)}
         for address, why in headers.items():
             if not isinstance(why, dict):
@@ -616,10 +675,18 @@ def run_cli(
             _write(sink, {"header": header}, None)
         progress = ClusterProgress(len(paths), skipped=len(paths) - len(todo))
         names = [paths[i] for i in todo]
-        overlays = [None if overlays_all[i] is None else str(overlays_all[i]) for i in todo]
+        # Records name the overlay as given; workers write it where the client means it.
+        overlays = [None if (o := overlays_all[i]) is None else str(o.absolute()) for i in todo]
         results: list[dict[str, Any]] = []
         for k, result in stream(
-            names, client, options, kinds, primitive_options, ordered=True, overlays=overlays
+            names,
+            client,
+            plugin,
+            options,
+            kinds,
+            primitive_options,
+            ordered=True,
+            overlays=overlays,
         ):
             i = todo[k]
             if isinstance(result, Failure):
@@ -641,13 +708,12 @@ def run_cli(
         progress.close()
         if not args.jsonl:
             _write(sink, {**header, "results": results}, args.indent)
-    except LostSchedulerError as error:
+    except (LostSchedulerError, OSError) as error:
         if progress is not None:
             progress.close()
-        print(f"error: {error}; rerun with --resume to continue", file=sys.stderr)
-        return EXIT_BROWSER
-    except OSError as error:
-        print(f"error: cannot reach the Dask scheduler: {_first_line(error)}", file=sys.stderr)
+        what = error if isinstance(error, LostSchedulerError) else _first_line(error)
+        hint = "; rerun with --resume to continue" if args.output and progress else ""
+        print(f"error: the Dask scheduler: {what}{hint}", file=sys.stderr)
         return EXIT_BROWSER
     finally:
         if out is not None:
@@ -669,6 +735,9 @@ def _connect(args: Any) -> tuple[Any, Any]:
         return None, client
     # A cluster on this machine: N worker processes, one thread each (one browser, one image
     # at a time), restarted by their nannies when they die.
+    # A worker holds one image at a time (worker-saturation 1: none queued behind it), so one
+    # that dies takes no other image's try with it.
+    dask.config.set({"distributed.scheduler.worker-saturation": 1.0})
     cluster = distributed.LocalCluster(
         n_workers=args.workers,
         threads_per_worker=1,

@@ -33,6 +33,7 @@ from .conftest import PHOTOS, ROOT, run_cli
 
 distributed = pytest.importorskip("distributed", reason="the dask extra is not installed")
 psutil = pytest.importorskip("psutil")
+dask = pytest.importorskip("dask")
 
 from harness import distributed as hd  # noqa: E402
 
@@ -138,6 +139,9 @@ def test_two_local_workers_give_the_single_machine_records_even_when_one_is_kill
         victim = workers[0]
         browsers = [c for c in victim.children(recursive=True) if "chrom" in c.name()]
         assert browsers, "each worker runs its own browser"
+        # ... in the single-machine CLI's environment, not the one Dask gives its workers.
+        assert "MALLOC_TRIM_THRESHOLD_" in victim.environ()
+        assert "MALLOC_TRIM_THRESHOLD_" not in browsers[0].environ()
         os.kill(victim.pid, signal.SIGKILL)
         code, stdout, stderr = _finish(proc)
     finally:
@@ -300,6 +304,11 @@ def test_detect_many_as_completed_yields_each_index_once(client: object, tmp_pat
     assert sorted(i for i, _ in pairs) == list(range(6))
     for i, result in pairs:
         assert (result.width, result.height) == (64, 48), names[i]
+    # A second batch with the same configuration reuses the workers' harnesses.
+    hd.detect_many(names[:2], client, backend="reference")
+    worker = next(iter(client.cluster.workers.values()))
+    (plugin,) = [p for n, p in worker.plugins.items() if n.startswith(hd.PLUGIN_NAME)]
+    assert plugin.launches == 1
 
 
 class CrashingHarness(Harness):
@@ -324,8 +333,8 @@ def test_an_image_that_crashes_the_browser_twice_gets_an_error_record(
         str(tmp_path / "crash.png"),
         str(tmp_path / "img001.png"),
     ]
-    client.register_plugin(hd.BrowserPlugin(factory=CrashingHarness), name=hd.PLUGIN_NAME)
-    results = list(hd.stream(names, client, ref.validate_options({}), ordered=True))
+    plugin = hd.register(client, factory=CrashingHarness)
+    results = list(hd.stream(names, client, plugin, ref.validate_options({}), ordered=True))
     assert [i for i, _ in results] == [0, 1, 2]
     crashed = results[1][1]
     assert isinstance(crashed, hd.Failure)
@@ -335,7 +344,7 @@ def test_an_image_that_crashes_the_browser_twice_gets_an_error_record(
     assert isinstance(results[2][1], hd.Detection)
     assert len(results[2][1]) > 0
     worker = next(iter(client.cluster.workers.values()))
-    assert worker.plugins[hd.PLUGIN_NAME].launches == 3
+    assert worker.plugins[plugin].launches == 3
 
 
 # --- resuming, without a cluster ------------------------------------------------------------
@@ -387,3 +396,51 @@ def test_resume_needs_an_output_file(folder: Path) -> None:
     proc = run_cli("detect", "--workers", "1", "--jsonl", "--resume", str(folder))
     assert proc.returncode == 2
     assert "--resume needs --output" in proc.stderr
+
+
+class DyingBackend:
+    """The NumPy twin in a worker that dies (exits at once) on every 97-pixel-wide image."""
+
+    def __init__(self, **_options: object) -> None:
+        from harness.cli import ReferenceBackend
+
+        self.backend = ReferenceBackend()
+        self.header = self.backend.header
+
+    def __enter__(self) -> DyingBackend:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+    def detect(self, image: np.ndarray, *args: object):  # type: ignore[no-untyped-def]
+        if image.shape[1] == 97:
+            os._exit(1)
+        return self.backend.detect(image, *args)
+
+
+@pytest.mark.slow
+def test_an_image_that_kills_every_worker_it_meets_gets_an_error_record(tmp_path: Path) -> None:
+    make_folder(tmp_path, count=3, size=(96, 80))
+    with Image.open(tmp_path / "img000.png") as im:
+        im.crop((0, 0, 97, 80)).save(tmp_path / "deadly.png")
+    names = [str(tmp_path / n) for n in ("img000.png", "deadly.png", "img001.png", "img002.png")]
+    with (
+        dask.config.set(
+            {
+                "distributed.scheduler.allowed-failures": 0,
+                "distributed.scheduler.worker-saturation": 1.0,
+            }
+        ),
+        distributed.LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        distributed.Client(cluster) as c,
+    ):
+        plugin = hd.register(c, factory=DyingBackend)
+        results = list(hd.stream(names, c, plugin, ref.validate_options({}), ordered=True))
+    assert [i for i, _ in results] == [0, 1, 2, 3]
+    deadly = results[1][1]
+    assert isinstance(deadly, hd.Failure)
+    assert deadly.error == "every worker that ran it died (2 tries)"
+    assert all(isinstance(r, hd.Detection) for k, r in results if k != 1)
