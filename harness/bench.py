@@ -24,6 +24,7 @@ import csv
 import datetime as dt
 import os
 import platform
+import re
 import shutil
 import sys
 import tempfile
@@ -763,7 +764,20 @@ def render_report(report: Report) -> str:
 
 def write_report(report: Report, path: Path) -> None:
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(render_report(report))
+    path.write_text(render_report(report) + _kept_sections(path))
+
+
+def _kept_sections(path: Path) -> str:
+    """Sections other benchmarks wrote into the report (``<!-- section:NAME -->`` to
+    ``<!-- /section:NAME -->``, e.g. harness/bench_dask.py's), kept when it is re-generated."""
+    old = path.read_text() if path.exists() else ""
+    kept = re.findall(r"<!-- section:([\w-]+) -->.*?<!-- /section:\1 -->\n?", old, re.S)
+    out = ""
+    for name in kept:
+        start = old.index(f"<!-- section:{name} -->")
+        end = old.index(f"<!-- /section:{name} -->") + len(f"<!-- /section:{name} -->")
+        out += "\n" + old[start:end] + "\n"
+    return out
 
 
 # --------------------------------------------------------------------------- driver
