@@ -316,7 +316,7 @@ def register(
 
 def worker_headers(
     client: Any, plugin: str, timeout: float = 300.0
-) -> dict[str, dict[str, Any] | str]:
+) -> dict[str, dict[str, Any] | BaseException]:
     """Starts the browser of every current worker (in parallel); its header, or why it failed."""
     client.wait_for_workers(1, timeout=timeout)
     addresses = list(client.scheduler_info(n_workers=-1)["workers"])
@@ -324,12 +324,12 @@ def worker_headers(
         a: client.submit(_header_task, plugin, workers=[a], allow_other_workers=False, pure=False)
         for a in addresses
     }
-    out: dict[str, dict[str, Any] | str] = {}
+    out: dict[str, dict[str, Any] | BaseException] = {}
     for address, future in futures.items():
         try:
             out[address] = future.result(timeout=timeout)
         except Exception as error:
-            out[address] = _first_line(error)
+            out[address] = error
     return out
 
 
@@ -645,11 +645,16 @@ def run_cli(
         good = {a: h for a, h in headers.items() if isinstance(h, dict)}
         for address, why in headers.items():
             if not isinstance(why, dict):
-                print(f"warning: worker {address} has no browser: {why}", file=sys.stderr)
+                print(
+                    f"warning: worker {address} has no browser: {_first_line(why)}",
+                    file=sys.stderr,
+                )
         if not good:
-            why = next(iter(headers.values()), "no workers")
-            print(f"error: no worker could start a browser: {why}", file=sys.stderr)
-            return EXIT_USAGE if "Chromium" in str(why) else EXIT_BROWSER
+            from .browser import EngineMissingError
+
+            why = next(iter(headers.values()), RuntimeError("no workers"))
+            print(f"error: no worker could start a browser: {_first_line(why)}", file=sys.stderr)
+            return EXIT_USAGE if isinstance(why, EngineMissingError) else EXIT_BROWSER
         first = next(iter(good.values()))
         for address, h in good.items():
             if h != first:

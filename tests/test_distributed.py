@@ -444,3 +444,18 @@ def test_an_image_that_kills_every_worker_it_meets_gets_an_error_record(tmp_path
     assert isinstance(deadly, hd.Failure)
     assert deadly.error == "every worker that ran it died (2 tries)"
     assert all(isinstance(r, hd.Detection) for k, r in results if k != 1)
+
+
+def test_no_browser_on_the_workers_exits_2_with_install_hint(folder: Path, tmp_path: Path) -> None:
+    proc = run_cli(
+        "detect",
+        "--workers",
+        "1",
+        "--jsonl",
+        str(folder),
+        env={"LINEMAPS_CHROMIUM": str(tmp_path / "nope")},
+    )
+    assert proc.returncode == 2, proc.stderr
+    assert "no worker could start a browser" in proc.stderr
+    assert "apt-get install chromium" in proc.stderr
+    assert proc.stdout == ""
