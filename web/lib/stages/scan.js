@@ -46,7 +46,7 @@ export class ScanStage {
     const nodes = segmentMap.tex;
     const codeRows = (target) => segmentMap.counted(target, 2);
     const linkInputs = { u_nodes: nodes.nodes, u_index: segmentMap.index,
-      u_offsets: tables.offsets, u_bins: tables.bins, u_links: nodes.links };
+      u_offsets: tables.offsets, u_links: nodes.links };
     passes['scan.init'].run(codeRows(nt.ping), { ...linkInputs, u_geometry: nodes.geometry });
     timer.done('scan.init', nt.ping);
     let read = nt.ping;
@@ -61,7 +61,8 @@ export class ScanStage {
       } else {
         // The last pass also flags the segment starts (the third target).
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
-        passes['scan.last'].run(codeRows(write), { ...linkInputs, u_a: a, u_b: b },
+        passes['scan.last'].run(codeRows(write),
+          { ...linkInputs, u_bins: tables.bins, u_a: a, u_b: b },
           { u_minLength2: uniformValue('detector', 'minLength', minLength), // (minLength − 1)²
             u_offsetCount: tables.offsetCount });
         timer.done('scan.last', write);
