@@ -448,6 +448,24 @@ function waitForVideo(video, label) {
   });
 }
 
+/**
+ * Once it plays, the <video> is taken off the page (class "unseen": display: none); the canvas
+ * shows the frame that was detected. A video on the page costs WebKitGTK a GL conversion and a
+ * composite of every decoded frame, on the same software rasteriser as the detector (about a
+ * third of a core for the clip: docs/BENCHMARKS.md, "WebKit"). A browser that pauses a video
+ * nobody can see (iOS Safari does so for muted video that plays without a tap) gets it back
+ * under the canvases, where it was, and playing.
+ */
+function playUnseen(src) {
+  const video = src.element;
+  video.classList.add('unseen');
+  video.addEventListener('pause', () => {
+    if (app.source !== src || app.paused || !video.classList.contains('unseen')) return;
+    video.classList.remove('unseen');
+    video.play().catch(() => {});
+  });
+}
+
 function makeVideo() {
   const video = document.createElement('video');
   video.muted = true;
@@ -602,7 +620,7 @@ async function setSource(kind, url, label) {
   app.frameTimes = [];
   app.paused = false;
   if (src.isVideo) {
-    await src.element.play().catch(() => {
+    await src.element.play().then(() => playUnseen(src), () => {
       app.paused = true; // autoplay refused: the first frame is still shown, Play starts it
     });
     startVideoLoop(src);
