@@ -5,7 +5,7 @@ import { test } from 'node:test';
 import {
   DEFAULT_OPTIONS, OPTION_LIMITS, PRIMITIVE_DEFAULTS, validateOptions, validatePrimitiveOptions,
 } from '../../web/lib/linemaps.js';
-import { validateAgainst } from '../../web/lib/options.js';
+import { OPTION_SCHEMA, uniformValue, validateAgainst } from '../../web/lib/options.js';
 import { validateKinds } from '../../web/lib/primitives.js';
 
 const DEFAULTS = Object.freeze({ size: 4, ratio: 0.5 });
@@ -25,7 +25,8 @@ test('each bad input is named in its error', () => {
   assert.throws(() => check(3), { name: 'TypeError', message: /got number/ });
   assert.throws(() => check({ colour: 1 }), { name: 'RangeError', message: /unknown thing "colour" \(known: size, ratio\)/ });
   assert.throws(() => check({ size: '4' }), { name: 'TypeError', message: /thing "size" must be a number, got "4"/ });
-  assert.throws(() => check({ size: NaN }), { name: 'TypeError', message: /"size"/ });
+  assert.throws(() => check({ size: NaN }), { name: 'RangeError', message: /thing "size" must be a finite number, got NaN/ });
+  assert.throws(() => check({ ratio: -Infinity }), { name: 'RangeError', message: /got -Infinity/ });
   assert.throws(() => check({ size: 2.5 }), { name: 'RangeError', message: /"size" must be an integer, got 2.5/ });
   assert.throws(() => check({ ratio: 1.5 }), { name: 'RangeError', message: /"ratio" must be in \[0, 1\], got 1.5/ });
   assert.throws(() => check({ size: 0 }), { name: 'RangeError', message: /"size" must be in \[1, 8\]/ });
@@ -52,4 +53,14 @@ test('the primitive options: their pairs of bounds are ordered, kinds are known'
   assert.deepEqual(validateKinds(['parallel', 'quads']), ['quads', 'parallel']);
   assert.throws(() => validateKinds(['circles']), /unknown primitive "circles"/);
   assert.throws(() => validateKinds('quads'), { name: 'TypeError' });
+});
+
+test('each uniform transform gives the schema\'s examples (harness/options.py is held to the same)', () => {
+  for (const group of ['detector', 'primitives']) {
+    for (const [key, spec] of Object.entries(OPTION_SCHEMA[group].options)) {
+      for (const [value, expected] of (spec.uniform && spec.uniform.examples) || []) {
+        assert.equal(uniformValue(group, key, value), expected, `${key}(${value})`);
+      }
+    }
+  }
 });

@@ -145,18 +145,11 @@ export async function fetchDictionary(name) {
 }
 
 const PASSES = [
-  { name: 'markers.decode', file: 'markers_decode.frag',
-    inputs: ['u_c01', 'u_c23', 'u_ids', 'u_frame', 'u_dictionary'],
-    ints: ['u_outWidth', 'u_markerSize', 'u_dictionarySize', 'u_maxHamming', 'u_borderErrors',
-      'u_maxUncertain'] },
-  { name: 'markers.out', file: 'markers_out.frag',
-    inputs: ['u_base', 'u_pyramid', 'u_c01', 'u_c23', 'u_ids', 'u_code'],
-    ints: ['u_outWidth', 'u_levels', 'u_maxMarkers'] },
-  { name: 'markers.pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
-  { name: 'markers.pyramid.base', file: 'pyramid.frag', inputs: ['u_below'],
-    defines: { PYRAMID_BASE: 1 } },
-  { name: 'markers.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
-    ints: ['u_levels', 'u_atlasX'] },
+  { name: 'markers.decode', file: 'markers_decode.frag' },
+  { name: 'markers.out', file: 'markers_out.frag' },
+  { name: 'markers.pyramid', file: 'pyramid.frag' },
+  { name: 'markers.pyramid.base', file: 'pyramid.frag', defines: { PYRAMID_BASE: 1 } },
+  { name: 'markers.pyramid.top', file: 'pyramid_top.frag' },
 ];
 
 /**
