@@ -214,6 +214,14 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench_primitives import add_arguments as add_prim_bench_arguments
 
     add_prim_bench_arguments(prim_bench)
+    marker_bench = sub.add_parser(
+        "bench-markers",
+        help="marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
+        description="Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
+    )
+    from .bench_markers import add_arguments as add_marker_bench_arguments
+
+    add_marker_bench_arguments(marker_bench)
     return parser
 
 
@@ -415,6 +423,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_primitives
 
             return bench_primitives.main(args)
+        if args.command == "bench-markers":
+            from . import bench_markers
+
+            return bench_markers.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

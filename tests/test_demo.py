@@ -579,15 +579,22 @@ def test_embed_example_finds_lines(demo: Demo) -> None:
                 timeout=60000,
             )
             count = int((await page.text_content("#count")).split()[0])
-            strokes = await page.evaluate(
+            # The canvas holds the frame the lines came from (opaque, gray) and the lines over
+            # it (saturated colours): never a line over a later frame of the video.
+            strokes, opaque, size = await page.evaluate(
                 """() => {
-                    const c = document.getElementById('lines');
+                    const c = document.getElementById('view');
                     const d = c.getContext('2d').getImageData(0, 0, c.width, c.height).data;
-                    let n = 0;
-                    for (let i = 3; i < d.length; i += 4) if (d[i] > 0) n++;
-                    return n;
+                    let n = 0, opaque = 0;
+                    for (let i = 0; i < d.length; i += 4) {
+                        opaque += d[i + 3] === 255;
+                        const hi = Math.max(d[i], d[i + 1], d[i + 2]);
+                        n += hi - Math.min(d[i], d[i + 1], d[i + 2]) > 80;
+                    }
+                    return [n, opaque, c.width * c.height];
                 }"""
             )
+            assert opaque == size, "the frame is drawn under the lines"
             return count, strokes
         finally:
             await page.close()
@@ -781,3 +788,43 @@ def test_option_controls_come_from_the_schema(demo: Demo) -> None:
                 schema.as_js(spec["max"]),
             )
             assert control["step"] == ("1" if spec["type"] == "integer" else "any")
+
+
+def test_markers_mode_decodes_draws_and_keeps_the_dictionary_in_the_hash(demo: Demo) -> None:
+    from harness.markers_scenes import marker_scene, match_truth
+
+    demo.open("#dictionary=5X5_100", reload=True)
+    assert demo.js("() => document.getElementById('marker-dictionary').value") == "5X5_100"
+    options = demo.js(
+        "() => [...document.getElementById('marker-dictionary').options].map((o) => o.value)"
+    )
+    assert "APRILTAG_36h11" in options
+    assert "ARUCO_MIP_36h12" in options
+    scene = marker_scene(
+        np.random.default_rng([3, 22]), "5X5_100", count=3, sides=(80.0, 160.0), tilts=(0, 40)
+    )
+    assert "markers" not in demo.set_image(scene.image, "markers.png")
+    frames = demo.js("() => window.lineMapsDemo.stats.frames")
+    demo.run(demo.page.check("#show-markers"))
+    demo.run(
+        demo.page.wait_for_function(
+            "(n) => window.lineMapsDemo.stats.frames > n && window.lineMapsDemo.lastResult.markers",
+            arg=frames,
+        )
+    )
+    got = demo.result()["markers"]
+    ids = np.array([m["id"] for m in got])
+    corners = np.array([m["corners"] for m in got]).reshape(-1, 4, 2)
+    found, false = match_truth(scene.markers, ids, corners)
+    assert false == []
+    assert all(k is not None for k in found), (ids, [m.id for m in scene.markers])
+    assert all(len(m["rotation"]) == 9 for m in got)  # a pose from the guessed camera
+    assert "markers=1" in demo.page.url
+    assert "dictionary=5X5_100" in demo.page.url
+    shot = demo.stage_shot()
+    pink = (shot[..., 0] > 200) & (shot[..., 2] > 150) & (shot[..., 1] < 120)
+    for m in scene.markers:
+        x, y = np.round(m.corners.mean(axis=0)).astype(int)
+        r = int(m.side * 0.8)
+        assert pink[y - r : y + r, x - r : x + r].sum() > 50, f"marker {m.id} is outlined"
+    demo.open()

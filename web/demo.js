@@ -6,9 +6,10 @@
 // window.lineMapsDemo is the automation hook (see README, "The demo page"):
 //   ready, options, setSource(kind, url?), lastResult, and a few extras for scripts.
 import {
-  CapabilityError, createLineDetector, DEFAULT_OPTIONS, OPTION_SCHEMA, SEGMENT_FIELDS,
-  ShaderError, validateOptions,
+  cameraFromFov, CapabilityError, createLineDetector, DEFAULT_OPTIONS, MARKER_DICTIONARIES,
+  OPTION_SCHEMA, SEGMENT_FIELDS, ShaderError, validateOptions,
 } from './lib/linemaps.js';
+import { drawMarkers } from './lib/draw-markers.js';
 import { createStageViews, VIEWS } from './lib/views.js';
 import { setStrict } from './lib/gl.js';
 
@@ -30,8 +31,11 @@ const $ = (id) => document.getElementById(id);
 
 /** One labelled control per detector option, from the schema (the library validates). */
 const OPTION_UI = OPTION_SCHEMA.detector.options;
-// quads / parallel: 1 asks the detector for those primitives and draws them.
-const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1, quads: 0, parallel: 0 };
+// quads / parallel / markers: 1 asks the detector for those primitives and draws them;
+// dictionary: the markers' (the demo guesses the camera from a 60° field of view).
+const VIEW_DEFAULTS = { view: 'frame', layer: 0, level: 1, quads: 0, parallel: 0, markers: 0,
+  dictionary: '4X4_50' };
+const DEMO_FOV = 60; // degrees across the frame: the pose's camera when none is known
 
 /** An error whose message is meant for the person in front of the page. */
 class DemoError extends Error {
@@ -196,8 +200,9 @@ async function processFrame() {
       detector.setOptions(next);
     }
     const started = performance.now();
-    const primitives = ['quads', 'parallel'].filter((kind) => app.view[kind]);
+    const primitives = ['quads', 'parallel', 'markers'].filter((kind) => app.view[kind]);
     const request = primitives.length ? { primitives } : {};
+    if (app.view.markers) request.markerOptions = markerOptionsFor(src);
     const result = app.profile
       ? detector.detect(src.element, { profile: true, ...request })
       : await detector.detectAsync(src.element, request);
@@ -230,6 +235,12 @@ function deliver(result, src, ms) {
   };
   if (result.quads) app.lastResult.quads = quadList(result.quads);
   if (result.parallel) app.lastResult.parallel = pairList(result.parallel);
+  if (result.markers) {
+    app.lastResult.markers = markerList(result.markers);
+    app.lastMarkers = { markers: result.markers, ...app.lastMarkerOptions };
+  } else {
+    app.lastMarkers = null;
+  }
   const now = performance.now();
   app.frameTimes.push(now);
   app.frameMs.push(ms);
@@ -265,6 +276,7 @@ function render() {
   if (overlay.height !== result.height) overlay.height = result.height;
   drawSegments(overlay.getContext('2d'), result);
   drawPrimitives(overlay.getContext('2d'), result);
+  if (app.lastMarkers) drawMarkers(overlay.getContext('2d'), app.lastMarkers.markers, app.lastMarkers);
   updateViewControls();
 }
 
@@ -297,6 +309,33 @@ function quadList(quads) {
       corners: [0, 1, 2, 3].map((k) => [c[q * 8 + k * 2], c[q * 8 + k * 2 + 1]]),
       score: quads.score[q], segments: Array.from(quads.segments.subarray(q * 4, q * 4 + 4)),
     });
+  }
+  return out;
+}
+
+/** The marker options of a frame of `src`: the picked dictionary, a camera from DEMO_FOV. */
+function markerOptionsFor(src) {
+  const el = src.element;
+  const width = el.videoWidth || el.naturalWidth || el.width;
+  const height = el.videoHeight || el.naturalHeight || el.height;
+  app.lastMarkerOptions = { dictionary: app.view.dictionary, size: 1,
+    camera: cameraFromFov(width, height, DEMO_FOV) };
+  return app.lastMarkerOptions;
+}
+
+/** Markers as plain records: id, corners from the marker's own top-left, pose when known. */
+function markerList(markers) {
+  const out = [];
+  for (let k = 0; k < markers.count; k++) {
+    const c = markers.corners;
+    const record = { id: markers.ids[k], hamming: markers.hamming[k],
+      corners: [0, 1, 2, 3].map((i) => [c[k * 8 + i * 2], c[k * 8 + i * 2 + 1]]) };
+    if (markers.rotation) {
+      record.rotation = Array.from(markers.rotation.subarray(k * 9, k * 9 + 9));
+      record.translation = Array.from(markers.translation.subarray(k * 3, k * 3 + 3));
+      record.reprojection = markers.reprojection[k];
+    }
+    out.push(record);
   }
   return out;
 }
@@ -360,7 +399,8 @@ function showStats(result, ms) {
   $('stat-fps').textContent = times.length > 1 ? fps.toFixed(1) : '–';
   $('stat-size').textContent = `${result.width}×${result.height}`;
   const found = [result.quads ? `${result.quads.count} quads` : '',
-    result.parallel ? `${result.parallel.count} pairs` : ''].filter(Boolean).join(', ');
+    result.parallel ? `${result.parallel.count} pairs` : '',
+    result.markers ? `${result.markers.count} markers` : ''].filter(Boolean).join(', ');
   $('stat-count').textContent = `${result.count}${result.truncated ? ' (node list grew)' : ''}` +
     (found ? `; ${found}` : '');
   const t = result.timings;
@@ -694,7 +734,10 @@ function parseHash(hash) {
     } else if (key === 'view') {
       if (raw in VIEWS) view.view = raw;
       else problems.push(`view=${raw} (known: ${Object.keys(VIEWS).join(', ')})`);
-    } else if (key === 'quads' || key === 'parallel') {
+    } else if (key === 'dictionary') {
+      if (MARKER_DICTIONARIES.includes(raw)) view.dictionary = raw;
+      else problems.push(`dictionary=${raw} (known: ${MARKER_DICTIONARIES.join(', ')})`);
+    } else if (key === 'quads' || key === 'parallel' || key === 'markers') {
       if (raw === '0' || raw === '1') view[key] = Number(raw);
       else problems.push(`${key}=${raw} (0 or 1)`);
     } else if (key === 'layer' || key === 'level') {
@@ -735,6 +778,11 @@ function applyHash() {
 // ---------------------------------------------------------------- controls
 
 function buildOptionControls() {
+  $('marker-dictionary').replaceChildren(...MARKER_DICTIONARIES.map((name) => {
+    const option = document.createElement('option');
+    option.value = option.textContent = name;
+    return option;
+  }));
   const fieldset = $('options');
   const before = $('reset-options').parentElement;
   for (const [key, ui] of Object.entries(OPTION_UI)) {
@@ -817,6 +865,8 @@ function syncControls() {
   $('show-segments').checked = app.showSegments;
   $('show-quads').checked = !!app.view.quads;
   $('show-parallel').checked = !!app.view.parallel;
+  $('show-markers').checked = !!app.view.markers;
+  $('marker-dictionary').value = app.view.dictionary;
   updateViewControls();
 }
 
@@ -932,7 +982,12 @@ function wireControls() {
     app.showSegments = event.target.checked;
     render();
   });
-  for (const kind of ['quads', 'parallel']) {
+  $('marker-dictionary').addEventListener('change', (event) => {
+    app.view.dictionary = event.target.value;
+    writeHash();
+    processFrame();
+  });
+  for (const kind of ['quads', 'parallel', 'markers']) {
     $(`show-${kind}`).addEventListener('change', (event) => {
       app.view[kind] = event.target.checked ? 1 : 0;
       writeHash();
