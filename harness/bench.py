@@ -1062,7 +1062,8 @@ def breakdown_section(report: Report) -> list[str]:
         "`precision (detection count)` for detection length. Contrast is the gray-level step "
         "measured in the image across the middle 60 % of each ground truth segment, ±1.5 px "
         "off the line (`harness.scoring.segment_contrast`; bars thinner than 3 px read low). "
-        "`err` columns: median endpoint distance (px) of the found ground truth.",
+        "`err` columns: median endpoint distance (px) of the found ground truth. What these "
+        "figures say about where our detector loses, and what to change: `docs/ACCURACY.md`.",
         "",
         convention_table(report.accuracy),
         "",
