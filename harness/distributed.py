@@ -738,13 +738,13 @@ def _connect(args: Any) -> tuple[Any, Any]:
         client = distributed.Client(args.scheduler, timeout=30)
         _clients.append(client)
         return None, client
-    # A cluster on this machine: N worker processes, one thread each (one browser, one image
-    # at a time), restarted by their nannies when they die.
-    # A worker holds one image at a time (worker-saturation 1: none queued behind it), so one
-    # that dies takes no other image's try with it.
+    # A cluster on this machine: N worker processes (1 for --resume alone: the single-machine
+    # CLI's one browser), one thread each, restarted by their nannies when they die. A worker
+    # holds one image at a time (worker-saturation 1: none queued behind it), so one that dies
+    # takes no other image's try with it.
     dask.config.set({"distributed.scheduler.worker-saturation": 1.0})
     cluster = distributed.LocalCluster(
-        n_workers=args.workers,
+        n_workers=args.workers or 1,
         threads_per_worker=1,
         processes=True,
         dashboard_address=None,
