@@ -222,12 +222,13 @@ def render(results: dict[str, Any]) -> str:
         "loaded cores with everything else); Dask documents about 1 ms per task for its "
         "scheduler (distributed.dask.org, 'Low latency'). At 1 ms, one scheduler hands out "
         "about 1000 tasks/s, shared by all workers: at 20 images/s a worker (50 ms a 640×480 "
-        "frame) that is about 50 workers, at this machine's per-worker rate "
+        "frame) that is about 50 workers; at this machine's per-worker rate about "
         f"{1000 / per_worker:.0f}.",
-        f"- **Client:** {client_ms:.1f} ms to build and write one record (median, 640×480 "
-        f"results here): about {1000 / client_ms:.0f} records/s from the one process that runs "
-        "the CLI and writes the file, the same order as the scheduler's ceiling (less loaded, "
-        "a few ms).",
+        f"- **Client:** {client_ms:.1f} ms to build and write one record (median over 640×480 "
+        "results: the JSON of every segment's fields, in the one process that runs the CLI), "
+        f"about {1000 / client_ms:.0f} records/s. It is CPU work, measured on the loaded "
+        "machine (several times less on a free core), and the first ceiling a large cluster "
+        "meets: fewer records/s than the scheduler's tasks/s.",
         f"- **Result size:** {s['pickled'] / 1024:.1f} KiB per image as it travels from a "
         f"worker (a pickled Detection: float32 segments), {s['json'] / 1024:.1f} KiB as its "
         "JSON line. At 1 Gbit/s the client takes in about "
@@ -237,9 +238,10 @@ def render(results: dict[str, Any]) -> str:
         "worker's rate.",
         "",
         "On paper: images/s ≈ min(W × per-worker rate, 1 / scheduler cost per task, 1 / client "
-        "cost per record). A cluster scales about linearly with its workers' rates up to a few "
-        "hundred images/s for one scheduler and one client; past that, split the input over "
-        "several CLI runs, each with its own `--output` (and scheduler).",
+        "cost per record). A cluster scales about linearly with its workers' rates until the "
+        "client's record writing or the scheduler saturates (tens to hundreds of images/s for "
+        "one CLI run, from the figures above); past that, split the input over several CLI "
+        "runs, each with its own `--output`.",
         f"<!-- /section:{SECTION} -->",
     ]
     return "\n".join(out) + "\n"

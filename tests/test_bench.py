@@ -255,3 +255,13 @@ def test_broad_sets_report_tuning_and_held_out_apart() -> None:
     table = _table_after(bench.breakdown_table([result], "element"), "| Set |")
     assert table[0][:2] == ["Set", "Detector"]
     assert "err thin bars" in table[0]
+
+
+def test_the_report_keeps_sections_other_benchmarks_wrote(tmp_path: Path) -> None:
+    out = tmp_path / "BENCHMARKS.md"
+    section = "<!-- section:bench-dask -->\n## On Dask\nfigures\n<!-- /section:bench-dask -->"
+    out.write_text(f"# Benchmarks\nold figures\n\n{section}\n")
+    bench.write_report(bench.Report(), out)
+    text = out.read_text()
+    assert "old figures" not in text
+    assert text.count(section) == 1
