@@ -31,9 +31,7 @@ from typing import Any, TypeVar
 import numpy as np
 from aiohttp import web
 
-import server
-
-from . import engines
+from . import engines, server
 from .display import DisplayError, Xvfb, reap
 from .engines import EngineError, EngineNotFoundError, PageError
 from .primitives import Parallels, Quads

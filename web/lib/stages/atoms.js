@@ -5,6 +5,7 @@
 // the atom mask: four pixels per texel, the base of the HistoPyramid that compacts the atoms
 // into the node list (stage 3).
 
+import { uniformValue } from '../options.js';
 import { ResourceGroup } from '../resources.js';
 
 export class AtomsStage {
@@ -35,9 +36,10 @@ export class AtomsStage {
     timer.done('gradient.x', t.half);
     passes['gradient.y'].run(t.gradient, { u_half: this.half });
     timer.done('gradient.y', t.gradient);
-    // ceil((16·threshold)²): atoms.frag compares the integer |g|² with it exactly.
+    // ceil((16·threshold)²), the schema's transform: atoms.frag compares the integer |g|² with
+    // it exactly (the kernels' gain is 16 × the Sobel unit).
     passes.atoms.run(t.atoms, { u_gradient: this.gradient },
-      { u_threshold2: Math.ceil((16 * threshold) ** 2), u_width: width });
+      { u_threshold2: uniformValue('detector', 'threshold', threshold), u_width: width });
     timer.done('atoms', t.atoms);
   }
 

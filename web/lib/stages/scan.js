@@ -6,6 +6,7 @@
 // scan.step / scan.leap (2 or LEAP_JUMPS jumps, scanSchedule), scan.last (the last pass,
 // which also flags the segment starts for stage 5).
 
+import { uniformValue } from '../options.js';
 import { NODE_WIDTH } from '../passes.js';
 import { ResourceGroup } from '../resources.js';
 import { scanSchedule } from '../schedules.js';
@@ -45,7 +46,7 @@ export class ScanStage {
     const nodes = segmentMap.tex;
     const codeRows = (target) => segmentMap.counted(target, 2);
     const linkInputs = { u_nodes: nodes.nodes, u_index: segmentMap.index,
-      u_offsets: tables.offsets, u_bins: tables.bins, u_links: nodes.links };
+      u_offsets: tables.offsets, u_links: nodes.links };
     passes['scan.init'].run(codeRows(nt.ping), { ...linkInputs, u_geometry: nodes.geometry });
     timer.done('scan.init', nt.ping);
     let read = nt.ping;
@@ -60,8 +61,10 @@ export class ScanStage {
       } else {
         // The last pass also flags the segment starts (the third target).
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
-        passes['scan.last'].run(codeRows(write), { ...linkInputs, u_a: a, u_b: b },
-          { u_minLength2: (minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
+        passes['scan.last'].run(codeRows(write),
+          { ...linkInputs, u_bins: tables.bins, u_a: a, u_b: b },
+          { u_minLength2: uniformValue('detector', 'minLength', minLength), // (minLength − 1)²
+            u_offsetCount: tables.offsetCount });
         timer.done('scan.last', write);
       }
       [read, write] = [write, read];
