@@ -632,6 +632,30 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
             assert f"web/lib/{name.removeprefix('./')}" in files, (module, name)
 
 
+def test_the_playing_clip_is_off_the_page_and_back_when_the_browser_pauses_it(
+    demo: Demo,
+) -> None:
+    video = "document.querySelector('#stage video')"
+    demo.js("() => window.lineMapsDemo.setSource('clip')")
+    demo.wait_frames(2, source="clip")
+    # Off the page (nothing for the browser to convert and composite), still playing and detected.
+    assert demo.js(f"() => getComputedStyle({video}).display") == "none"
+    t0 = demo.js(f"() => {video}.currentTime")
+    demo.wait_frames(2, source="clip")
+    assert demo.js(f"() => {video}.currentTime") != t0
+    # A browser that pauses a video nobody sees (iOS Safari): it is put back and plays on.
+    demo.js(f"() => {video}.pause()")
+    demo.run(
+        demo.page.wait_for_function(
+            f"() => !{video}.paused && getComputedStyle({video}).display !== 'none'",
+            timeout=10000,
+        )
+    )
+    demo.wait_frames(2, source="clip")
+    assert demo.js("() => window.lineMapsDemo.stats.paused") is False
+    assert demo.js("() => document.getElementById('pause').getAttribute('aria-pressed')") == "false"
+
+
 def test_pause_single_step_and_per_pass_profile(demo: Demo) -> None:
     demo.js("() => window.lineMapsDemo.setSource('clip')")
     demo.run(demo.page.click("#pause"))
