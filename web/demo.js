@@ -454,7 +454,8 @@ function waitForVideo(video, label) {
  * composite of every decoded frame, on the same software rasteriser as the detector (about a
  * third of a core for the clip: docs/BENCHMARKS.md, "WebKit"). A browser that pauses a video
  * nobody can see (iOS Safari does so for muted video that plays without a tap) gets it back
- * under the canvases, where it was, and playing.
+ * under the canvases, where it was, and playing. A camera stays on the page: a browser may stop
+ * a hidden camera's frames without pausing it (iOS Safari is reported to).
  */
 function playUnseen(src) {
   const video = src.element;
@@ -620,7 +621,7 @@ async function setSource(kind, url, label) {
   app.frameTimes = [];
   app.paused = false;
   if (src.isVideo) {
-    await src.element.play().then(() => playUnseen(src), () => {
+    await src.element.play().then(() => src.kind !== 'webcam' && playUnseen(src), () => {
       app.paused = true; // autoplay refused: the first frame is still shown, Play starts it
     });
     startVideoLoop(src);
