@@ -309,14 +309,27 @@ def test_broad_rectangle_renders_exactly_where_its_ground_truth_is() -> None:
     assert image[10:30, 30].max() == 100.0
 
 
-def test_ignore_mask_excuses_chords_along_an_ellipse(broad_clean: list) -> None:
-    """A detector that follows a curved outline with chords gets no false positives."""
-    for _, scene in broad_clean:
-        ys, xs = np.nonzero(scene.ignore)
-        # Any short chord between two nearby masked pixels stays inside the mask.
-        rng = np.random.default_rng(0)
-        k = rng.integers(len(xs), size=50)
-        chords = np.column_stack([xs[k], ys[k], xs[k] + 1.0, ys[k]])
-        inside = scene.ignore[ys[k], np.minimum(xs[k] + 1, scene.ignore.shape[1] - 1)]
-        r = scoring.score_image(chords[inside], scene.gt, 10, ignore_mask=scene.ignore)
-        assert not r.det_counted[r.matched < 0].any()
+def _distance_to_segments(pts: np.ndarray, seg: np.ndarray) -> np.ndarray:
+    """Distance from each point (K, 2) to the nearest of the segments (M, 4)."""
+    a, b = seg[None, :, :2], seg[None, :, 2:]
+    ab = b - a
+    t = np.sum((pts[:, None, :] - a) * ab, axis=-1) / np.maximum(np.sum(ab * ab, axis=-1), 1e-12)
+    foot = a + np.clip(t, 0, 1)[..., None] * ab
+    return np.linalg.norm(pts[:, None, :] - foot, axis=-1).min(axis=1)
+
+
+def test_every_broad_edge_is_ground_truth_or_ignored(broad_clean: list) -> None:
+    """Nothing else in a clean broadened scene is an edge: every pixel with a strong
+    gradient lies on a ground truth side or inside the ignore band of a curved outline
+    (short of the corners of sides under 6 px and the 1-3 px ends of thin bars)."""
+    for name, scene in broad_clean:
+        gray = scene.image[:, :, 0].astype(np.float64)
+        gy, gx = np.gradient(gray)
+        ys, xs = np.nonzero(np.hypot(gx, gy) > 4.0)
+        edge = np.column_stack([xs, ys]).astype(np.float64)
+        explained = scene.ignore[ys, xs] | (_distance_to_segments(edge, scene.gt) <= 2.0)
+        share = explained.mean()
+        assert share >= 0.98, f"{name}: {1 - share:.1%} of edge pixels have no ground truth"
+        # The background (gradient, texture, grain) alone has no such edges.
+        far = _distance_to_segments(edge, scene.gt) > 6.0
+        assert (far & ~scene.ignore[ys, xs]).mean() < 0.02
