@@ -26,35 +26,15 @@ from typing import Any
 
 import numpy as np
 
+from . import options as schema
 from .markers_dictionaries import DICTIONARY_NAMES, load_dictionary
 from .markers_pose import marker_pose
-from .reference import sample_bilinear, validate_against
+from .reference import sample_bilinear
 
 F32 = np.float32
 
-MARKER_DEFAULTS: dict[str, Any] = {
-    "maxHamming": -1,
-    "minContrast": 20.0,
-    "borderErrorRate": 0.35,
-    "uncertainRate": 0.25,
-    "maxAspect": 3.5,
-    "minAngle": 30.0,
-    "maxAngle": 150.0,
-    "minSide": 10.0,
-    "window": 6,
-}
-
-MARKER_LIMITS: dict[str, tuple[float, float, type]] = {
-    "maxHamming": (-1, 18, int),
-    "minContrast": (0.0, 255.0, float),
-    "borderErrorRate": (0.0, 1.0, float),
-    "uncertainRate": (0.0, 1.0, float),
-    "maxAspect": (1.0, 100.0, float),
-    "minAngle": (0.0, 180.0, float),
-    "maxAngle": (0.0, 180.0, float),
-    "minSide": (2.0, 100000.0, float),
-    "window": (0, 8, int),
-}
+# The numeric options: web/lib/options.schema.json's "markers" group (with markers.js).
+MARKER_DEFAULTS: dict[str, Any] = schema.defaults_of("markers")
 
 CAMERA_KEYS = ("fx", "fy", "cx", "cy")
 
@@ -91,12 +71,7 @@ def validate_marker_options(options: dict[str, Any] | None = None) -> dict[str, 
                     f'marker option "camera.{key}" must be a positive number, got {v!r}'
                 )
         cam = {k: float(camera[k]) for k in CAMERA_KEYS}
-    merged = validate_against(rest, MARKER_DEFAULTS, MARKER_LIMITS, "marker option")
-    if merged["minAngle"] > merged["maxAngle"]:
-        raise ValueError(
-            f'marker option "minAngle" ({merged["minAngle"]:g}) must not exceed '
-            f'"maxAngle" ({merged["maxAngle"]:g})'
-        )
+    merged = schema.validate_group("markers", rest)
     return {"dictionary": dictionary, "size": float(size), "camera": cam, **merged}
 
 

@@ -28,7 +28,7 @@ def _load_schema() -> dict[str, Any]:
 
 
 SCHEMA: dict[str, Any] = _load_schema()
-GROUPS = ("detector", "primitives")
+GROUPS = ("detector", "primitives", "markers")
 
 
 def specs(group: str) -> dict[str, dict[str, Any]]:

@@ -14,7 +14,7 @@ import {
 import {
   createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal, reducePyramid,
 } from './histopyramid.js';
-import { validateAgainst } from './options.js';
+import { defaultsOf, validateGroup } from './options.js';
 import { markerPose } from './pose.js';
 
 /** The dictionaries shipped in ./dictionaries/ (see its NOTICE), in the demo picker's order. */
@@ -23,35 +23,13 @@ export const MARKER_DICTIONARIES = Object.freeze([
 ]);
 
 /**
- * Default marker options, in one place (harness/markers_decode.py has the same table).
- * `maxHamming` -1 takes OpenCV's default bound: ⌊0.6 · the dictionary's maxCorrectionBits⌋
- * (its errorCorrectionRate). While markers are searched, the quad search uses this table's
- * turn range and side length, wide enough for a square seen at a steep tilt.
+ * Default numeric marker options (web/lib/options.schema.json's "markers" group holds them
+ * with their limits and help). `maxHamming` -1 takes OpenCV's default bound: ⌊0.6 · the
+ * dictionary's maxCorrectionBits⌋ (its errorCorrectionRate). While markers are searched, the
+ * quad search uses the group's turn range, side length and corner reach, wide enough for a
+ * square seen at a steep tilt.
  */
-export const MARKER_DEFAULTS = Object.freeze({
-  maxHamming: -1, // bits; -1: the dictionary's OpenCV default
-  minContrast: 20, // luma levels between the border's black and the white around it
-  borderErrorRate: 0.35, // border cells that may read white, as a fraction (OpenCV's)
-  uncertainRate: 0.25, // code cells that may be gray (between black and white), a fraction
-  maxAspect: 3.5, // mean opposite sides' ratio, at most (a square tilted ~73°)
-  minAngle: 30, // degrees: the quad search's turn from one side to the next, at least …
-  maxAngle: 150, // … and at most
-  minSide: 10, // px: the quad search's shortest side
-  window: 6, // px: the quad search's reach from a side's end to the next side's start (the
-  // ends of a sharp corner's sides stop short of it)
-});
-
-const MARKER_LIMITS = {
-  maxHamming: [-1, 18, true],
-  minContrast: [0, 255, false],
-  borderErrorRate: [0, 1, false],
-  uncertainRate: [0, 1, false],
-  maxAspect: [1, 100, false],
-  minAngle: [0, 180, false],
-  maxAngle: [0, 180, false],
-  minSide: [2, 100000, false],
-  window: [0, 8, true],
-};
+export const MARKER_DEFAULTS = defaultsOf('markers');
 
 /**
  * Validated marker options: `{dictionary, size, camera, …MARKER_DEFAULTS}`. `dictionary` is a
@@ -87,12 +65,7 @@ export function validateMarkerOptions(options = {}) {
     }
     cam = { fx: camera.fx, fy: camera.fy, cx: camera.cx, cy: camera.cy };
   }
-  const merged = validateAgainst(rest, MARKER_DEFAULTS, MARKER_DEFAULTS, MARKER_LIMITS,
-    'marker option');
-  if (merged.minAngle > merged.maxAngle) {
-    throw new RangeError(`marker option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
-  }
-  return { dictionary, size, camera: cam, ...merged };
+  return { dictionary, size, camera: cam, ...validateGroup('markers', rest) };
 }
 
 /** A camera guessed from a horizontal field of view (degrees) for a width×height frame. */
