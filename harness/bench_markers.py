@@ -376,6 +376,23 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
             "js-aruco2's CPU code.",
             "",
         ]
+    out += [
+        "## Where it falls short, and why",
+        "",
+        "- Misses at every size are mostly a border side the line detector did not return (its",
+        "  atoms are there; the segment is not), so no quad closes; OpenCV's contours do not",
+        "  depend on it. This bounds the recall of ≥ 40 px markers below the 0.98 target.",
+        "- Strong tilts (60°–75°) shrink the foreshortened sides and cells: short segments and",
+        "  gray cells. The search reaches 6 px across a sharp corner (its sides stop short of",
+        "  it) and turns 30°–150°; quads more elongated than 3.5 : 1 (≈ 73°) are rejected, which",
+        "  keeps text boxes out (sudoku.png's title decodes as 4X4_50 id 17 otherwise).",
+        "- Two markers whose borders touch merge into one black region: neither detector finds",
+        "  them (a side that runs on past the corner closes no quad of four).",
+        "- js-aruco2's default for ARUCO_MIP_36h12 accepts codes up to 11 bits away, hence its",
+        "  false ids on clutter; ours and OpenCV's bound (⌊0.6 · maxCorrectionBits⌋) give none.",
+        "- Speed: on a loaded machine the milliseconds are upper bounds (see the load above).",
+        "",
+    ]
     return "\n".join(out) + "\n"
 
 
