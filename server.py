@@ -86,6 +86,14 @@ FILE_HEADERS: Final[dict[str, str]] = {
     "X-Content-Type-Options": "nosniff",
 }
 
+#: Seconds a connection may stay without a complete request: an idle connection, or one whose
+#: request line and headers trickle in (a slow client), is closed after this. aiohttp's
+#: keep-alive timer does it, armed from the moment the connection opens (aiohttp >= 3.14.5).
+IDLE_TIMEOUT: Final = 15.0
+
+#: Seconds one response may take to reach a client that reads it too slowly.
+SEND_TIMEOUT: Final = 60.0
+
 #: One short line per request: client, request line, status, bytes, seconds.
 ACCESS_LOG_FORMAT: Final = '%a "%r" %s %b %Tfs'
 
@@ -94,6 +102,9 @@ ROOT_KEY: Final = web.AppKey("root", Path)
 
 ACCESS_LOG_KEY: Final = web.AppKey("access_log", bool)
 """Whether :func:`make_runner` should log each request to the ``aiohttp.access`` logger."""
+
+SEND_TIMEOUT_KEY: Final = web.AppKey("send_timeout", float)
+"""Seconds a file response may take to be sent (:data:`SEND_TIMEOUT`)."""
 
 
 def content_type_for(path: Path) -> str:
@@ -120,6 +131,24 @@ def _safe_segments(rel: str) -> list[str] | None:
     return segments
 
 
+class _TimedFileResponse(web.FileResponse):
+    """A file response that gives up on a client that reads it too slowly."""
+
+    def __init__(self, *args: Any, send_timeout: float, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self._send_timeout = send_timeout
+
+    async def prepare(self, request: web.BaseRequest) -> Any:
+        try:
+            async with asyncio.timeout(self._send_timeout):
+                return await super().prepare(request)
+        except TimeoutError:
+            if request.transport is not None:
+                request.transport.abort()
+            # aiohttp drops a connection that reset without logging a traceback.
+            raise ConnectionResetError("client read too slowly") from None
+
+
 def _inside(path: Path, root: Path) -> Path | None:
     """Resolve ``path`` (following symlinks) and return it if it still lies under ``root``."""
     try:
@@ -140,6 +169,15 @@ async def _handle_static(request: web.Request) -> web.StreamResponse:
     segments = _safe_segments(request.match_info["path"])
     if segments is None:
         raise _not_found()
+    try:
+        return await _serve_file(request, root, segments)
+    except OSError:
+        # The filesystem refused the name (ENAMETOOLONG for a segment over 255 bytes or a path
+        # over 4,095, EILSEQ, …): there is no such file to serve.
+        raise _not_found() from None
+
+
+async def _serve_file(request: web.Request, root: Path, segments: list[str]) -> web.StreamResponse:
     target = _inside(root.joinpath(*segments), root)
     if target is None:
         raise _not_found()
@@ -157,7 +195,7 @@ async def _handle_static(request: web.Request) -> web.StreamResponse:
     elif not target.is_file() or request.path.endswith("/"):
         raise _not_found()
     headers = {"Content-Type": content_type_for(target), **FILE_HEADERS}
-    return web.FileResponse(target, headers=headers)
+    return _TimedFileResponse(target, headers=headers, send_timeout=request.app[SEND_TIMEOUT_KEY])
 
 
 def create_app(
@@ -165,6 +203,7 @@ def create_app(
     *,
     access_log: bool = True,
     routes: Sequence[web.RouteDef] = (),
+    send_timeout: float = SEND_TIMEOUT,
 ) -> web.Application:
     """Build the static-file application.
 
@@ -174,6 +213,7 @@ def create_app(
         access_log: stored under :data:`ACCESS_LOG_KEY`; :func:`make_runner` honours it.
         routes: extra routes registered before the static catch-all (the Python harness
             serves its image bytes this way).
+        send_timeout: seconds a file response may take to reach the client.
             (A plain ``web.AppRunner(app)`` always uses aiohttp's access logger, which only
             prints when the ``aiohttp.access`` logger is enabled for INFO; pass
             ``access_log=None`` to the runner to silence it for good.)
@@ -184,6 +224,7 @@ def create_app(
     app = web.Application()
     app[ROOT_KEY] = (root if root is not None else DEFAULT_ROOT).resolve()
     app[ACCESS_LOG_KEY] = access_log
+    app[SEND_TIMEOUT_KEY] = send_timeout
     app.router.add_routes(routes)
     app.router.add_get("/{path:.*}", _handle_static, allow_head=True)
     return app
@@ -197,6 +238,7 @@ def make_runner(app: web.Application, **kwargs: Any) -> web.AppRunner:
     options: dict[str, Any] = {
         "access_log": access_logger if app.get(ACCESS_LOG_KEY, True) else None,
         "access_log_format": ACCESS_LOG_FORMAT,
+        "keepalive_timeout": IDLE_TIMEOUT,
     }
     options.update(kwargs)
     return web.AppRunner(app, **options)

@@ -22,7 +22,7 @@ import shutil
 import tempfile
 import threading
 import time
-from collections.abc import Coroutine
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -72,11 +72,38 @@ def fake_camera_args(video: str | os.PathLike[str], *, allow: bool = True) -> li
 
 
 class HarnessError(RuntimeError):
-    """The browser side failed: no WebGL2, a page error, a time-out."""
+    """The browser side failed: no WebGL2, a page error, a time-out.
+
+    Every error the harness's API raises is one of these (never a raw Playwright error): the
+    subclasses below say which failures a restart can cure.
+    """
 
 
 class ChromiumNotFoundError(HarnessError):
     """No Chromium binary could be found."""
+
+
+class HarnessClosedError(HarnessError):
+    """The harness was used before ``start()`` or after ``close()``."""
+
+
+class BrowserCrashedError(HarnessError):
+    """The browser, its page or Playwright's driver died (or stopped answering) during a call.
+
+    A restart (``close()`` then ``start()``) gives a working harness again.
+    """
+
+
+class BrowserStartError(HarnessError):
+    """The browser or its page could not be started (or restarted after a crash)."""
+
+
+class ContextLostError(HarnessError):
+    """The page's WebGL context was lost (GPU process crash, driver reset, ``WEBGL_lose_context``).
+
+    The library throws its ``ContextLostError`` instead of returning empty results; a restart
+    gives a fresh context.
+    """
 
 
 def find_chromium(explicit: str | os.PathLike[str] | None = None) -> Path:
@@ -162,6 +189,7 @@ class AsyncHarness:
         ready_timeout: float = 30.0,
         call_timeout: float = 300.0,
         extra_args: list[str] | None = None,
+        restart_on_crash: bool = True,
     ) -> None:
         self.executable = find_chromium(chromium)
         self.root = root
@@ -169,6 +197,9 @@ class AsyncHarness:
         self.ready_timeout = ready_timeout
         self.call_timeout = call_timeout
         self.extra_args = list(extra_args or [])
+        self.restart_on_crash = restart_on_crash
+        #: One line per restart after a crash or a lost context (the CLI prints them).
+        self.restarts: list[str] = []
         self.info: BrowserInfo | None = None
         self.console: list[str] = []
         self.base_url: str | None = None
@@ -192,7 +223,28 @@ class AsyncHarness:
         await self.close()
 
     async def start(self) -> None:
-        """Server, browser, page; then the page's ready signal and the WebGL2 check."""
+        """Server, browser, page; then the page's ready signal and the WebGL2 check.
+
+        Any failure is a :class:`BrowserStartError` (a :class:`HarnessError`), never a raw
+        Playwright error; what was started so far is left for :meth:`close`.
+        """
+        try:
+            await self._start()
+        except HarnessError as error:
+            if isinstance(error, BrowserStartError):
+                raise
+            raise BrowserStartError(str(error)) from error
+        except Exception as error:
+            raise BrowserStartError(
+                f"could not start {self.executable}: {_one_line(error)}"
+            ) from error
+
+    async def restart(self) -> None:
+        """``close()`` then ``start()``: a fresh browser, profile and page (any engine)."""
+        await self.close()
+        await self.start()
+
+    async def _start(self) -> None:
         from playwright.async_api import async_playwright
 
         routes = [web.get("/_harness/blob/{key}", self._serve_blob)]
@@ -217,7 +269,9 @@ class AsyncHarness:
                 timeout=self.ready_timeout * 1000,
             )
         except Exception as error:
-            raise HarnessError(f"could not launch {self.executable}: {error}") from error
+            raise BrowserStartError(
+                f"could not launch {self.executable}: {_one_line(error)}"
+            ) from error
         self._page = (
             self._context.pages[0] if self._context.pages else await self._context.new_page()
         )
@@ -243,7 +297,8 @@ class AsyncHarness:
 
     async def open(self, page: str) -> None:
         """Navigates to a page of ``web/`` and waits until it says it is ready."""
-        assert self._page is not None
+        if self._page is None:
+            raise HarnessClosedError(CLOSED_MESSAGE)
         self.page_path = page
         url = self.base_url + page.lstrip("/")
         deadline = time.monotonic() + self.ready_timeout
@@ -260,7 +315,7 @@ class AsyncHarness:
                 raise HarnessError(
                     f"page {page} did not become ready within {self.ready_timeout:g} s ({detail})"
                 ) from error
-            raise HarnessError(f"page {page} failed to load: {error}") from error
+            raise HarnessError(f"page {page} failed to load: {_one_line(error)}") from error
         state = await self._page.evaluate(
             "() => ({state: window.harnessPage.state, error: window.harnessPage.error})"
         )
@@ -307,20 +362,49 @@ class AsyncHarness:
         )
 
     async def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:  # noqa: ASYNC109
-        """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result."""
+        """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result.
+
+        Failures are :class:`HarnessError`: :class:`ContextLostError` when the page's WebGL
+        context is lost, :class:`BrowserCrashedError` when the browser, page or driver died or
+        the call did not answer within ``timeout`` (``call_timeout``), a plain
+        :class:`HarnessError` with the page's one-line message otherwise.
+        """
         if self._page is None:
-            raise HarnessError("the harness is not started")
+            raise HarnessClosedError(CLOSED_MESSAGE)
         script = "([method, args]) => window.harnessPage[method](...args)"
         limit = self.call_timeout if timeout is None else timeout
         try:
             return await asyncio.wait_for(self._page.evaluate(script, [method, list(args)]), limit)
         except TimeoutError as error:
-            raise HarnessError(f"{method} did not finish within {limit:g} s") from error
+            raise BrowserCrashedError(f"{method} did not answer within {limit:g} s") from error
         except Exception as error:
-            if type(error).__name__ == "Error" and "harnessPage" not in str(error):
-                raise HarnessError(
-                    f"{method} failed in the page: {_page_message(error)}"
-                ) from error
+            raise _classify(method, error) from error
+
+    async def _recovering(self, attempt: Callable[[], Coroutine[Any, Any, T]]) -> T:
+        """``attempt()``; after a crash or a lost context, a restart and one more try.
+
+        A second failure of the same call is raised (the harness is restarted again first, so
+        the next call finds a working browser); a restart that fails raises
+        :class:`BrowserStartError`, which leaves the harness closed.
+        """
+        try:
+            return await attempt()
+        except (BrowserCrashedError, ContextLostError) as first:
+            if not self.restart_on_crash:
+                raise
+            await self._restart_after(first)
+            try:
+                return await attempt()
+            except (BrowserCrashedError, ContextLostError) as second:
+                await self._restart_after(second)
+                raise type(second)(f"{second} (again after a restart: given up)") from second
+
+    async def _restart_after(self, error: HarnessError) -> None:
+        self.restarts.append(f"{type(error).__name__}: {error}")
+        try:
+            await self.restart()
+        except BrowserStartError:
+            await self.close()
             raise
 
     @property
@@ -336,8 +420,11 @@ class AsyncHarness:
     async def evaluate(self, script: str, arg: Any = None) -> Any:
         """Evaluates a JavaScript function in the page (its modules import as './lib/…')."""
         if self._page is None:
-            raise HarnessError("the harness is not started")
-        return await self._page.evaluate(script, arg)
+            raise HarnessClosedError(CLOSED_MESSAGE)
+        try:
+            return await self._page.evaluate(script, arg)
+        except Exception as error:
+            raise _classify("evaluate", error) from error
 
     async def luminance(self, image: np.ndarray) -> np.ndarray:
         """The GPU luminance pass of an image, read back: HxW uint8."""
@@ -368,7 +455,11 @@ class AsyncHarness:
             if primitives is None
             else {"kinds": list(primitives), "options": primitive_options or {}}
         )
-        result = await self.call(method, self._blob(rgba), width, height, options or {}, request)
+        # Each try registers the bytes again: the page fetches a blob once, and a restart
+        # starts a new server.
+        result = await self._recovering(
+            lambda: self.call(method, self._blob(rgba), width, height, options or {}, request)
+        )
         stride = int(result["stride"])
         flat = decode(result["segments"], np.float32)
         result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
@@ -491,14 +582,61 @@ def _decode_parallel(raw: dict[str, Any]) -> Parallels:
     )
 
 
-def _page_message(error: Exception) -> str:
+CLOSED_MESSAGE = "the harness is closed (use it inside `with Harness() as h:` or start() it)"
+
+# Playwright's words for a browser, page or driver that went away mid-call.
+_GONE = (
+    "Target page, context or browser has been closed",
+    "Target crashed",
+    "Browser has been closed",
+    "Browser closed",
+    "Connection closed",
+    "browser has disconnected",
+    "Execution context was destroyed",
+)
+
+
+def _classify(method: str, error: Exception) -> HarnessError:
+    """A Playwright error of a call as the harness's own: crashed, context lost, or the page's
+    error (one line: the page's message without its JavaScript stack)."""
+    if isinstance(error, HarnessError):
+        return error
     text = str(error)
-    # Playwright prefixes "Page.evaluate: Error: ..." and appends a call log.
-    text = text.split("\nCall log:")[0]
-    for prefix in ("Page.evaluate: ", "Error: "):
+    if type(error).__name__ == "TargetClosedError" or any(g in text for g in _GONE):
+        return BrowserCrashedError(
+            f"the browser went away during {method} (crashed or killed): {_one_line(error)}"
+        )
+    message = _page_message(error)
+    if "ContextLostError" in text:
+        return ContextLostError(message)
+    if type(error).__name__ == "Error":
+        return HarnessError(f"{method} failed in the page: {message}")
+    return HarnessError(f"{method} failed: {type(error).__name__}: {_one_line(error)}")
+
+
+def _one_line(error: BaseException) -> str:
+    """The first line of an error's message (Playwright appends call logs and browser logs)."""
+    lines = str(error).strip().splitlines()
+    return lines[0].strip() if lines else type(error).__name__
+
+
+def _page_message(error: Exception) -> str:
+    """The page's own message: Playwright's "Page.evaluate: Error: " prefix, the JavaScript
+    stack ("    at f (url:line:col)") and the call log taken off."""
+    text = _one_line(error)
+    for prefix in ("Page.evaluate: ", "Error: ", "ContextLostError: "):
         if text.startswith(prefix):
             text = text[len(prefix) :]
     return text.strip()
+
+
+def _quiet_driver_loss(loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+    # When Playwright's driver dies, its reader future fails with nobody awaiting it; the call
+    # that noticed has already raised BrowserCrashedError, so the traceback is only noise.
+    error = context.get("exception")
+    if error is not None and "Connection closed" in str(error):
+        return
+    loop.default_exception_handler(context)
 
 
 class Harness:
@@ -514,7 +652,9 @@ class Harness:
         self._thread: threading.Thread | None = None
 
     def _run(self, coro: Coroutine[Any, Any, T]) -> T:
-        assert self._loop is not None
+        if self._loop is None:
+            coro.close()
+            raise HarnessClosedError(CLOSED_MESSAGE)
         future = asyncio.run_coroutine_threadsafe(coro, self._loop)
         try:
             return future.result()
@@ -544,6 +684,7 @@ class Harness:
 
     def __enter__(self) -> Harness:
         self._loop = asyncio.new_event_loop()
+        self._loop.set_exception_handler(_quiet_driver_loss)
         self._thread = threading.Thread(
             target=self._loop.run_forever, name="linemaps-harness", daemon=True
         )
@@ -572,8 +713,18 @@ class Harness:
 
     @property
     def info(self) -> BrowserInfo:
-        assert self._async.info is not None
+        if self._async.info is None:
+            raise HarnessClosedError(CLOSED_MESSAGE)
         return self._async.info
+
+    @property
+    def restarts(self) -> list[str]:
+        """One line per restart after a crash or a lost context."""
+        return self._async.restarts
+
+    def restart(self) -> None:
+        """A fresh browser and page (``close()`` and ``start()`` of the async harness)."""
+        self._run(self._async.restart())
 
     @property
     def profile_dir(self) -> Path | None:

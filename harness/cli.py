@@ -1,23 +1,29 @@
 """``python -m harness``: the command line.
 
 ``python -m harness detect [options] IMAGE...`` prints ONE JSON document on stdout (or one result
-per line with ``--jsonl``); messages and the progress bar go to stderr. Exit codes: 0 all images
-processed, 1 some inputs failed (each named on stderr), 2 no Chromium or bad usage, 3 the browser
-side failed.
+per line with ``--jsonl``); messages and the progress bar go to stderr. Every input gets exactly
+one record, in input order: its result, or an error naming it. Exit codes: 0 all inputs
+processed, 1 some inputs failed (each named on stderr and in its record), 2 bad usage or no
+Chromium (nothing on stdout), 3 the browser could not be started or restarted (the inputs it
+left get error records), 4 stdout could not be written (closed, broken pipe, full disk),
+130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
+import math
+import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
 from . import primitives, reference
-from .browser import ChromiumNotFoundError, Harness, HarnessError
+from .browser import BrowserStartError, ChromiumNotFoundError, Harness, HarnessError
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
 from .result import Detection
@@ -33,6 +39,17 @@ OPTION_HELP = {
     "mergeGap": "join collinear pieces this many px apart, within a tenth of the shorter (-1: off)",
     "maxSegments": "capacity of the line list",
 }
+
+
+def positive_seconds(text: str) -> float:
+    """A time limit: a finite number of seconds above 0 (``nan``, ``inf``, ``-1`` refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text}")
+    return value
 
 
 def flag_name(option: str) -> str:
@@ -78,7 +95,9 @@ class ReferenceBackend:
         return None
 
 
-EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER = 0, 1, 2, 3
+#: Exit codes (README, "The batch promise"). 2 and 4 before any input write nothing on stdout.
+EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER, EXIT_OUTPUT = 0, 1, 2, 3, 4
+EXIT_INTERRUPTED = 130
 
 
 class Progress:
@@ -130,7 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
         "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
     )
     detect.add_argument(
-        "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
+        "--timeout",
+        type=positive_seconds,
+        default=60.0,
+        help="seconds for the browser and its page to become ready (60)",
     )
     detect.add_argument("--indent", type=int, default=None, help="indent the JSON document")
     detect.add_argument(
@@ -180,54 +202,147 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench_primitives import add_arguments as add_prim_bench_arguments
 
     add_prim_bench_arguments(prim_bench)
+    soak_parser = sub.add_parser(
+        "soak",
+        help="many frames through detectAsync, the browser's memory every 1000 (a benchmark)",
+        description="Soak: frames through detectAsync; the browser's memory as it goes.",
+    )
+    from .soak import add_arguments as add_soak_arguments
+
+    add_soak_arguments(soak_parser)
     return parser
 
 
-def _results(
-    paths: list[str],
+class OutputError(Exception):
+    """stdout could not be written (closed, a broken pipe, a full disk)."""
+
+
+class Output:
+    """Where the records go: the JSON document at the end, or JSONL as they come.
+
+    Whatever happens to the browser, each input gets exactly one record, in input order; the
+    JSON document is written once, whole, and a JSONL stream is valid up to its last line.
+    """
+
+    def __init__(self, jsonl: bool, indent: int | None) -> None:
+        self.jsonl, self.indent = jsonl, indent
+        self.header: dict[str, Any] = {}
+        self.records: list[dict[str, Any]] = []
+        self.failed = 0
+
+    def start(self, header: dict[str, Any]) -> None:
+        self.header = header
+        if self.jsonl:
+            _write(json.dumps({"header": header}) + "\n")
+
+    def add(self, record: dict[str, Any]) -> None:
+        self.failed += "error" in record
+        self.records.append(record)
+        if self.jsonl:
+            _write(json.dumps(record) + "\n")
+
+    def finish(self) -> None:
+        if not self.jsonl:
+            _write(json.dumps({**self.header, "results": self.records}, indent=self.indent) + "\n")
+
+
+def _write(text: str) -> None:
+    try:
+        sys.stdout.write(text)
+        sys.stdout.flush()
+    except (OSError, ValueError) as error:  # ValueError: stdout already closed
+        # Nothing more can reach stdout; point it at /dev/null so that the interpreter's own
+        # flush at exit does not print a second traceback.
+        with contextlib.suppress(OSError):
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, sys.stdout.fileno())
+        reason = getattr(error, "strerror", None) or str(error)
+        raise OutputError(f"cannot write to stdout: {reason}") from None
+
+
+def _error_record(path: str, message: str) -> dict[str, Any]:
+    print(f"error: {message}", file=sys.stderr)
+    return {"image": path, "error": message}
+
+
+def _one_record(
+    path: str,
     harness: Any,
     options: dict[str, Any],
-    overlay: Path | None,
-    kinds: list[str] | None = None,
-    primitive_options: dict[str, Any] | None = None,
-) -> Iterator[tuple[dict[str, Any], bool]]:
-    """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
-    used_names: set[str] = set()
-    for path in paths:
+    overlay: OverlayWriter | None,
+    kinds: list[str] | None,
+    primitive_options: dict[str, Any] | None,
+    max_side: int | None,
+) -> dict[str, Any]:
+    """The record of one input: its result, or an error naming it (never an exception, except
+    BrowserStartError: no browser for this input or any after it)."""
+    try:
+        image = load_image(path, max_side=max_side)
+    except ImageError as error:
+        return _error_record(path, str(error))
+    restarts = len(getattr(harness, "restarts", ()))
+    try:
+        detection = (
+            harness.detect(image, options, kinds, primitive_options)
+            if kinds
+            else harness.detect(image, options)
+        )
+    except BrowserStartError:
+        raise
+    except HarnessError as error:
+        _say_restarts(harness, restarts, path)
+        return _error_record(path, f"{path}: {error}")
+    _say_restarts(harness, restarts, path)
+    result = detection.to_json(path)
+    if overlay is not None:
         try:
-            image = load_image(path)
-        except ImageError as error:
-            print(f"error: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
-            continue
+            result["overlay"] = str(overlay.write(path, image, detection))
+        except OSError as error:
+            result["error"] = f"{path}: overlay not written: {error}"
+            print(f"error: {result['error']}", file=sys.stderr)
+    return result
+
+
+def _say_restarts(harness: Any, before: int, path: str) -> None:
+    for line in getattr(harness, "restarts", [])[before:]:
+        print(f"warning: {path}: browser restarted after {line}", file=sys.stderr)
+
+
+class OverlayWriter:
+    """``--overlay DIR``: one PNG per image, named after it (``name-2.png`` for a repeat)."""
+
+    def __init__(self, folder: Path) -> None:
+        self.folder = folder
+        self.used: set[str] = set()
+
+    def write(self, path: str, image: Any, detection: Detection) -> Path:
+        name = Path(path).stem
+        candidate, n = name, 1
+        while candidate in self.used:
+            n += 1
+            candidate = f"{name}-{n}"
+        self.used.add(candidate)
         try:
-            detection = (
-                harness.detect(image, options, kinds, primitive_options)
-                if kinds
-                else harness.detect(image, options)
-            )
-        except HarnessError as error:
-            print(f"error: {path}: {error}", file=sys.stderr)
-            yield {"image": path, "error": str(error)}, False
-            continue
-        result = detection.to_json(path)
-        if overlay is not None:
-            name = Path(path).stem
-            candidate, n = name, 1
-            while candidate in used_names:
-                n += 1
-                candidate = f"{name}-{n}"
-            used_names.add(candidate)
-            overlay.mkdir(parents=True, exist_ok=True)
-            out = overlay / f"{candidate}.png"
-            draw_overlay(
-                image, detection.lines, quads=detection.quads, parallel=detection.parallel
-            ).save(out)
-            result["overlay"] = str(out)
-        yield result, True
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except FileExistsError:
+            raise NotADirectoryError(f"{self.folder} is not a folder") from None
+        out = self.folder / f"{candidate}.png"
+        picture = draw_overlay(
+            image, detection.lines, quads=detection.quads, parallel=detection.parallel
+        )
+        try:
+            picture.save(out)
+        except OSError as error:
+            with contextlib.suppress(OSError):
+                out.unlink()  # no half-written PNG left behind (a full disk)
+            raise OSError(error.errno, f"{out}: {error.strerror or error}") from None
+        return out
 
 
 def run_detect(args: argparse.Namespace) -> int:
+    if sys.stdout is None:  # started with stdout closed (`>&-`)
+        print("error: stdout is closed; nothing would be written", file=sys.stderr)
+        return EXIT_OUTPUT
     paths = expand_inputs(args.images)
     if not paths:
         print("error: no images given (folders and globs matched nothing)", file=sys.stderr)
@@ -249,6 +364,9 @@ def run_detect(args: argparse.Namespace) -> int:
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
+        print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
+        return EXIT_USAGE
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
@@ -258,51 +376,66 @@ def run_detect(args: argparse.Namespace) -> int:
         except ChromiumNotFoundError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-    failed = 0
+    out = Output(args.jsonl, args.indent)
+    overlay = OverlayWriter(args.overlay) if args.overlay is not None else None
     progress = Progress(len(paths))
+    done = 0
+    code = EXIT_OK
     try:
-        with harness:
-            if isinstance(harness, Harness):
-                info = harness.info
-                header = {
-                    "renderer": info.renderer_string,
-                    "chromium": info.chromium,
-                    "webgl": info.version,
-                }
-            else:
-                header = dict(harness.header)
-            header["options"] = options
-            if kinds:
-                header["primitives"] = kinds
-                header["primitiveOptions"] = primitive_options
-            results: list[dict[str, Any]] = []
-            if args.jsonl:
-                _emit({"header": header}, None)
-            for done, (result, ok) in enumerate(
-                _results(paths, harness, options, args.overlay, kinds, primitive_options), start=1
-            ):
-                failed += not ok
-                progress.update(done, result["image"])
-                if args.jsonl:
-                    _emit(result, None)
+        try:
+            with harness:
+                if isinstance(harness, Harness):
+                    info = harness.info
+                    header = {
+                        "renderer": info.renderer_string,
+                        "chromium": info.chromium,
+                        "webgl": info.version,
+                        "maxTextureSize": info.max_texture_size,
+                    }
+                    max_side: int | None = info.max_texture_size
                 else:
-                    results.append(result)
-            progress.close()
-            if not args.jsonl:
-                _emit({**header, "results": results}, args.indent)
-    except HarnessError as error:
+                    header, max_side = dict(harness.header), None
+                header["options"] = options
+                if kinds:
+                    header["primitives"] = kinds
+                    header["primitiveOptions"] = primitive_options
+                out.start(header)
+                for path in paths:
+                    out.add(
+                        _one_record(
+                            path, harness, options, overlay, kinds, primitive_options, max_side
+                        )
+                    )
+                    done += 1
+                    progress.update(done, path)
+        except BrowserStartError as error:
+            # No browser for the rest: each remaining input still gets its record.
+            print(f"error: {error}", file=sys.stderr)
+            if not out.header:
+                out.start({"renderer": None, "chromium": None, "webgl": None, "options": options})
+            for path in paths[done:]:
+                out.add({"image": path, "error": f"{path}: not processed: {error}"})
+            code = EXIT_BROWSER
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            if not out.jsonl and out.header:
+                for path in paths[done:]:
+                    out.add({"image": path, "error": f"{path}: not processed: interrupted"})
+            else:
+                raise
+            code = EXIT_INTERRUPTED
         progress.close()
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BROWSER
-    if failed:
-        print(f"{failed} of {len(paths)} inputs failed", file=sys.stderr)
+        out.finish()
+    except OutputError as error:
+        progress.close()
+        print(f"error: {error}; stopped after {done} of {len(paths)} inputs", file=sys.stderr)
+        return EXIT_OUTPUT
+    if code != EXIT_OK:
+        return code
+    if out.failed:
+        print(f"{out.failed} of {len(paths)} inputs failed", file=sys.stderr)
         return EXIT_INPUT
     return EXIT_OK
-
-
-def _emit(document: dict[str, Any], indent: int | None) -> None:
-    sys.stdout.write(json.dumps(document, indent=indent) + "\n")
-    sys.stdout.flush()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -318,7 +451,11 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_primitives
 
             return bench_primitives.main(args)
+        if args.command == "soak":
+            from . import soak
+
+            return soak.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     return EXIT_USAGE

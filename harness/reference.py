@@ -84,7 +84,10 @@ def validate_options(options: dict[str, Any] | None = None) -> dict[str, Any]:
 
 def _as_js(x: float) -> str:
     """A limit as JavaScript prints it (web/lib/options.js), so both sides' messages agree."""
-    return str(int(x)) if float(x).is_integer() else repr(float(x))
+    x = float(x)
+    if not math.isfinite(x):
+        return "NaN" if math.isnan(x) else ("Infinity" if x > 0 else "-Infinity")
+    return str(int(x)) if x.is_integer() else repr(x)
 
 
 def validate_against(
@@ -103,6 +106,8 @@ def validate_against(
         low, high, kind = limits[key]
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise ValueError(f'{what} "{key}" must be a number, got {value!r}')
+        if not math.isfinite(value):
+            raise ValueError(f'{what} "{key}" must be a finite number, got {_as_js(value)}')
         if kind is int and int(value) != value:
             raise ValueError(f'{what} "{key}" must be an integer, got {value!r}')
         if not low <= value <= high:

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import pytest
+from aiohttp import web as aiohttp_web
 from aiohttp.test_utils import TestClient
 
 import server
@@ -661,3 +662,105 @@ def test_main_missing_root_exits_2(tmp_path: Path) -> None:
     assert result.returncode == 2
     assert "nowhere" in result.stderr
     assert "Traceback" not in result.stderr
+
+
+# --------------------------------------------------------------------------- hostile clients
+# (issue 20, finding 6: ENAMETOOLONG was a 500 with a traceback; idle and slow connections were
+# never closed)
+
+
+@pytest.mark.parametrize(
+    "path",
+    ["/" + "a" * 300, "/" + "/".join(["b" * 200] * 25), "/" + "c" * 256 + "/index.html"],
+    ids=["segment-300", "path-5000", "dir-256"],
+)
+async def test_names_the_filesystem_refuses_are_404(
+    client: TestClient, path: str, caplog: pytest.LogCaptureFixture
+) -> None:
+    response = await client.get(path)
+    assert response.status == 404
+    assert "Traceback" not in caplog.text
+    assert "Error handling request" not in caplog.text
+
+
+async def _open_raw(port: int) -> tuple[asyncio.StreamReader, asyncio.StreamWriter]:
+    return await asyncio.open_connection("127.0.0.1", port)
+
+
+async def _closed_within(reader: asyncio.StreamReader, seconds: float) -> bool:
+    """True when the server closes the connection (EOF or reset) within ``seconds``."""
+    try:
+        async with asyncio.timeout(seconds):
+            while await reader.read(4096):
+                pass
+    except TimeoutError:
+        return False
+    except ConnectionError:
+        return True
+    return True
+
+
+async def test_idle_and_slow_clients_are_disconnected(
+    site: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(server, "IDLE_TIMEOUT", 1.0)  # 15 s in use; the same code path
+    runner = server.make_runner(server.create_app(site, access_log=False))
+    await runner.setup()
+    tcp = aiohttp_web.TCPSite(runner, "127.0.0.1", 0)
+    await tcp.start()
+    port = runner.addresses[0][1]
+    try:
+        # A connection that never sends a byte.
+        idle_reader, idle_writer = await _open_raw(port)
+        # A client that trickles its request line and headers a byte at a time (slowloris).
+        slow_reader, slow_writer = await _open_raw(port)
+
+        async def trickle() -> None:
+            with contextlib.suppress(ConnectionError):
+                for byte in b"GET /index.html HTTP/1.1\r\nHost: x\r\nX-Slow: " + b"a" * 100:
+                    slow_writer.write(bytes([byte]))
+                    await slow_writer.drain()
+                    await asyncio.sleep(0.05)
+
+        feeder = asyncio.create_task(trickle())
+        assert await _closed_within(idle_reader, 5.0), "an idle connection stayed open"
+        assert await _closed_within(slow_reader, 5.0), "a slow client's connection stayed open"
+        feeder.cancel()
+        with contextlib.suppress(asyncio.CancelledError):
+            await feeder
+        # A normal client is served as before.
+        reader, writer = await _open_raw(port)
+        writer.write(b"GET /index.html HTTP/1.1\r\nHost: x\r\nConnection: close\r\n\r\n")
+        await writer.drain()
+        reply = await asyncio.wait_for(reader.read(), 5.0)
+        assert reply.startswith(b"HTTP/1.1 200")
+        assert INDEX_HTML.encode() in reply
+        for w in (idle_writer, slow_writer, writer):
+            w.close()
+    finally:
+        await runner.cleanup()
+
+
+async def test_a_client_that_never_reads_is_dropped(site: Path) -> None:
+    (site / "big.bin").write_bytes(os.urandom(1 << 20) * 32)  # more than the socket buffers
+    runner = server.make_runner(server.create_app(site, access_log=False, send_timeout=1.0))
+    await runner.setup()
+    tcp = aiohttp_web.TCPSite(runner, "127.0.0.1", 0)
+    await tcp.start()
+    port = runner.addresses[0][1]
+    try:
+        reader, writer = await _open_raw(port)
+        writer.write(b"GET /big.bin HTTP/1.1\r\nHost: x\r\n\r\n")
+        await writer.drain()
+        writer.transport.pause_reading()
+        await asyncio.sleep(2.5)  # not reading: the server's send blocks, then times out
+        writer.transport.resume_reading()
+        received = 0
+        with contextlib.suppress(ConnectionError):
+            async with asyncio.timeout(10.0):
+                while chunk := await reader.read(1 << 20):
+                    received += len(chunk)
+        assert received < 32 << 20, "the whole file went out: the client was never dropped"
+        writer.close()
+    finally:
+        await runner.cleanup()

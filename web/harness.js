@@ -17,6 +17,63 @@ import { DEFAULT_OPTIONS, createLineDetector } from './lib/linemaps.js';
 const page = { state: 'loading', error: null };
 window.harnessPage = page;
 
+// A lost WebGL context turns every draw into a no-op and every read-back into zeros: a call
+// that starts or ends with the context lost throws this (the Python harness restarts the
+// browser on it) instead of returning an empty line list.
+class ContextLostError extends Error {
+  constructor(method) {
+    super(`${method}: the WebGL context is lost (GPU process crash, driver reset or ` +
+      'WEBGL_lose_context); its results would be empty');
+    this.name = 'ContextLostError';
+  }
+}
+
+// After a GPU process dies, read-backs return zeros: one pixel cleared to a known colour and
+// read back proves that the GPU still answers (a synchronous round trip, about a millisecond).
+const probes = new WeakMap();
+function gpuAnswers(gl) {
+  let probe = probes.get(gl);
+  if (!probe) {
+    const texture = gl.createTexture();
+    gl.bindTexture(gl.TEXTURE_2D, texture);
+    gl.texStorage2D(gl.TEXTURE_2D, 1, gl.RGBA8, 1, 1);
+    const framebuffer = gl.createFramebuffer();
+    probe = { texture, framebuffer, pixel: new Uint8Array(4) };
+    probes.set(gl, probe);
+  }
+  const previous = gl.getParameter(gl.FRAMEBUFFER_BINDING);
+  const clear = gl.getParameter(gl.COLOR_CLEAR_VALUE);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, probe.framebuffer);
+  gl.framebufferTexture2D(gl.FRAMEBUFFER, gl.COLOR_ATTACHMENT0, gl.TEXTURE_2D, probe.texture, 0);
+  gl.clearColor(0, 1, 0, 1);
+  gl.clear(gl.COLOR_BUFFER_BIT);
+  probe.pixel.fill(0);
+  gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, probe.pixel);
+  gl.bindFramebuffer(gl.FRAMEBUFFER, previous);
+  gl.clearColor(clear[0], clear[1], clear[2], clear[3]);
+  return probe.pixel[1] === 255 && probe.pixel[3] === 255;
+}
+
+/** `fn` with the context checked before and after it (and its error named when lost). */
+function guarded(method, getDetector, fn) {
+  return async (...args) => {
+    const gl = getDetector().gl;
+    if (gl.isContextLost()) throw new ContextLostError(method);
+    let result;
+    try {
+      result = await fn(...args);
+    } catch (error) {
+      if (gl.isContextLost()) throw new ContextLostError(method);
+      throw error;
+    }
+    // A GPU process that dies mid-call makes the read-backs return zeros before the page is
+    // told: the loss arrives as a task of its own. Let it run before the result is trusted.
+    await new Promise((resolve) => { setTimeout(resolve, 0); });
+    if (gl.isContextLost() || !gpuAnswers(gl)) throw new ContextLostError(method);
+    return result;
+  };
+}
+
 // Image bytes are served by the harness's own server under /_harness/blob/KEY (one use each).
 async function fetchBytes(key) {
   const response = await fetch(`/_harness/blob/${encodeURIComponent(key)}`);
@@ -135,6 +192,10 @@ async function start() {
     }
     return runs;
   };
+  for (const method of ['luminance', 'detect', 'detectAsync', 'stages', 'primitiveMaps',
+    'benchmark']) {
+    page[method] = guarded(method, () => detector, page[method]);
+  }
   page.recreate = async (options) => {
     detector.dispose();
     detector = await createLineDetector(canvas, options || {});

@@ -17,8 +17,11 @@ export function validateAgainst(options, base, defaults, limits, label) {
       throw new RangeError(`unknown ${label} "${key}" (known: ${Object.keys(defaults).join(', ')})`);
     }
     const [low, high, integer] = limits[key];
-    if (typeof value !== 'number' || !Number.isFinite(value)) {
+    if (typeof value !== 'number') {
       throw new TypeError(`${label} "${key}" must be a number, got ${JSON.stringify(value)}`);
+    }
+    if (!Number.isFinite(value)) { // JSON.stringify would print NaN and Infinity as null
+      throw new RangeError(`${label} "${key}" must be a finite number, got ${value}`);
     }
     if (integer && !Number.isInteger(value)) {
       throw new RangeError(`${label} "${key}" must be an integer, got ${value}`);
