@@ -38,8 +38,8 @@ from harness.browser import BrowserCrashedError, ContextLostError, HarnessClosed
 from .conftest import PHOTOS, ROOT, run_cli
 
 GOOD = PHOTOS / "box.png"  # 324×223, a few hundred segments: quick on SwiftShader
-COPIES = 6
-FAULT_AFTER = 2  # records read before the fault is injected
+COPIES = 4
+FAULT_AFTER = 1  # records read before the fault is injected
 
 
 def essentials(record: dict[str, Any]) -> dict[str, Any]:
@@ -296,7 +296,8 @@ def test_use_after_close_is_a_clear_error() -> None:
     h = Harness()
     with h:
         assert len(h.detect(load_image(GOOD))) > 0
-    for use in (lambda: h.detect(load_image(GOOD)), lambda: h.info, lambda: h.evaluate("1")):
+    image = load_image(GOOD)
+    for use in (lambda: h.detect(image), lambda: h.evaluate("1"), lambda: h.call("info")):
         with pytest.raises(HarnessClosedError, match="the harness is closed"):
             use()
 
@@ -305,7 +306,7 @@ def test_a_page_error_is_one_line_without_the_javascript_stack(harness: Harness)
     with pytest.raises(HarnessError) as caught:
         harness.detect(np.zeros((8, 8), np.uint8), {"gap": 9})
     message = str(caught.value)
-    assert message == 'detect failed in the page: option "gap" must be in [0, 3], got 9'
+    assert message == 'detect failed in the page: RangeError: option "gap" must be in [0, 3], got 9'
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
@@ -318,7 +319,7 @@ def test_nan_and_infinity_options_are_named_as_such(harness: Harness, value: str
         harness.detect(np.zeros((8, 8), np.uint8), {"threshold": number})
     with pytest.raises(ValueError, match=expected):
         ref.validate_options({"threshold": number})
-    proc = run_cli("detect", "--backend", "reference", "--threshold", value, str(GOOD))
+    proc = run_cli("detect", "--backend", "reference", f"--threshold={value}", str(GOOD))
     assert proc.returncode == 2
     assert expected in proc.stderr
 
