@@ -4,15 +4,16 @@
 per line with ``--jsonl``); messages and the progress bar go to stderr. Every input gets exactly
 one record, in input order: its result, or an error naming it. Exit codes: 0 all inputs
 processed, 1 some inputs failed (each named on stderr and in its record), 2 bad usage or no
-Chromium (nothing on stdout), 3 the browser could not be started or restarted (the inputs it
-left get error records), 4 stdout could not be written (closed, broken pipe, full disk),
-130 interrupted.
+browser engine (or its driver, or Xvfb) installed (nothing on stdout), 3 the browser could not
+be started or restarted (the inputs it left get error records), 4 the output could not be
+written (stdout closed, a broken pipe, a full disk), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
 import contextlib
+import errno
 import json
 import math
 import os
@@ -23,7 +24,8 @@ from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
 from . import primitives, reference
-from .browser import BrowserStartError, ChromiumNotFoundError, Harness, HarnessError
+from .browser import BrowserStartError, EngineMissingError, Harness, HarnessError
+from .engines import ENGINES, RENDERERS
 from .images import ImageError, expand_inputs, load_image
 from .overlay import draw_overlay
 from .result import Detection
@@ -61,7 +63,7 @@ class ReferenceBackend:
 
     header: ClassVar[dict[str, Any]] = {
         "renderer": "numpy-reference",
-        "chromium": None,
+        "browser": None,
         "webgl": None,
     }
 
@@ -127,10 +129,30 @@ class Progress:
             self.stream.flush()
 
 
+def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
+    """--browser and --renderer (shared by detect and bench)."""
+    parser.add_argument(
+        "--browser",
+        choices=ENGINES,
+        default="chromium",
+        help="browser engine: chromium (Playwright), firefox (WebDriver BiDi), webkit "
+        "(WebKitGTK's WebDriver); firefox and webkit need an X display: Xvfb is started when "
+        "$DISPLAY is unset (default chromium)",
+    )
+    offered = sorted({r for rs in RENDERERS.values() for r in rs})
+    parser.add_argument(
+        "--renderer",
+        choices=offered,
+        default=None,
+        help="WebGL rasteriser, checked against the renderer string: swiftshader (Chromium's "
+        "default) or llvmpipe (Mesa, through an X display; Chromium, Firefox, WebKit)",
+    )
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m harness",
-        description="Line Segment Maps: GPU line segment detection in headless Chromium.",
+        description="Line Segment Maps: GPU line segment detection in a browser (WebGL2).",
     )
     sub = parser.add_subparsers(dest="command", required=True)
     detect = sub.add_parser(
@@ -148,6 +170,7 @@ def build_parser() -> argparse.ArgumentParser:
     detect.add_argument(
         "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
     )
+    add_engine_arguments(detect)
     detect.add_argument(
         "--timeout",
         type=positive_seconds,
@@ -159,7 +182,22 @@ def build_parser() -> argparse.ArgumentParser:
         "--backend",
         choices=("webgl", "reference"),
         default="webgl",
-        help="webgl: the GPU pipeline in headless Chromium (default); reference: the NumPy twin",
+        help="webgl: the GPU pipeline in the --browser (default); reference: the NumPy twin",
+    )
+    detect.add_argument(
+        "--output", metavar="FILE", type=Path, help="write the output to FILE instead of stdout"
+    )
+    dask = detect.add_argument_group(
+        "on a Dask cluster (pip install 'line-segment-maps[dask]'; see harness/distributed.py)"
+    )
+    dask.add_argument("--scheduler", metavar="ADDRESS", help="the scheduler, tcp://HOST:8786")
+    dask.add_argument(
+        "--workers", type=int, metavar="N", help="a cluster of N local worker processes"
+    )
+    dask.add_argument(
+        "--resume",
+        action="store_true",
+        help="with --output and --jsonl: skip the images whose records FILE already holds",
     )
     group = detect.add_argument_group("detector options (defaults in parentheses)")
     for name, default in reference.DEFAULT_OPTIONS.items():
@@ -213,6 +251,76 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def harness_options(args: argparse.Namespace) -> dict[str, Any]:
+    """The :class:`Harness` keyword arguments the flags ask for (also the Dask workers')."""
+    return {
+        "browser": args.browser,
+        "renderer": args.renderer,
+        "chromium": args.chromium,
+        "ready_timeout": args.timeout,
+    }
+
+
+def backend_header(harness: Any) -> dict[str, Any]:
+    """What renders: the header fields of the CLI's output."""
+    if isinstance(harness, Harness):
+        info = harness.info
+        return {
+            "renderer": info.renderer_string,
+            "browser": info.browser_json(),
+            "webgl": info.version,
+            "maxTextureSize": info.max_texture_size,
+        }
+    return dict(harness.header)
+
+
+def error_record(path: str, error: object) -> dict[str, Any]:
+    """The record of an input that has no result."""
+    return {"image": path, "error": str(error)}
+
+
+def result_record(path: str, detection: Detection, overlay: Path | None = None) -> dict[str, Any]:
+    """The record of one detection (and where its overlay PNG went)."""
+    result = detection.to_json(path)
+    if overlay is not None:
+        result["overlay"] = str(overlay)
+    return result
+
+
+def overlay_paths(paths: list[str], overlay: Path | None) -> list[Path | None]:
+    """Each input's overlay PNG in ``overlay``: its stem, numbered when a stem repeats."""
+    if overlay is None:
+        return [None] * len(paths)
+    used_names: set[str] = set()
+    out: list[Path | None] = []
+    for path in paths:
+        name = Path(path).stem
+        candidate, n = name, 1
+        while candidate in used_names:
+            n += 1
+            candidate = f"{name}-{n}"
+        used_names.add(candidate)
+        out.append(overlay / f"{candidate}.png")
+    return out
+
+
+def save_overlay(image: Any, detection: Detection, out: Path) -> None:
+    """Writes one overlay PNG; an OSError names the file (no half-written PNG is left)."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise NotADirectoryError(errno.ENOTDIR, f"{out.parent} is not a folder") from None
+    picture = draw_overlay(
+        image, detection.lines, quads=detection.quads, parallel=detection.parallel
+    )
+    try:
+        picture.save(out)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            out.unlink()  # a full disk leaves a truncated file
+        raise OSError(error.errno, f"{out}: {error.strerror or error}") from None
+
+
 class OutputError(Exception):
     """stdout could not be written (closed, a broken pipe, a full disk)."""
 
@@ -224,8 +332,9 @@ class Output:
     JSON document is written once, whole, and a JSONL stream is valid up to its last line.
     """
 
-    def __init__(self, jsonl: bool, indent: int | None) -> None:
+    def __init__(self, jsonl: bool, indent: int | None, stream: TextIO, name: str) -> None:
         self.jsonl, self.indent = jsonl, indent
+        self.stream, self.name = stream, name
         self.header: dict[str, Any] = {}
         self.records: list[dict[str, Any]] = []
         self.failed = 0
@@ -233,43 +342,44 @@ class Output:
     def start(self, header: dict[str, Any]) -> None:
         self.header = header
         if self.jsonl:
-            _write(json.dumps({"header": header}) + "\n")
+            self.write(json.dumps({"header": header}) + "\n")
 
     def add(self, record: dict[str, Any]) -> None:
         self.failed += "error" in record
         self.records.append(record)
         if self.jsonl:
-            _write(json.dumps(record) + "\n")
+            self.write(json.dumps(record) + "\n")
+
+    def write(self, text: str) -> None:
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except (OSError, ValueError) as error:  # ValueError: the stream is already closed
+            if self.stream is sys.stdout:
+                # Nothing more can reach stdout; point it at /dev/null so that the interpreter's
+                # own flush at exit does not print a second traceback.
+                with contextlib.suppress(OSError, ValueError):
+                    devnull = os.open(os.devnull, os.O_WRONLY)
+                    os.dup2(devnull, sys.stdout.fileno())
+            reason = getattr(error, "strerror", None) or str(error)
+            raise OutputError(f"cannot write to {self.name}: {reason}") from None
 
     def finish(self) -> None:
         if not self.jsonl:
-            _write(json.dumps({**self.header, "results": self.records}, indent=self.indent) + "\n")
-
-
-def _write(text: str) -> None:
-    try:
-        sys.stdout.write(text)
-        sys.stdout.flush()
-    except (OSError, ValueError) as error:  # ValueError: stdout already closed
-        # Nothing more can reach stdout; point it at /dev/null so that the interpreter's own
-        # flush at exit does not print a second traceback.
-        with contextlib.suppress(OSError):
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, sys.stdout.fileno())
-        reason = getattr(error, "strerror", None) or str(error)
-        raise OutputError(f"cannot write to stdout: {reason}") from None
+            document = {**self.header, "results": self.records}
+            self.write(json.dumps(document, indent=self.indent) + "\n")
 
 
 def _error_record(path: str, message: str) -> dict[str, Any]:
     print(f"error: {message}", file=sys.stderr)
-    return {"image": path, "error": message}
+    return error_record(path, message)
 
 
 def _one_record(
     path: str,
     harness: Any,
     options: dict[str, Any],
-    overlay: OverlayWriter | None,
+    overlay: Path | None,
     kinds: list[str] | None,
     primitive_options: dict[str, Any] | None,
     max_side: int | None,
@@ -293,10 +403,11 @@ def _one_record(
         _say_restarts(harness, restarts, path)
         return _error_record(path, f"{path}: {error}")
     _say_restarts(harness, restarts, path)
-    result = detection.to_json(path)
+    result = result_record(path, detection)
     if overlay is not None:
         try:
-            result["overlay"] = str(overlay.write(path, image, detection))
+            save_overlay(image, detection, overlay)
+            result["overlay"] = str(overlay)
         except OSError as error:
             result["error"] = f"{path}: overlay not written: {error}"
             print(f"error: {result['error']}", file=sys.stderr)
@@ -306,37 +417,6 @@ def _one_record(
 def _say_restarts(harness: Any, before: int, path: str) -> None:
     for line in getattr(harness, "restarts", [])[before:]:
         print(f"warning: {path}: browser restarted after {line}", file=sys.stderr)
-
-
-class OverlayWriter:
-    """``--overlay DIR``: one PNG per image, named after it (``name-2.png`` for a repeat)."""
-
-    def __init__(self, folder: Path) -> None:
-        self.folder = folder
-        self.used: set[str] = set()
-
-    def write(self, path: str, image: Any, detection: Detection) -> Path:
-        name = Path(path).stem
-        candidate, n = name, 1
-        while candidate in self.used:
-            n += 1
-            candidate = f"{name}-{n}"
-        self.used.add(candidate)
-        try:
-            self.folder.mkdir(parents=True, exist_ok=True)
-        except FileExistsError:
-            raise NotADirectoryError(f"{self.folder} is not a folder") from None
-        out = self.folder / f"{candidate}.png"
-        picture = draw_overlay(
-            image, detection.lines, quads=detection.quads, parallel=detection.parallel
-        )
-        try:
-            picture.save(out)
-        except OSError as error:
-            with contextlib.suppress(OSError):
-                out.unlink()  # no half-written PNG left behind (a full disk)
-            raise OSError(error.errno, f"{out}: {error.strerror or error}") from None
-        return out
 
 
 def run_detect(args: argparse.Namespace) -> int:
@@ -367,40 +447,49 @@ def run_detect(args: argparse.Namespace) -> int:
     if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
         print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
         return EXIT_USAGE
+    if args.scheduler or args.workers is not None or args.resume:
+        try:
+            from . import distributed
+        except ImportError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+        return distributed.run_cli(args, paths, options, kinds, primitive_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
     else:
         try:
-            harness = Harness(chromium=args.chromium, ready_timeout=args.timeout)
-        except ChromiumNotFoundError as error:
+            harness = Harness(**harness_options(args))
+        except EngineMissingError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-    out = Output(args.jsonl, args.indent)
-    overlay = OverlayWriter(args.overlay) if args.overlay is not None else None
+        except HarnessError as error:  # a renderer the engine does not offer
+            print(f"error: {error}", file=sys.stderr)
+            return EXIT_USAGE
+    if args.output is not None:
+        try:
+            stream: TextIO = open(args.output, "w", encoding="utf-8")  # noqa: SIM115
+        except OSError as error:
+            print(f"error: --output {args.output}: {error.strerror or error}", file=sys.stderr)
+            return EXIT_USAGE
+        out = Output(args.jsonl, args.indent, stream, str(args.output))
+    else:
+        out = Output(args.jsonl, args.indent, sys.stdout, "stdout")
+    overlays = overlay_paths(paths, args.overlay)
     progress = Progress(len(paths))
     done = 0
     code = EXIT_OK
     try:
         try:
             with harness:
-                if isinstance(harness, Harness):
-                    info = harness.info
-                    header = {
-                        "renderer": info.renderer_string,
-                        "chromium": info.chromium,
-                        "webgl": info.version,
-                        "maxTextureSize": info.max_texture_size,
-                    }
-                    max_side: int | None = info.max_texture_size
-                else:
-                    header, max_side = dict(harness.header), None
+                header = backend_header(harness)
+                max_side: int | None = header.get("maxTextureSize")
                 header["options"] = options
                 if kinds:
                     header["primitives"] = kinds
                     header["primitiveOptions"] = primitive_options
                 out.start(header)
-                for path in paths:
+                for path, overlay in zip(paths, overlays, strict=True):
                     out.add(
                         _one_record(
                             path, harness, options, overlay, kinds, primitive_options, max_side
@@ -412,7 +501,7 @@ def run_detect(args: argparse.Namespace) -> int:
             # No browser for the rest: each remaining input still gets its record.
             print(f"error: {error}", file=sys.stderr)
             if not out.header:
-                out.start({"renderer": None, "chromium": None, "webgl": None, "options": options})
+                out.start({"renderer": None, "browser": None, "webgl": None, "options": options})
             for path in paths[done:]:
                 out.add({"image": path, "error": f"{path}: not processed: {error}"})
             code = EXIT_BROWSER
@@ -430,6 +519,10 @@ def run_detect(args: argparse.Namespace) -> int:
         progress.close()
         print(f"error: {error}; stopped after {done} of {len(paths)} inputs", file=sys.stderr)
         return EXIT_OUTPUT
+    finally:
+        if out.stream is not sys.stdout:
+            with contextlib.suppress(OSError):
+                out.stream.close()
     if code != EXIT_OK:
         return code
     if out.failed:

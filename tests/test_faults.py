@@ -306,7 +306,7 @@ def test_a_page_error_is_one_line_without_the_javascript_stack(harness: Harness)
     with pytest.raises(HarnessError) as caught:
         harness.detect(np.zeros((8, 8), np.uint8), {"gap": 9})
     message = str(caught.value)
-    assert message == 'detect failed in the page: RangeError: option "gap" must be in [0, 3], got 9'
+    assert message == 'detect failed in the page: option "gap" must be in [0, 3], got 9'
 
 
 @pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
