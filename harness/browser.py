@@ -20,6 +20,7 @@ import asyncio
 import base64
 import contextlib
 import itertools
+import math
 import os
 import threading
 import time
@@ -568,6 +569,8 @@ class AsyncHarness:
         ``primitives`` (``["quads", "parallel"]``) also runs the primitive stage: the result
         then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`).
         """
+        _check_finite(method, options, "option")
+        _check_finite(method, primitive_options, "primitive option")
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         request = (
@@ -719,6 +722,14 @@ GONE = (
 )
 
 CLOSED_MESSAGE = "the harness is closed (use it inside `with Harness() as h:` or start() it)"
+
+
+def _check_finite(method: str, options: dict[str, Any] | None, what: str) -> None:
+    """NaN and ±Infinity cannot travel as JSON to the page: refused here, in the page's words."""
+    for key, value in (options or {}).items():
+        if isinstance(value, float) and not math.isfinite(value):
+            words = "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+            raise HarnessError(f'{method}: {what} "{key}" must be a finite number, got {words}')
 
 
 def _one_line(error: BaseException) -> str:

@@ -752,3 +752,60 @@ def test_a_video_file_from_the_picker_is_played_and_detected(demo: Demo) -> None
     assert result["count"] > 10
     assert "holiday.webm" in demo.js("() => document.getElementById('status').textContent")
     demo.js("() => window.lineMapsDemo.setSource('clip')")
+
+
+# ------------------------------------------------------------------ issue 20, finding 7
+
+
+def test_a_good_source_clears_a_stale_alert(demo: Demo) -> None:
+    with pytest.raises(Exception, match="could not be decoded"):
+        demo.js("() => window.lineMapsDemo.setSource('image', 'data:image/png;base64,AAAA')")
+    assert "could not be decoded" in demo.alert()
+    demo.js("() => window.lineMapsDemo.setSource('clip')")
+    assert demo.alert() == ""
+
+
+def test_set_source_while_the_context_is_lost_settles(demo: Demo) -> None:
+    demo.open()
+    demo.js(
+        "() => { window.__lose = document.getElementById('gl').getContext('webgl2')"
+        ".getExtension('WEBGL_lose_context'); window.__lose.loseContext(); }"
+    )
+    demo.run(demo.page.wait_for_function("() => !document.getElementById('alert').hidden"))
+    # It was pending for as long as the context was away; now it says why, at once.
+    settled = demo.js(
+        """() => Promise.race([
+            window.lineMapsDemo.setSource('clip').then(() => 'resolved', (e) => e.message),
+            new Promise((r) => setTimeout(() => r('still pending after 10 s'), 10000)),
+        ])"""
+    )
+    assert "context is lost" in settled
+    frames = demo.js("() => window.lineMapsDemo.stats.frames")
+    demo.js("() => window.__lose.restoreContext()")
+    demo.run(
+        demo.page.wait_for_function(
+            "(n) => window.lineMapsDemo.stats.frames > n", arg=frames, timeout=60000
+        )
+    )
+    assert demo.result()["source"] == "clip"
+
+
+def test_angle_bins_change_in_the_segment_map_view_logs_no_webgl_errors(demo: Demo) -> None:
+    demo.open("#view=lineSegmentMap&layer=3")
+    demo.wait_frames(2, source="clip")
+    demo.h.console.clear()
+    for bins in ("32", "8", "16"):
+        frames = demo.js("() => window.lineMapsDemo.stats.frames")
+        demo.run(demo.page.fill("#opt-angleBins", bins))
+        demo.run(demo.page.dispatch_event("#opt-angleBins", "change"))
+        demo.run(
+            demo.page.wait_for_function(
+                "([n, bins]) => window.lineMapsDemo.options.angleBins === bins &&"
+                " window.lineMapsDemo.stats.frames > n + 3",
+                arg=[frames, int(bins)],
+                timeout=60000,
+            )
+        )
+    gl_errors = [line for line in demo.h.console if "GL_" in line or "WebGL" in line]
+    assert gl_errors == [], gl_errors[:5]
+    assert demo.alert() == ""

@@ -257,6 +257,53 @@ def test_without_restarts_a_lost_context_is_a_named_error(own_harness: Harness) 
             own_harness.detect_raw(image, method=method)
 
 
+def test_the_library_throws_a_named_error_when_its_context_is_lost(harness: Harness) -> None:
+    # Finding 1 in the library: detect() returned count 0, detectAsync a misleading
+    # 'framebuffer "gather" is incomplete', and after restoreContext() the detector stayed broken.
+    out = harness.evaluate(
+        """async () => {
+            const { createLineDetector } = await import('./lib/linemaps.js');
+            const canvas = document.createElement('canvas');
+            canvas.addEventListener('webglcontextlost', (e) => e.preventDefault());
+            const frame = { data: new Uint8Array(64 * 64 * 4), width: 64, height: 64 };
+            for (let y = 16; y < 48; y++) {
+              frame.data.fill(255, (y * 64 + 16) * 4, (y * 64 + 48) * 4);
+            }
+            const detector = await createLineDetector(canvas);
+            const before = detector.detect(frame).count;
+            const ext = detector.gl.getExtension('WEBGL_lose_context');
+            const restoredEvent = new Promise(
+              (r) => canvas.addEventListener('webglcontextrestored', r));
+            ext.loseContext();
+            const errors = {};
+            for (const [name, run] of [['detect', () => detector.detect(frame)],
+              ['detectAsync', () => detector.detectAsync(frame)],
+              ['luminance', () => detector.luminance(frame)]]) {
+              try { await run(); errors[name] = null; }
+              catch (e) { errors[name] = [e.name, e.message]; }
+            }
+            ext.restoreContext();
+            await restoredEvent;
+            let afterRestore = null;
+            try { detector.detect(frame); }
+            catch (e) { afterRestore = [e.name, e.message, e.restored]; }
+            const fresh = await createLineDetector(canvas);
+            const again = fresh.detect(frame).count;
+            fresh.dispose();
+            return { before, errors, afterRestore, again };
+        }"""
+    )
+    assert out["before"] >= 4
+    for name, error in out["errors"].items():
+        assert error is not None, f"{name} returned instead of throwing"
+        assert error[0] == "ContextLostError", (name, error)
+        assert "context is lost" in error[1]
+    assert out["afterRestore"][0] == "ContextLostError"
+    assert "create a new one" in out["afterRestore"][1]
+    assert out["afterRestore"][2] is True
+    assert out["again"] == out["before"]
+
+
 def test_an_image_that_kills_the_browser_twice_fails_alone(own_harness: Harness) -> None:
     # A real kill of the browser each time the poisoned image is sent (it is 7 px wide).
     image = load_image(GOOD)

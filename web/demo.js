@@ -161,6 +161,11 @@ async function startDetector() {
   app.lost = false;
 }
 
+function lostError() {
+  return new DemoError('The GPU context is lost: the source is kept and will be shown once the ' +
+    'browser restores the context.');
+}
+
 function watchContext() {
   const canvas = $('gl');
   canvas.addEventListener('webglcontextlost', (event) => {
@@ -168,6 +173,8 @@ function watchContext() {
     app.lost = true;
     app.detector = null;
     app.views = null;
+    // A source waiting for its first frame would wait for as long as the GPU is away.
+    if (app.source && app.source.rejectFirst) app.source.rejectFirst(lostError());
     showError('The GPU context was lost (the graphics driver was reset or the tab used too ' +
       'much GPU memory). Detection resumes as soon as the browser restores it.');
     say('Waiting for the GPU…');
@@ -582,7 +589,7 @@ function stopSource(src) {
  * Switches to a source; resolves once its first frame has been processed. A camera that
  * cannot start (denied, absent, in use) falls back to the demo clip, with the reason shown.
  */
-async function setSource(kind, url, label) {
+async function setSource(kind, url, label, { fallback = false } = {}) {
   const token = ++app.sourceToken;
   let src;
   try {
@@ -592,7 +599,9 @@ async function setSource(kind, url, label) {
       showError(error);
       if (kind === 'webcam') {
         say('Camera unavailable: showing the demo clip.');
-        if (!app.source || app.source.kind !== 'clip') await setSource('clip').catch(() => {});
+        if (!app.source || app.source.kind !== 'clip') {
+          await setSource('clip', undefined, undefined, { fallback: true }).catch(() => {});
+        }
       }
     }
     throw error;
@@ -620,7 +629,10 @@ async function setSource(kind, url, label) {
   updateSourceControls();
   if (src.kind === 'webcam') refreshCameraPicker(src).catch(() => {});
   processFrame();
+  if (app.lost && src.rejectFirst) src.rejectFirst(lostError()); // no frame until restored
   await src.firstFrame;
+  // A good source: an alert about an earlier one is stale now (a fallback keeps the reason).
+  if (!fallback && token === app.sourceToken) clearError();
   return src.kind;
 }
 

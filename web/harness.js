@@ -12,21 +12,10 @@
 // Images come in as raw RGBA bytes fetched from the harness's server (KEY below), results go
 // out as base64 of typed arrays: arrays of numbers are slow through CDP.
 import { readTexture } from './lib/gl.js';
-import { DEFAULT_OPTIONS, createLineDetector } from './lib/linemaps.js';
+import { ContextLostError, DEFAULT_OPTIONS, createLineDetector } from './lib/linemaps.js';
 
 const page = { state: 'loading', error: null };
 window.harnessPage = page;
-
-// A lost WebGL context turns every draw into a no-op and every read-back into zeros: a call
-// that starts or ends with the context lost throws this (the Python harness restarts the
-// browser on it) instead of returning an empty line list.
-class ContextLostError extends Error {
-  constructor(method) {
-    super(`${method}: the WebGL context is lost (GPU process crash, driver reset or ` +
-      'WEBGL_lose_context); its results would be empty');
-    this.name = 'ContextLostError';
-  }
-}
 
 // After a GPU process dies, read-backs return zeros: one pixel cleared to a known colour and
 // read back proves that the GPU still answers (a synchronous round trip, about a millisecond).
@@ -54,22 +43,26 @@ function gpuAnswers(gl) {
   return probe.pixel[1] === 255 && probe.pixel[3] === 255;
 }
 
-/** `fn` with the context checked before and after it (and its error named when lost). */
+/**
+ * `fn` with the context checked before and after it. The library throws ContextLostError when
+ * it sees the loss; this also catches a GPU process that died mid-call, whose read-backs
+ * return zeros before the page is told (the loss arrives as a task of its own).
+ */
 function guarded(method, getDetector, fn) {
   return async (...args) => {
     const gl = getDetector().gl;
-    if (gl.isContextLost()) throw new ContextLostError(method);
+    const lost = () => new ContextLostError(`${method}: the WebGL context is lost (GPU process ` +
+      'crash, driver reset or WEBGL_lose_context); its results would be empty');
+    if (gl.isContextLost()) throw lost();
     let result;
     try {
       result = await fn(...args);
     } catch (error) {
-      if (gl.isContextLost()) throw new ContextLostError(method);
+      if (gl.isContextLost()) throw lost();
       throw error;
     }
-    // A GPU process that dies mid-call makes the read-backs return zeros before the page is
-    // told: the loss arrives as a task of its own. Let it run before the result is trusted.
-    await new Promise((resolve) => { setTimeout(resolve, 0); });
-    if (gl.isContextLost() || !gpuAnswers(gl)) throw new ContextLostError(method);
+    await new Promise((resolve) => { setTimeout(resolve, 0); }); // let a loss be told
+    if (gl.isContextLost() || !gpuAnswers(gl)) throw lost();
     return result;
   };
 }

@@ -66,6 +66,20 @@ export class ShaderError extends Error {
   }
 }
 
+/**
+ * The WebGL context is lost (GPU process crash, driver reset, WEBGL_lose_context): draws are
+ * no-ops and read-backs zeros, so the detector throws this instead of returning empty results.
+ * `restored` is true once the browser has given the context back: its resources are gone and
+ * a new detector is needed.
+ */
+export class ContextLostError extends Error {
+  constructor(message, { restored = false } = {}) {
+    super(message);
+    this.name = 'ContextLostError';
+    this.restored = restored;
+  }
+}
+
 export class CapabilityError extends Error {
   constructor(message) {
     super(message);

@@ -17,7 +17,7 @@
 //   6 primitives   quads and parallel pairs from the line list (primitives.js)
 // Only the compact line list is read back; after stage 3 every pass runs over atoms only.
 
-import { getContext, readTexture, rendererInfo } from './gl.js';
+import { ContextLostError, getContext, readTexture, rendererInfo } from './gl.js';
 import { topCount } from './histopyramid.js';
 import { validateAgainst } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
@@ -33,7 +33,7 @@ import { ScanStage } from './stages/scan.js';
 import { SegmentMapStage } from './stages/segment-map.js';
 import { TableTextures } from './table-textures.js';
 
-export { CapabilityError, ShaderError } from './gl.js';
+export { CapabilityError, ContextLostError, ShaderError } from './gl.js';
 export { NODE_WIDTH } from './passes.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
@@ -108,6 +108,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // after its fence. Until it has, later calls wait (detectAsync) or refuse (detect), so that
   // none overwrites them: its promise while it is in flight, else null.
   let primitivesInFlight = null;
+
+  // A lost context turns every draw into a no-op and every read-back into zeros: say so. The
+  // events tell a context lost while the page was idle; isContextLost() one lost mid-frame.
+  // (The page decides whether to restore: preventDefault() on webglcontextlost is its call.)
+  let restored = false;
+  const canvas = gl.canvas;
+  const onRestored = () => { restored = true; };
+  if (canvas && canvas.addEventListener) {
+    canvas.addEventListener('webglcontextrestored', onRestored);
+  }
+  /** Throws ContextLostError when the context is lost, or was and has been restored. */
+  function checkContext(method) {
+    if (restored) {
+      throw new ContextLostError(`${method}: the WebGL context was lost and restored, which ` +
+        'freed every resource of this detector; create a new one (createLineDetector)',
+      { restored: true });
+    }
+    if (gl.isContextLost()) {
+      throw new ContextLostError(`${method}: the WebGL context is lost (GPU process crash, ` +
+        'driver reset or WEBGL_lose_context); its results would be empty');
+    }
+  }
 
   /** Compiles, builds the tables and the line list for the current options (each if changed). */
   function prepare() {
@@ -392,6 +414,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     /** Runs the luminance pass and reads it back: Uint8Array, one byte per pixel, top row first. */
     luminance(source) {
+      checkContext('luminance');
       prepare();
       const { width, height } = upload(source);
       return luminance.read(programs.passes, width, height);
@@ -407,7 +430,10 @@ export async function createLineDetector(canvasOrGl, options = {}) {
         throw new Error('detect(): a detectAsync() call with primitives is still in flight; ' +
           'await it first (its line list and primitive textures are shared)');
       }
-      return runAndRead(source, profile, request);
+      checkContext('detect');
+      const result = runAndRead(source, profile, request);
+      checkContext('detect'); // lost mid-frame: the read-backs were zeros
+      return result;
     },
 
     /**
@@ -420,6 +446,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
       const request = primitiveRequest(primitives, primitiveOptions);
       while (primitivesInFlight) await primitivesInFlight;
+      checkContext('detectAsync');
       if (!request) return queueAndRead(source, null, timeout);
       let finished;
       primitivesInFlight = new Promise((resolve) => { finished = resolve; });
@@ -457,6 +484,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     get primitiveTextures() { return primitiveStage.textures; },
 
     dispose() {
+      if (canvas && canvas.removeEventListener) {
+        canvas.removeEventListener('webglcontextrestored', onRestored);
+      }
       primitiveStage.dispose();
       [luminance, atoms, segmentMap, scan, lineList].forEach((stage) => stage.release());
       size = null;

@@ -1,6 +1,8 @@
 // Reading results back from the GPU: the per-pass timer of profiled runs, and detectAsync's
 // pool of PIXEL_PACK_BUFFERs read behind a fence (nothing waits for the GPU).
 
+import { ContextLostError } from './gl.js';
+
 /** Bytes before the planes in a read-back buffer: [atom total, segment total], RGBA int32. */
 export const HEADER_BYTES = 32;
 
@@ -85,7 +87,9 @@ export function whenDone(gl, sync, timeoutMs) {
       if (status === gl.ALREADY_SIGNALED || status === gl.CONDITION_SATISFIED) {
         resolve();
       } else if (status === gl.WAIT_FAILED || gl.isContextLost()) {
-        reject(new Error('detectAsync: the GPU read-back failed (WebGL context lost?)'));
+        reject(gl.isContextLost()
+          ? new ContextLostError('detectAsync: the WebGL context was lost during the frame')
+          : new Error('detectAsync: the GPU read-back failed (WAIT_FAILED)'));
       } else if (performance.now() - start > timeoutMs) {
         reject(new Error(`detectAsync: the GPU did not finish within ${timeoutMs} ms`));
       } else {
