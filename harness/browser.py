@@ -273,7 +273,8 @@ class AsyncHarness:
         except BrowserStartError:
             raise
         except HarnessError as error:
-            raise BrowserStartError(str(error)) from error
+            # One line: Playwright appends its call log and the browser's log (~90 lines).
+            raise BrowserStartError(_one_line(error)) from error
         except Exception as error:
             raise BrowserStartError(
                 f"could not start {self.browser} ({self.executable}): {_one_line(error)}"

@@ -158,8 +158,10 @@ class BrowserPlugin(WorkerPlugin):
 
     def _open(self) -> Any:
         if self._harness is None:
+            # This plugin restarts and retries itself (below): the harness's own restart off.
+            options = {"restart_on_crash": False, **self.harness_options}
             if self.factory is not None:
-                harness = self.factory(**self.harness_options)
+                harness = self.factory(**options)
             elif self.backend == "reference":
                 from .cli import ReferenceBackend
 
@@ -167,7 +169,7 @@ class BrowserPlugin(WorkerPlugin):
             else:
                 from .browser import Harness
 
-                harness = Harness(**self.harness_options)
+                harness = Harness(**options)
             harness.__enter__()
             self._harness = harness
             self.launches += 1

@@ -263,18 +263,18 @@ def test_the_library_throws_a_named_error_when_its_context_is_lost(harness: Harn
     out = harness.evaluate(
         """async () => {
             const { createLineDetector } = await import('./lib/linemaps.js');
-            const canvas = document.createElement('canvas');
+            const canvas = document.body.appendChild(document.createElement('canvas'));
+            const t = window.__lostTest = { canvas, restored: false };
             canvas.addEventListener('webglcontextlost', (e) => e.preventDefault());
-            const frame = { data: new Uint8Array(64 * 64 * 4), width: 64, height: 64 };
+            canvas.addEventListener('webglcontextrestored', () => { t.restored = true; });
+            const frame = t.frame = { data: new Uint8Array(64 * 64 * 4), width: 64, height: 64 };
             for (let y = 16; y < 48; y++) {
               frame.data.fill(255, (y * 64 + 16) * 4, (y * 64 + 48) * 4);
             }
-            const detector = await createLineDetector(canvas);
+            const detector = t.detector = await createLineDetector(canvas);
             const before = detector.detect(frame).count;
-            const ext = detector.gl.getExtension('WEBGL_lose_context');
-            const restoredEvent = new Promise(
-              (r) => canvas.addEventListener('webglcontextrestored', r));
-            ext.loseContext();
+            t.ext = detector.gl.getExtension('WEBGL_lose_context');
+            t.ext.loseContext();
             const errors = {};
             for (const [name, run] of [['detect', () => detector.detect(frame)],
               ['detectAsync', () => detector.detectAsync(frame)],
@@ -282,15 +282,7 @@ def test_the_library_throws_a_named_error_when_its_context_is_lost(harness: Harn
               try { await run(); errors[name] = null; }
               catch (e) { errors[name] = [e.name, e.message]; }
             }
-            ext.restoreContext();
-            await restoredEvent;
-            let afterRestore = null;
-            try { detector.detect(frame); }
-            catch (e) { afterRestore = [e.name, e.message, e.restored]; }
-            const fresh = await createLineDetector(canvas);
-            const again = fresh.detect(frame).count;
-            fresh.dispose();
-            return { before, errors, afterRestore, again };
+            return { before, errors };
         }"""
     )
     assert out["before"] >= 4
@@ -298,10 +290,30 @@ def test_the_library_throws_a_named_error_when_its_context_is_lost(harness: Harn
         assert error is not None, f"{name} returned instead of throwing"
         assert error[0] == "ContextLostError", (name, error)
         assert "context is lost" in error[1]
-    assert out["afterRestore"][0] == "ContextLostError"
-    assert "create a new one" in out["afterRestore"][1]
-    assert out["afterRestore"][2] is True
-    assert out["again"] == out["before"]
+    # As the demo does it: the restore in a task of its own, after the loss was told.
+    harness.evaluate("() => { window.__lostTest.ext.restoreContext(); return true; }")
+    deadline = time.monotonic() + 60
+    while not harness.evaluate("() => window.__lostTest.restored"):
+        assert time.monotonic() < deadline, "no webglcontextrestored event"
+        time.sleep(0.2)
+    after = harness.evaluate(
+        """async () => {
+            const { createLineDetector } = await import('./lib/linemaps.js');
+            const t = window.__lostTest;
+            let afterRestore = null;
+            try { t.detector.detect(t.frame); }
+            catch (e) { afterRestore = [e.name, e.message, e.restored]; }
+            const fresh = await createLineDetector(t.canvas);
+            const again = fresh.detect(t.frame).count;
+            fresh.dispose();
+            t.canvas.remove();
+            return { afterRestore, again };
+        }"""
+    )
+    assert after["afterRestore"][0] == "ContextLostError"
+    assert "create a new one" in after["afterRestore"][1]
+    assert after["afterRestore"][2] is True
+    assert after["again"] == out["before"]
 
 
 def test_an_image_that_kills_the_browser_twice_fails_alone(own_harness: Harness) -> None:
