@@ -11,6 +11,8 @@ from pathlib import Path
 import numpy as np
 from PIL import Image, ImageOps, UnidentifiedImageError
 
+from .reference.luminance import luminance as luminance  # stage 1 of the twin, re-exported
+
 IMAGE_SUFFIXES = frozenset(
     {".png", ".jpg", ".jpeg", ".bmp", ".gif", ".tif", ".tiff", ".webp", ".ppm", ".pgm", ".pnm"}
 )
@@ -136,15 +138,3 @@ def _viewer_rgba(image: Image.Image) -> np.ndarray:
         return np.asarray(image.convert("RGBA"), dtype=np.uint8).copy()
     alpha = np.full(gray.shape, 255, np.uint8)
     return np.ascontiguousarray(np.stack([gray, gray, gray, alpha], axis=2))
-
-
-def luminance(rgba: np.ndarray) -> np.ndarray:
-    """Integer BT.601 luma, bit-exact with the GPU pass ``luminance.frag``.
-
-    Y = (77 R + 150 G + 29 B + 128) >> 8; a gray image is returned unchanged.
-    """
-    rgba = np.asarray(rgba)
-    if rgba.ndim == 2:
-        return rgba.astype(np.uint8, copy=True)
-    c = rgba[..., :3].astype(np.uint32)
-    return ((77 * c[..., 0] + 150 * c[..., 1] + 29 * c[..., 2] + 128) >> 8).astype(np.uint8)

@@ -19,7 +19,7 @@
 
 import { ContextLostError, getContext, readTexture, rendererInfo } from './gl.js';
 import { topCount } from './histopyramid.js';
-import { validateAgainst } from './options.js';
+import { defaultsOf, limitsOf, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 import { HEADER_BYTES, passTimer, ReadbackPool, whenDone } from './readback.js';
@@ -34,6 +34,7 @@ import { SegmentMapStage } from './stages/segment-map.js';
 import { TableTextures } from './table-textures.js';
 
 export { CapabilityError, ContextLostError, ShaderError } from './gl.js';
+export { OPTION_SCHEMA } from './options.js';
 export { NODE_WIDTH } from './passes.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
@@ -41,34 +42,15 @@ export {
 export { SEGMENT_FIELDS } from './records.js';
 export { jumpSchedule, mergeSchedule, scanSchedule } from './schedules.js';
 
-/** Default detector options, in one place (harness/reference.py has the same table). */
-export const DEFAULT_OPTIONS = Object.freeze({
-  angleBins: 16, // angle bins over 360° (polarity kept); layer k holds bins k and k+1
-  threshold: 30, // minimum Sobel gradient magnitude of a line atom (8 × a unit ramp's slope)
-  minLength: 6, // minimum run length in pixels (start to end atom, inclusive)
-  minScore: 2.2, // minimum score (length × mean contrast / 255) of a reported segment
-  gap: 1, // missing atoms bridged by the fill-in
-  blur: 2, // gradient kernel: 0 Sobel 3×3, 1 binomial 5×5 (σ ≈ 1), 2 binomial 7×7 (σ ≈ 1.2)
-  mergeGap: 4, // px: collinear pieces this close (and within a tenth of the shorter one's length)
-  // are joined into one segment; -1: no merge
-  maxSegments: 4096, // capacity of the line list
-});
+/** Default detector options (web/lib/options.schema.json holds them with their help). */
+export const DEFAULT_OPTIONS = defaultsOf('detector');
 
 /** [low, high, integer] of each detector option (validateOptions enforces them). */
-export const OPTION_LIMITS = Object.freeze({
-  angleBins: [8, 64, true],
-  threshold: [1, 1442, false],
-  minLength: [2, 100000, true],
-  minScore: [0, 1e9, false],
-  gap: [0, 3, true],
-  blur: [0, 2, true],
-  mergeGap: [-1, 64, false],
-  maxSegments: [1, 65536, true],
-});
+export const OPTION_LIMITS = limitsOf('detector');
 
 /** Validated copy of `options` merged over `base`; unknown keys and bad values throw. */
 export function validateOptions(options = {}, base = DEFAULT_OPTIONS) {
-  return validateAgainst(options, base, DEFAULT_OPTIONS, OPTION_LIMITS, 'option');
+  return validateGroup('detector', options, base);
 }
 
 /**

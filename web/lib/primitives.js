@@ -16,50 +16,16 @@ import {
 import {
   createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal as readPyramidTotal, reducePyramid,
 } from './histopyramid.js';
-import { validateAgainst } from './options.js';
+import { defaultsOf, validateGroup } from './options.js';
 
 export const PRIMITIVE_KINDS = Object.freeze(['quads', 'parallel']);
 
-/** Default primitive options, in one place (harness/primitives.py has the same table). */
-export const PRIMITIVE_DEFAULTS = Object.freeze({
-  minSide: 20, // px: a quadrilateral's sides are segments at least this long
-  window: 3, // px: the next side starts within ±window of the previous side's end
-  minAngle: 70, // degrees: the turn from one side to the next, at least …
-  maxAngle: 110, // … and at most (wide enough for perspective)
-  maxQuads: 1024, // capacity of the quadrilateral list
-  parallelAngle: 5, // degrees: parallel (or opposite) within this
-  minDistance: 2, // px between a pair's lines, at least …
-  maxDistance: 40, // … and at most (also how far the rays look)
-  minOverlap: 0.5, // overlap along the line, fraction of the shorter segment
-  minParallelLength: 20, // px: segments shorter than this take no part in pairs
-  maxParallel: 1024, // capacity of the pair list
-});
-
-const PRIMITIVE_LIMITS = {
-  minSide: [2, 100000, false],
-  window: [0, 8, true],
-  minAngle: [0, 180, false],
-  maxAngle: [0, 180, false],
-  maxQuads: [1, 65536, true],
-  parallelAngle: [0, 45, false],
-  minDistance: [0, 256, false],
-  maxDistance: [1, 256, true],
-  minOverlap: [0, 1, false],
-  minParallelLength: [2, 100000, false],
-  maxParallel: [1, 65536, true],
-};
+/** Default primitive options (web/lib/options.schema.json holds them with their help). */
+export const PRIMITIVE_DEFAULTS = defaultsOf('primitives');
 
 /** Validated copy of `options` over `base`; unknown keys and bad values throw, naming them. */
 export function validatePrimitiveOptions(options = {}, base = PRIMITIVE_DEFAULTS) {
-  const merged = validateAgainst(options, base, PRIMITIVE_DEFAULTS, PRIMITIVE_LIMITS,
-    'primitive option');
-  if (merged.minAngle > merged.maxAngle) {
-    throw new RangeError(`primitive option "minAngle" (${merged.minAngle}) must not exceed "maxAngle" (${merged.maxAngle})`);
-  }
-  if (merged.minDistance > merged.maxDistance) {
-    throw new RangeError(`primitive option "minDistance" (${merged.minDistance}) must not exceed "maxDistance" (${merged.maxDistance})`);
-  }
-  return merged;
+  return validateGroup('primitives', options, base);
 }
 
 /** The kinds asked for, in a fixed order; an unknown kind throws. */
@@ -75,27 +41,20 @@ export function validateKinds(kinds) {
   return PRIMITIVE_KINDS.filter((k) => kinds.includes(k));
 }
 
-const LIST = ['u_ends', 'u_shape', 'u_listPyramid'];
-const LIST_INTS = ['u_listTop', 'u_listLevel', 'u_maxSegments', 'u_outWidth', 'u_outShift'];
-const PYRAMID = ['u_base', 'u_pyramid'];
-
-const PASSES = [
-  { name: 'quads.next', file: 'quads_next.frag', inputs: [...LIST, 'u_starts'],
-    ints: [...LIST_INTS, 'u_window'] },
-  { name: 'quads.close', file: 'quads_close.frag', inputs: [...LIST, 'u_next'], ints: LIST_INTS },
-  { name: 'quads.out', file: 'quads_out.frag', inputs: [...PYRAMID, ...LIST, 'u_cw', 'u_ccw'],
-    ints: [...LIST_INTS, 'u_levels', 'u_maxQuads'] },
-  { name: 'parallel.partner', file: 'parallel_partner.frag', inputs: [...LIST, 'u_cover'],
-    ints: [...LIST_INTS, 'u_maxDistance'] },
-  { name: 'parallel.mutual', file: 'parallel_mutual.frag', inputs: [...LIST, 'u_partners'],
-    ints: LIST_INTS },
-  { name: 'parallel.out', file: 'parallel_out.frag',
-    inputs: [...PYRAMID, ...LIST, 'u_partners'], ints: [...LIST_INTS, 'u_levels', 'u_maxParallel'] },
-  { name: 'primitives.pyramid', file: 'pyramid.frag', inputs: ['u_below'] },
-  { name: 'primitives.pyramid.base', file: 'pyramid.frag', inputs: ['u_below'],
+// The primitive passes besides the lookup maps' (primitives.map). What each pass reads and
+// which uniforms it takes are its shaders' declarations (gl.js reflects them); every pass gets
+// the line list (primitives.glsl).
+export const PRIMITIVE_PASSES = [
+  { name: 'quads.next', file: 'quads_next.frag' },
+  { name: 'quads.close', file: 'quads_close.frag' },
+  { name: 'quads.out', file: 'quads_out.frag' },
+  { name: 'parallel.partner', file: 'parallel_partner.frag' },
+  { name: 'parallel.mutual', file: 'parallel_mutual.frag' },
+  { name: 'parallel.out', file: 'parallel_out.frag' },
+  { name: 'primitives.pyramid', file: 'pyramid.frag' },
+  { name: 'primitives.pyramid.base', file: 'pyramid.frag',
     defines: { PYRAMID_BASE: 1 } }, // level 1, from a bit mask
-  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag', inputs: ['u_below'],
-    ints: ['u_levels', 'u_atlasX'] },
+  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag' },
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
@@ -118,7 +77,7 @@ function deleteListPyramid(gl, p) {
  */
 export async function createPrimitiveStage(gl) {
   const [sources, vertex, idFrag] = await Promise.all([
-    Promise.all(PASSES.map((p) => fetchShader(p.file))),
+    Promise.all(PRIMITIVE_PASSES.map((p) => fetchShader(p.file))),
     fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
   ]);
   const passes = {};
@@ -126,14 +85,13 @@ export async function createPrimitiveStage(gl) {
   const maxPointSize = gl.getParameter(gl.ALIASED_POINT_SIZE_RANGE)[1];
   const coverBlock = maxPointSize >= 11 ? 8 : 1;
   try {
-    PASSES.forEach((pass, i) => {
+    PRIMITIVE_PASSES.forEach((pass, i) => {
       passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
         defines: { ...PYRAMID_DEFINES, ...pass.defines } });
     });
     // The two lookup maps: points from primitives_points.vert, no vertex buffer.
-    passes.map = createPass(gl, { name: 'primitives.map', file: 'primitives_id.frag', ...idFrag,
-      vertex: { file: 'primitives_points.vert', ...vertex }, defines: { COVER_BLOCK: coverBlock, ...PYRAMID_DEFINES },
-      inputs: LIST, ints: [...LIST_INTS, 'u_mode', 'u_quadrant', 'u_steps', 'u_size'] });
+    passes.map = createPass(gl, { name: 'primitives.map', ...idFrag, vertex,
+      defines: { COVER_BLOCK: coverBlock, ...PYRAMID_DEFINES } });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
     throw error;
