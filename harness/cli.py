@@ -23,11 +23,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
+from . import markers_decode, primitives, reference
 from . import options as schema
-from . import primitives, reference
 from .browser import BrowserStartError, EngineMissingError, Harness, HarnessError
 from .engines import ENGINES, RENDERERS
-from .images import ImageError, expand_inputs, load_image
+from .images import ImageError, expand_inputs, load_image, luminance
+from .markers_cli import add_marker_arguments, marker_request
 from .overlay import draw_overlay
 from .result import Detection
 
@@ -58,13 +59,22 @@ class ReferenceBackend:
         options: dict[str, Any],
         kinds: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         start = time.perf_counter()
         segments = reference.detect(image, options)
         found: dict[str, Any] = {}
-        if kinds:
-            h, w = image.shape[:2]
-            found = primitives.detect_primitives(segments, w, h, kinds, primitive_options)
+        h, w = image.shape[:2]
+        plain = [k for k in (kinds or []) if k != "markers"]
+        if plain:
+            found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
+        if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
+            quads = primitives.find_quads(
+                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+            )
+            found["markers"] = markers_decode.find_markers(
+                luminance(image), quads.corners, marker_options
+            )
         return Detection(
             width=int(image.shape[1]),
             height=int(image.shape[0]),
@@ -73,6 +83,7 @@ class ReferenceBackend:
             ms=(time.perf_counter() - start) * 1000.0,
             quads=found.get("quads"),
             parallel=found.get("parallel"),
+            markers=found.get("markers"),
         )
 
     def __enter__(self) -> ReferenceBackend:
@@ -208,6 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--parallel", action="store_true", help="find parallel line pairs (JSON 'parallel')"
     )
     add_option_flags(prims, "primitives", dest_prefix="prim_")
+    add_marker_arguments(detect)
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -232,6 +244,14 @@ def build_parser() -> argparse.ArgumentParser:
     from .soak import add_arguments as add_soak_arguments
 
     add_soak_arguments(soak_parser)
+    marker_bench = sub.add_parser(
+        "bench-markers",
+        help="marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
+        description="Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
+    )
+    from .bench_markers import add_arguments as add_marker_bench_arguments
+
+    add_marker_bench_arguments(marker_bench)
     return parser
 
 
@@ -367,6 +387,7 @@ def _one_record(
     kinds: list[str] | None,
     primitive_options: dict[str, Any] | None,
     max_side: int | None,
+    marker_options: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
     """The record of one input: its result, or an error naming it (never an exception, except
     BrowserStartError: no browser for this input or any after it)."""
@@ -376,11 +397,12 @@ def _one_record(
         return _error_record(path, str(error))
     restarts = len(getattr(harness, "restarts", ()))
     try:
-        detection = (
-            harness.detect(image, options, kinds, primitive_options)
-            if kinds
-            else harness.detect(image, options)
-        )
+        if marker_options is not None:
+            detection = harness.detect(image, options, kinds, primitive_options, marker_options)
+        elif kinds:
+            detection = harness.detect(image, options, kinds, primitive_options)
+        else:
+            detection = harness.detect(image, options)
     except BrowserStartError:
         raise
     except HarnessError as error:
@@ -425,8 +447,14 @@ def run_detect(args: argparse.Namespace) -> int:
     try:
         options = schema.validate_options(given)
         primitive_options = schema.validate_primitive_options(given_prims)
+        marker_options = marker_request(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    if marker_options is not None:
+        kinds.append("markers")
+    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
+        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
         return EXIT_USAGE
     if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
         print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
@@ -472,10 +500,21 @@ def run_detect(args: argparse.Namespace) -> int:
                 if kinds:
                     header["primitives"] = kinds
                     header["primitiveOptions"] = primitive_options
+                if marker_options is not None:
+                    header["markerOptions"] = marker_options
                 out.start(header)
                 for path, overlay in zip(paths, overlays, strict=True):
                     out.add(
-                        _one_record(path, harness, given, overlay, kinds, given_prims, max_side)
+                        _one_record(
+                            path,
+                            harness,
+                            given,
+                            overlay,
+                            kinds,
+                            given_prims,
+                            max_side,
+                            marker_options,
+                        )
                     )
                     done += 1
                     progress.update(done, path)
@@ -526,6 +565,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_primitives
 
             return bench_primitives.main(args)
+        if args.command == "bench-markers":
+            from . import bench_markers
+
+            return bench_markers.main(args)
         if args.command == "soak":
             from . import soak
 
