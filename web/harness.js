@@ -59,12 +59,12 @@ async function start() {
   let detector = await createLineDetector(canvas);
   let currentOptions = JSON.stringify({});
 
-  // Each call's options are taken over the defaults, not over the previous call's (setOptions
-  // alone changes only the keys it is given), as in the CLI and the NumPy reference.
+  // Each call's options are taken over the defaults, not over the previous call's, as in the
+  // CLI and the NumPy reference: the one place where they meet the schema's defaults.
   function withOptions(options) {
     const key = JSON.stringify(options || {});
     if (key !== currentOptions) {
-      detector.setOptions({ ...DEFAULT_OPTIONS, ...options });
+      detector.setOptions(options || {}, DEFAULT_OPTIONS);
       currentOptions = key;
     }
     return detector;

@@ -5,7 +5,8 @@ integer rules where a comparison decides (so starts, bins and lengths match the 
 float32 where it does not (the least-squares geometry, within a documented tolerance).
 ``docs/ALGORITHM.md`` has the rules and their reasons, one section per stage.
 
-One module per stage of the talk, named as in web/shaders/<n>-<name>/ and the detector's steps:
+One module per stage of the talk, named as the shader folders (web/shaders/<n>-<name>/) and the
+detector's steps (web/lib/stages/<name>.js; the merge is stages/merge.js):
 
 =====  ==============  ==========================================  =============================
 stage  module          twin functions                              GPU passes

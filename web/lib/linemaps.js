@@ -329,9 +329,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const detector = {
     gl,
     get options() { return { ...opts }; },
-    /** Changes options live; angleBins and blur recompile the passes, gap rebuilds the tables. */
-    setOptions(next) {
-      const merged = validateOptions(next, opts);
+    /**
+     * Changes options live, merged over `base` (the options in force; DEFAULT_OPTIONS to start
+     * from the defaults); angleBins and blur recompile the passes, gap rebuilds the tables.
+     */
+    setOptions(next, base = opts) {
+      const merged = validateOptions(next, base);
       const previous = opts;
       opts = merged;
       try {
