@@ -3,7 +3,7 @@
 // code (resolveIncludes), and each variant the library compiles — the defines of the pass
 // tables (web/lib/passes.js, web/lib/primitives.js), and each value of the defines the loader
 // chooses at run time (BLUR from the options, COVER_BLOCK from the GPU). Every chunk (.glsl)
-// must be included by some checked file.
+// must be included by some checked file, and compile on its own: it includes what it needs.
 import { execFileSync, spawnSync } from 'node:child_process';
 import { existsSync, readdirSync, readFileSync } from 'node:fs';
 import { dirname, join, relative } from 'node:path';
@@ -92,8 +92,27 @@ if (programs.length === 0) {
   console.error(`no shaders found in ${root}`);
   process.exit(1);
 }
-for (const chunk of all.filter((f) => f.endsWith('.glsl') && !included.has(f))) {
-  failed += 1;
-  console.error(`${chunk}: FAILED\nincluded by no shader, so never checked`);
+// A chunk includes what it needs: each compiles on its own (with its includes and an empty
+// main), except a template that its includer completes.
+const TEMPLATES = {
+  'common/pointer_jump.glsl': 'the includer defines JUMP_B, JUMP_B_SAMPLER, jumpTexel, absorb',
+};
+for (const chunk of all.filter((f) => f.endsWith('.glsl'))) {
+  if (!included.has(chunk)) {
+    failed += 1;
+    console.error(`${chunk}: FAILED\nincluded by no shader, so never checked`);
+  }
+  if (TEMPLATES[chunk]) continue;
+  const source = `${shaderHeader({ ...defines, JUMPS: 2 })}${resolveIncludes(chunk, read).source}
+void main() {}
+`;
+  const result = spawnSync('glslangValidator', ['--stdin', '-S', 'frag'],
+    { input: source, encoding: 'utf8' });
+  if (result.status !== 0) {
+    failed += 1;
+    console.error(`${chunk} (alone): FAILED, it does not include all it needs\n${result.stdout}`);
+  } else {
+    console.log(`${chunk} (alone): ok`);
+  }
 }
 process.exit(failed ? 1 : 0);

@@ -532,7 +532,7 @@ def test_no_webgl2_and_a_broken_shader_are_said(demo: Demo) -> None:
 
     async def broken_shader(page: Any) -> None:
         await page.route(
-            "**/shaders/atoms.frag",
+            "**/shaders/2-atoms/atoms.frag",
             lambda route: route.fulfill(body="void main() { this is not GLSL; }"),
         )
 
@@ -611,8 +611,10 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
         timeout=120,
     ).stdout
     files = {entry["path"] for entry in json.loads(out)[0]["files"]}
-    shaders = {f"web/shaders/{p.name}" for p in (ROOT / "web" / "shaders").iterdir()}
-    library = {f"web/lib/{p.name}" for p in (ROOT / "web" / "lib").glob("*.js")}
+    shaders = {
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "web" / "shaders").rglob("*") if p.is_file()
+    }
+    library = {p.relative_to(ROOT).as_posix() for p in (ROOT / "web" / "lib").rglob("*.js")}
     assert shaders <= files
     assert library <= files
     assert {"package.json", "README.md", "LICENSE"} <= files

@@ -62,7 +62,7 @@ def _web_copy(tmp_path: Path) -> Path:
 
 def test_broken_shader_reports_pass_file_and_line(tmp_path: Path) -> None:
     root = _web_copy(tmp_path)
-    shader = root / "shaders" / "luminance.frag"
+    shader = root / "shaders" / "1-luminance" / "luminance.frag"
     lines = shader.read_text().splitlines()
     index = next(i for i, line in enumerate(lines) if "o_luma =" in line)
     lines[index] = "  o_luma = vec4(undefined_thing);"
@@ -73,6 +73,65 @@ def test_broken_shader_reports_pass_file_and_line(tmp_path: Path) -> None:
     assert 'pass "luminance"' in message
     assert f"luminance.frag:{index + 1}" in message
     assert "undefined_thing" in message
+
+
+def test_error_in_an_included_chunk_names_the_chunk_and_its_line(tmp_path: Path) -> None:
+    # Includes are resolved in place with #line directives: the compiler's line is the chunk's.
+    root = _web_copy(tmp_path)
+    chunk = root / "shaders" / "1-luminance" / "luma.glsl"
+    lines = chunk.read_text().splitlines()
+    index = next(i for i, line in enumerate(lines) if line.startswith("int lumaAt"))
+    lines.insert(index, "int broken = undefined_in_chunk;")
+    chunk.write_text("\n".join(lines) + "\n")
+    with pytest.raises(HarnessError) as caught, Harness(root=root, ready_timeout=30):
+        pass
+    message = str(caught.value)
+    assert f"1-luminance/luma.glsl:{index + 1}" in message
+    assert "undefined_in_chunk" in message
+
+
+def test_pass_uniforms_take_the_shaders_types_and_strangers_are_errors(harness: Harness) -> None:
+    # gl.js sets each uniform by its declared type (an int and an ivec2 set as floats would
+    # be dropped by WebGL); with the development checks on (the harness page), an input or a
+    # uniform that the pass does not declare, or a value of the wrong shape, throws.
+    out = harness.evaluate(
+        """async () => {
+            const gl = document.createElement('canvas').getContext('webgl2');
+            gl.getExtension('EXT_color_buffer_float');
+            const { createPass, createTarget, createTexture, readTexture, resolveIncludes } =
+                await import('./lib/gl.js');
+            const body = [
+                'uniform int u_n;', 'uniform ivec2 u_pair;', 'uniform float u_f;',
+                'uniform float u_unused;', 'uniform sampler2D u_tex;',
+                'out vec4 o;',
+                'void main() {',
+                '  o = vec4(float(u_n), float(u_pair.y), u_f, texelFetch(u_tex, ivec2(0), 0).x);',
+                '}'].join('\\n');
+            const shader = resolveIncludes('test.frag', () => body);
+            const pass = createPass(gl, { name: 'test', ...shader });
+            const tex = createTexture(gl, 't', 1, 1, 'rgba32f');
+            const target = createTarget(gl, 't', [tex]);
+            const errors = [];
+            const attempt = (inputs, values) => {
+                try { pass.run(target, inputs, values); } catch (e) { errors.push(e.message); }
+            };
+            attempt({ u_tex: tex }, { u_n: 7, u_pair: [3, -4], u_f: 0.5, u_unused: 1 });
+            const value = Array.from(readTexture(gl, tex));
+            attempt({ u_tex: tex, u_other: tex }, {});
+            attempt({ u_tex: tex }, { u_m: 1 });
+            attempt({ u_tex: tex }, { u_pair: 3 });
+            attempt({}, {});
+            return { value, errors, glError: gl.getError() };
+        }"""
+    )
+    assert out["value"][:3] == [7, -4, 0.5]
+    assert out["glError"] == 0
+    assert out["errors"] == [
+        'pass "test": input "u_other" is not a sampler of test.frag',
+        'pass "test": uniform "u_m" is not declared in test.frag',
+        'pass "test": uniform "u_pair" (ivec2) was given number',
+        'pass "test": input "u_tex" is missing',
+    ]
 
 
 def _processes_mentioning(text: str) -> list[int]:

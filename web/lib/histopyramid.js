@@ -4,7 +4,7 @@
 // power-of-two-padded size, each texel the counts of its four children (see pyramid.frag), so
 // a walk reads one texel per level. Each reduction renders a level (the cells over the image
 // only) while sampling only the level below (TEXTURE_BASE/MAX_LEVEL, so no feedback loop).
-// The traversal is in ../shaders/histopyramid.glsl.
+// The traversal, reduction and atlas passes are in ../shaders/common/histopyramid/.
 //
 // The small top mips (from ATLAS_MIP on) are not reduced one pass each: they lie side by side
 // in an atlas to the right of mip 0 (which is that much wider), and one pass (pyramid_top.frag)

@@ -6,7 +6,7 @@
 //   const { segments, stride, count } = detector.detect(videoElement);
 //
 // The pipeline is the talk's stages, in order; each is one step in ./stages/ and one folder of
-// passes in ../shaders/ (../shaders/README.md has the table):
+// passes in ../shaders/ (1-luminance/ … 6-primitives/; ../shaders/README.md has the table):
 //   1 luminance    the frame's luma (stages/luminance.js)
 //   2 atoms        line hypotheses at every pixel and angle bin (stages/atoms.js)
 //   3 segment-map  the atoms compacted into the node list and linked along their layers

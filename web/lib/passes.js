@@ -38,45 +38,53 @@ export const SHADER_CONSTANTS = Object.freeze({
  */
 export const PASSES = [
   // 1 luminance (only for detector.luminance(): gradient.x computes the luma it reads)
-  { name: 'luminance', file: 'luminance.frag' },
+  { name: 'luminance', file: '1-luminance/luminance.frag' },
   // 2 atoms
-  { name: 'gradient.x', file: 'gradient_x.frag' },
-  { name: 'gradient.y', file: 'gradient_y.frag' },
-  { name: 'atoms', file: 'atoms.frag' },
+  { name: 'gradient.x', file: '2-atoms/gradient_x.frag' },
+  { name: 'gradient.y', file: '2-atoms/gradient_y.frag' },
+  { name: 'atoms', file: '2-atoms/atoms.frag' },
   // The HistoPyramid (stages 3 and 5): levels 2.. from the level below; level 1 of the atoms'
   // pyramid from their mask of four pixels a texel (atoms.frag); the small top levels at once.
-  { name: 'pyramid', file: 'pyramid.frag' },
-  { name: 'pyramid.base', file: 'pyramid.frag', defines: { PYRAMID_BASE: 2 } },
-  { name: 'pyramid.top', file: 'pyramid_top.frag' },
+  { name: 'pyramid', file: 'common/histopyramid/pyramid.frag' },
+  { name: 'pyramid.base', file: 'common/histopyramid/pyramid.frag',
+    defines: { PYRAMID_BASE: 2 } },
+  { name: 'pyramid.top', file: 'common/histopyramid/pyramid_top.frag' },
   // 3 segment-map
-  { name: 'gather', file: 'gather.frag', counted: true },
-  { name: 'blocks', file: 'blocks.frag' },
-  { name: 'rank', file: 'rank.frag' },
-  { name: 'link', file: 'link.frag', counted: true },
+  { name: 'gather', file: '3-segment-map/gather.frag', counted: true },
+  { name: 'blocks', file: '3-segment-map/blocks.frag' },
+  { name: 'rank', file: '3-segment-map/rank.frag' },
+  { name: 'link', file: '3-segment-map/link.frag', counted: true },
   // 4 scan: two jumps a pass, or LEAP_JUMPS (jumpSchedule): scan_step.frag compiled twice.
-  { name: 'scan.init', file: 'scan_init.frag', counted: true },
-  { name: 'scan.step', file: 'scan_step.frag', counted: true, defines: { JUMPS: 2 } },
-  { name: 'scan.leap', file: 'scan_step.frag', counted: true, defines: { JUMPS: LEAP_JUMPS } },
-  { name: 'scan.last', file: 'scan_last.frag', counted: true, defines: { JUMPS: LEAP_JUMPS } },
+  { name: 'scan.init', file: '4-scan/scan_init.frag', counted: true },
+  { name: 'scan.step', file: '4-scan/scan_step.frag', counted: true, defines: { JUMPS: 2 } },
+  { name: 'scan.leap', file: '4-scan/scan_step.frag', counted: true,
+    defines: { JUMPS: LEAP_JUMPS } },
+  { name: 'scan.last', file: '4-scan/scan_last.frag', counted: true,
+    defines: { JUMPS: LEAP_JUMPS } },
   // 5 line-list
-  { name: 'starts', file: 'starts.frag' },
-  { name: 'linelist', file: 'linelist.frag', counted: true },
+  { name: 'starts', file: '5-line-list/starts.frag' },
+  { name: 'linelist', file: '5-line-list/linelist.frag', counted: true },
   // 5 line-list: the merge (stages/merge.js). merge.reach.rows and merge.reach are the two
   // stages of merge_reach.frag (REACH_STAGE 0, 1): one program each, as SwiftShader would run
   // both stages' arithmetic in one. merge.step and merge.out make MERGE_JUMPS jumps
   // (mergeSchedule); merge.out is the last pass, which writes the merged list. The counted
   // ones run over the line list's rows only, as many as its pyramid counts.
-  { name: 'merge.blocks', file: 'merge_blocks.frag' },
-  { name: 'merge.reach.rows', file: 'merge_reach.frag', defines: { REACH_STAGE: 0 } },
-  { name: 'merge.reach', file: 'merge_reach.frag', defines: { REACH_STAGE: 1 } },
-  { name: 'merge.absorb', file: 'merge_absorb.frag', counted: true },
-  { name: 'merge.link', file: 'merge_link.frag', counted: true },
+  { name: 'merge.blocks', file: '5-line-list/merge/merge_blocks.frag' },
+  { name: 'merge.reach.rows', file: '5-line-list/merge/merge_reach.frag',
+    defines: { REACH_STAGE: 0 } },
+  { name: 'merge.reach', file: '5-line-list/merge/merge_reach.frag',
+    defines: { REACH_STAGE: 1 } },
+  { name: 'merge.absorb', file: '5-line-list/merge/merge_absorb.frag', counted: true },
+  { name: 'merge.link', file: '5-line-list/merge/merge_link.frag', counted: true },
   // merge.mark scatters points (merge_mark.vert): a mark at each segment's successor.
-  { name: 'merge.mark', file: 'merge_mark.frag', vertexFile: 'merge_mark.vert' },
-  { name: 'merge.winner', file: 'merge_winner.frag', counted: true },
-  { name: 'merge.init', file: 'merge_init.frag', counted: true },
-  { name: 'merge.step', file: 'merge_step.frag', counted: true, defines: { JUMPS: MERGE_JUMPS } },
-  { name: 'merge.out', file: 'merge_out.frag', counted: true, defines: { JUMPS: MERGE_JUMPS } },
+  { name: 'merge.mark', file: '5-line-list/merge/merge_mark.frag',
+    vertexFile: '5-line-list/merge/merge_mark.vert' },
+  { name: 'merge.winner', file: '5-line-list/merge/merge_winner.frag', counted: true },
+  { name: 'merge.init', file: '5-line-list/merge/merge_init.frag', counted: true },
+  { name: 'merge.step', file: '5-line-list/merge/merge_step.frag', counted: true,
+    defines: { JUMPS: MERGE_JUMPS } },
+  { name: 'merge.out', file: '5-line-list/merge/merge_out.frag', counted: true,
+    defines: { JUMPS: MERGE_JUMPS } },
 ];
 
 /** Fetches the shader files of PASSES, in its order (with each pass's vertex shader, if any). */

@@ -79,16 +79,16 @@ export function validateKinds(kinds) {
 // which uniforms it takes are its shaders' declarations (gl.js reflects them); every pass gets
 // the line list (primitives.glsl).
 export const PRIMITIVE_PASSES = [
-  { name: 'quads.next', file: 'quads_next.frag' },
-  { name: 'quads.close', file: 'quads_close.frag' },
-  { name: 'quads.out', file: 'quads_out.frag' },
-  { name: 'parallel.partner', file: 'parallel_partner.frag' },
-  { name: 'parallel.mutual', file: 'parallel_mutual.frag' },
-  { name: 'parallel.out', file: 'parallel_out.frag' },
-  { name: 'primitives.pyramid', file: 'pyramid.frag' },
-  { name: 'primitives.pyramid.base', file: 'pyramid.frag',
+  { name: 'quads.next', file: '6-primitives/quads_next.frag' },
+  { name: 'quads.close', file: '6-primitives/quads_close.frag' },
+  { name: 'quads.out', file: '6-primitives/quads_out.frag' },
+  { name: 'parallel.partner', file: '6-primitives/parallel_partner.frag' },
+  { name: 'parallel.mutual', file: '6-primitives/parallel_mutual.frag' },
+  { name: 'parallel.out', file: '6-primitives/parallel_out.frag' },
+  { name: 'primitives.pyramid', file: 'common/histopyramid/pyramid.frag' },
+  { name: 'primitives.pyramid.base', file: 'common/histopyramid/pyramid.frag',
     defines: { PYRAMID_BASE: 1 } }, // level 1, from a bit mask
-  { name: 'primitives.pyramid.top', file: 'pyramid_top.frag' },
+  { name: 'primitives.pyramid.top', file: 'common/histopyramid/pyramid_top.frag' },
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
@@ -112,7 +112,8 @@ function deleteListPyramid(gl, p) {
 export async function createPrimitiveStage(gl) {
   const [sources, vertex, idFrag] = await Promise.all([
     Promise.all(PRIMITIVE_PASSES.map((p) => fetchShader(p.file))),
-    fetchShader('primitives_points.vert'), fetchShader('primitives_id.frag'),
+    fetchShader('6-primitives/primitives_points.vert'),
+    fetchShader('6-primitives/primitives_id.frag'),
   ]);
   const passes = {};
   // Coverage points per sprite: a block of b points spans up to b + 2 px (with the margin).

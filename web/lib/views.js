@@ -1,6 +1,6 @@
 // Debug views of the Line Segment Maps pipeline: each stage drawn straight from the detector's
 // GPU textures into its canvas, with no read-back (js-aruco2 keeps its stages public so one
-// page can draw each; so do we). One pass per view, one shader file each (web/shaders/view_*).
+// page can draw each; so do we). One pass per view, one shader file each (web/shaders/views/).
 //
 //   const views = await createStageViews(detector);
 //   await detector.detectAsync(video);
@@ -20,18 +20,20 @@ import { NODE_WIDTH } from './linemaps.js';
  * (`uses`, as uniforms; every view also takes u_size). One shader file each, in shaders/views/.
  */
 export const VIEWS = Object.freeze({
-  frame: { file: 'view_frame.frag', label: 'Frame', needs: ['frame'], uses: [] },
-  luminance: { file: 'view_luminance.frag', label: 'Luminance', needs: ['frame'], uses: [] },
+  frame: { file: 'views/view_frame.frag', label: 'Frame', needs: ['frame'], uses: [] },
+  luminance: {
+    file: 'views/view_luminance.frag', label: 'Luminance', needs: ['frame'], uses: [],
+  },
   atoms: {
-    file: 'view_atoms.frag', label: 'Line atoms', needs: ['frame', 'index', 'geometry'],
+    file: 'views/view_atoms.frag', label: 'Line atoms', needs: ['frame', 'index', 'geometry'],
     uses: ['u_bins'],
   },
   lineSegmentMap: {
-    file: 'view_segment_map.frag', label: 'Line segment map (one layer)',
+    file: 'views/view_segment_map.frag', label: 'Line segment map (one layer)',
     needs: ['frame', 'index', 'lineSegmentMap'], uses: ['u_bins', 'u_layer', 'u_scale'],
   },
   pyramid: {
-    file: 'view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'pyramid'],
+    file: 'views/view_pyramid.frag', label: 'HistoPyramid level', needs: ['frame', 'pyramid'],
     uses: ['u_level', 'u_levels'],
   },
 });
