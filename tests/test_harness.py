@@ -109,14 +109,15 @@ def test_pass_uniforms_take_the_shaders_types_and_strangers_are_errors(harness: 
                 '}'].join('\\n');
             const shader = resolveIncludes('test.frag', () => body);
             const pass = createPass(gl, { name: 'test', ...shader });
-            const tex = createTexture(gl, 't', 1, 1, 'rgba32f');
-            const target = createTarget(gl, 't', [tex]);
+            const tex = createTexture(gl, 'in', 1, 1, 'rgba32f'); // 0
+            const out = createTexture(gl, 'out', 1, 1, 'rgba32f');
+            const target = createTarget(gl, 'out', [out]);
             const errors = [];
             const attempt = (inputs, values) => {
                 try { pass.run(target, inputs, values); } catch (e) { errors.push(e.message); }
             };
             attempt({ u_tex: tex }, { u_n: 7, u_pair: [3, -4], u_f: 0.5, u_unused: 1 });
-            const value = Array.from(readTexture(gl, tex));
+            const value = Array.from(readTexture(gl, out));
             attempt({ u_tex: tex, u_other: tex }, {});
             attempt({ u_tex: tex }, { u_m: 1 });
             attempt({ u_tex: tex }, { u_pair: 3 });
@@ -124,7 +125,7 @@ def test_pass_uniforms_take_the_shaders_types_and_strangers_are_errors(harness: 
             return { value, errors, glError: gl.getError() };
         }"""
     )
-    assert out["value"][:3] == [7, -4, 0.5]
+    assert out["value"] == [7, -4, 0.5, 0]
     assert out["glError"] == 0
     assert out["errors"] == [
         'pass "test": input "u_other" is not a sampler of test.frag',
