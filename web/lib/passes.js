@@ -1,6 +1,7 @@
-// The detector's passes (stages 1–5 of the talk) and the layout constants they are compiled
-// with. A pass is a value (gl.js createPass): a name, its shader file, its defines. Pure data:
-// scripts/check-shaders.mjs reads the same table to check every variant the loader compiles.
+// The detector's passes (stages 1–5 of the talk), the layout constants they are compiled with,
+// and their compiled programs. A pass is a value (gl.js createPass): a name, its shader file
+// (a path under web/shaders/), its defines. The table is plain data: scripts/check-shaders.mjs
+// reads it to check every variant the loader compiles.
 
 import { createPass, fetchShader } from './gl.js';
 import { PYRAMID_DEFINES } from './histopyramid.js';
