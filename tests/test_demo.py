@@ -627,11 +627,12 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
             assert any(f.startswith(path.split("*")[0]) for f in files), target
         else:
             assert path in files, target
-    # Every module the library imports is in the package.
+    # Every module the library imports (relative to the importing module) is in the package.
     for module in library:
         text = (ROOT / module).read_text(encoding="utf-8")
-        for name in {line.split("'")[1] for line in text.splitlines() if " from './" in line}:
-            assert f"web/lib/{name.removeprefix('./')}" in files, (module, name)
+        for name in {line.split("'")[1] for line in text.splitlines() if " from '." in line}:
+            path = ((ROOT / module).parent / name).resolve().relative_to(ROOT).as_posix()
+            assert path in files, (module, name)
 
 
 def test_pause_single_step_and_per_pass_profile(demo: Demo) -> None:
