@@ -6,6 +6,7 @@
 // scan.step / scan.leap (2 or LEAP_JUMPS jumps, scanSchedule), scan.last (the last pass,
 // which also flags the segment starts for stage 5).
 
+import { uniformValue } from '../options.js';
 import { NODE_WIDTH } from '../passes.js';
 import { ResourceGroup } from '../resources.js';
 import { scanSchedule } from '../schedules.js';
@@ -62,7 +63,8 @@ export class ScanStage {
         write = write === nt.ping ? nt.pingLast : nt.pongLast;
         passes['scan.last'].run(codeRows(write),
           { ...linkInputs, u_bins: tables.bins, u_a: a, u_b: b },
-          { u_minLength2: (minLength - 1) ** 2, u_offsetCount: tables.offsetCount });
+          { u_minLength2: uniformValue('detector', 'minLength', minLength), // (minLength − 1)²
+            u_offsetCount: tables.offsetCount });
         timer.done('scan.last', write);
       }
       [read, write] = [write, read];
