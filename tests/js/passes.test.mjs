@@ -1,4 +1,4 @@
-// The pass tables (web/lib/passes.js, web/lib/primitives.js) against the shader folder: every
+// The pass tables (web/lib/passes.js, primitives.js, markers.js) against the shader folder: every
 // pass has a unique name and a file that exists, laid out by stage.
 import assert from 'node:assert/strict';
 import { existsSync } from 'node:fs';
@@ -8,13 +8,14 @@ import { fileURLToPath } from 'node:url';
 import {
   NODE_SHIFT, NODE_WIDTH, OUT_SHIFT, OUT_WIDTH, PASSES, pyramidPasses, SHADER_CONSTANTS,
 } from '../../web/lib/passes.js';
+import { MARKER_PASSES } from '../../web/lib/markers.js';
 import { PRIMITIVE_PASSES } from '../../web/lib/primitives.js';
 import { VIEWS } from '../../web/lib/views.js';
 
 const shaders = join(dirname(fileURLToPath(import.meta.url)), '..', '..', 'web', 'shaders');
 
 test('every pass has a unique name and an existing shader file', () => {
-  const all = [...PASSES, ...PRIMITIVE_PASSES];
+  const all = [...PASSES, ...PRIMITIVE_PASSES, ...MARKER_PASSES];
   assert.equal(new Set(all.map((p) => p.name)).size, all.length);
   for (const pass of all) {
     assert.ok(existsSync(join(shaders, pass.file)), `${pass.name}: ${pass.file}`);
@@ -34,7 +35,7 @@ test('the detector passes are in the order of the talk, each in its stage folder
   for (const pass of PASSES.filter((p) => p.name.startsWith('merge.'))) {
     assert.match(pass.file, /^5-line-list\/merge\/merge_/);
   }
-  for (const pass of PRIMITIVE_PASSES) {
+  for (const pass of [...PRIMITIVE_PASSES, ...MARKER_PASSES]) {
     assert.match(pass.file, /^(6-primitives|common\/histopyramid)\//);
   }
   const pyramid = pyramidPasses(Object.fromEntries(PASSES.map((p) => [p.name, p])));
@@ -43,7 +44,7 @@ test('the detector passes are in the order of the talk, each in its stage folder
 });
 
 test('a file compiled twice is told apart by its defines', () => {
-  for (const table of [PASSES, PRIMITIVE_PASSES]) {
+  for (const table of [PASSES, PRIMITIVE_PASSES, MARKER_PASSES]) {
     const byFile = new Map();
     for (const pass of table) byFile.set(pass.file, [...(byFile.get(pass.file) || []), pass]);
     for (const [file, passes] of byFile) {

@@ -22,6 +22,7 @@ import { topCount } from './histopyramid.js';
 import { defaultsOf, limitsOf, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
+import { validateMarkerOptions } from './markers.js';
 import { HEADER_BYTES, passTimer, ReadbackPool, whenDone } from './readback.js';
 import { interleave, longestOf, SEGMENT_FIELDS } from './records.js';
 import { sourceSize } from './source.js';
@@ -39,6 +40,9 @@ export { NODE_WIDTH } from './passes.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
 } from './primitives.js';
+export {
+  cameraFromFov, MARKER_DEFAULTS, MARKER_DICTIONARIES, validateMarkerOptions,
+} from './markers.js';
 export { SEGMENT_FIELDS } from './records.js';
 export { jumpSchedule, mergeSchedule, scanSchedule } from './schedules.js';
 
@@ -193,16 +197,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const planes = lineList.finalPlanes(opts.mergeGap >= 0);
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
+      frame: luminance.frame, // the markers' decode samples the frame's luma
       outWidth: OUT_WIDTH, rows: lineList.rows, pyramid: lineList.pyramid.tex,
       levels: lineList.pyramid.levels, top: lineList.pyramid.top,
     };
   }
 
   /** Validates a primitive request up front: null when none was asked for. */
-  function primitiveRequest(kinds, options) {
+  function primitiveRequest(kinds, options, markerOptions = {}) {
     const checked = validatePrimitiveOptions(options); // a bad option throws even without kinds
+    const markers = validateMarkerOptions(markerOptions);
     if (kinds === null || kinds === undefined) return null;
-    return { kinds: validateKinds(kinds), options: checked };
+    return { kinds: validateKinds(kinds), options: checked, markerOptions: markers };
   }
 
   /**
@@ -211,7 +217,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    */
   function queuePrimitives(request, width, height, count, longest = null) {
     primitiveStage.run(finalList(), request.kinds, request.options,
-      { width, height, count, longest });
+      { width, height, count, longest, markerOptions: request.markerOptions });
   }
 
   const boundOf = (count, longest) => ({ count: Math.ceil(count * 1.25) + 64, longest: longest + 32 });
@@ -383,8 +389,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * The line list of one frame (synchronous read-back). `timings.total` covers upload to
      * read-back; with `{profile: true}` each pass is timed (each then waits for the GPU).
      */
-    detect(source, { profile = false, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions);
+    detect(source, { profile = false, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       if (primitivesInFlight) {
         throw new Error('detect(): a detectAsync() call with primitives is still in flight; ' +
           'await it first (its line list and primitive textures are shared)');
@@ -399,8 +406,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * `truncated` when the node list was too small for this frame's atoms (it grows for the
      * next frame; detect() never truncates).
      */
-    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions);
+    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       while (primitivesInFlight) await primitivesInFlight;
       if (!request) return queueAndRead(source, null, timeout);
       let finished;
