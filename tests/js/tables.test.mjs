@@ -1,4 +1,4 @@
-// The integer tables the passes share (web/lib/tables.js), computed as harness/reference.py
+// The integer tables the passes share (web/lib/tables.js), computed as harness/reference/common.py
 // computes them (tests/test_detector.py compares both sides in the browser).
 import assert from 'node:assert/strict';
 import { test } from 'node:test';

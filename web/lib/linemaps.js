@@ -428,7 +428,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
      * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
      * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
-     * as harness/reference.py has them).
+     * as harness/reference/ has them).
      */
     readStage(name) {
       const { last } = history;

@@ -1,5 +1,5 @@
 // The pointer-jumping schedules of the segmented scan (stage 4) and of the line list's merge
-// (stage 5): how many jumps each pass makes. Pure functions; harness/reference.py has the
+// (stage 5): how many jumps each pass makes. Pure functions; harness/reference/common.py has the
 // same (scan_schedule, merge_schedule), and the float moments combine in the schedule's order,
 // so parity needs the same schedule on both sides.
 

@@ -1,5 +1,5 @@
 // readStage(): the last frame's intermediate textures decoded into image space, as
-// harness/reference.py has them (tests, debug). Slow and synchronous, never on a frame's path.
+// harness/reference/ has them (tests, debug). Slow and synchronous, never on a frame's path.
 
 import { readTexture } from './gl.js';
 import { INDEX_BIN_BITS, NODE_SHIFT, NODE_WIDTH } from './passes.js';

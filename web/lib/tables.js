@@ -1,5 +1,5 @@
-// Integer tables shared by the passes, computed exactly as harness/reference.py computes them:
-// angle-bin sector boundaries (fixed point) and each layer's ordered neighbour offsets.
+// Integer tables shared by the passes, computed exactly as harness/reference/common.py computes
+// them: angle-bin sector boundaries (fixed point) and each layer's ordered neighbour offsets.
 
 export const FIXED_ONE = 16384;
 

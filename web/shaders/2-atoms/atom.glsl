@@ -86,7 +86,7 @@ ivec2 windowRow(ivec4 t0, ivec4 t1, ivec4 w0, ivec2 w1) {
 }
 
 // The gradient summed over the 3×3 pixels around p (pixels outside the image count 0), each
-// row's sum rounded by 1/4 and then their sum by 1/8, as harness/reference.py's
+// row's sum rounded by 1/4 and then their sum by 1/8, as harness/reference/atoms.py's
 // orientation_gradient, from the window. A row's three columns lie in one or two texels;
 // which lanes count is the same for every row.
 ivec2 orientationSum(Window3 w, ivec2 p) {

@@ -1,4 +1,4 @@
-// The gradient kernels of the `blur` option (7 taps, zero-padded), as harness/reference.py's
+// The gradient kernels of the `blur` option (7 taps, zero-padded), as harness/reference/atoms.py's
 // GRADIENT_KERNELS: smoothing S (KS0..KS6), derivative D (KD0..KD6, KD3 = 0), the right shift
 // that rounds the result, and the radius of the non-zero taps. BLUR is a compile-time define.
 // S is symmetric (KS6-i = KSi) and D antisymmetric (KD6-i = -KDi): the gradient passes rely on

@@ -75,7 +75,7 @@ bool roughlyParallel(float angleA, float angleB) {
 // [first, first + count), from pass "merge.blocks" (u_blocks). A thread walks
 // only the blocks that a band around a line can touch. The start pixel of a segment lies within
 // MERGE_SLACK of its p1 when its flag (u_starts.z) is set; only flagged segments can absorb,
-// precede or follow another (harness/reference.py has the same rule), so the bands, widened by
+// precede or follow another (harness/reference/line_list.py has the same rule), so the bands, widened by
 // MERGE_SLACK, hold every candidate.
 uniform isampler2D u_blocks;  // per block: (first list index, count) of its segments
 uniform int u_blockLevel;

@@ -26,7 +26,7 @@ layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_code;
 
 // Luma at a point, bilinear between the four pixels around it, the point clamped to the
-// image (harness/reference.py's sample_bilinear, in its operation order).
+// image (harness/reference/line_list.py's sample_bilinear, in its operation order).
 float lumaBilinear(vec2 p, ivec2 size) {
   vec2 q = clamp(p, vec2(0.0), vec2(size - 1));
   vec2 f = floor(q);

@@ -29,7 +29,7 @@ int pyramidBaseWidth() {
 }
 
 // The traversal order as a number: the bits of c.x and c.y interleaved, x lowest (Morton order,
-// as harness/reference.py's morton_order), c < 2^15. Children (0,0), (1,0), (0,1), (1,1) of a
+// as harness/reference/common.py's morton_order), c < 2^15. Children (0,0), (1,0), (0,1), (1,1) of a
 // cell are its keys ·4 + 0 .. 3.
 int mortonKey(ivec2 c) {
   ivec2 v = c;  // multiplications, not shifts: cheaper on SwiftShader (packed.glsl)
