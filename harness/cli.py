@@ -17,11 +17,12 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
+from . import markers_decode, primitives, reference
 from . import options as schema
-from . import primitives, reference
 from .browser import EngineMissingError, Harness, HarnessError
 from .engines import ENGINES, RENDERERS
-from .images import ImageError, expand_inputs, load_image
+from .images import ImageError, expand_inputs, load_image, luminance
+from .markers_cli import add_marker_arguments, marker_request
 from .overlay import draw_overlay
 from .result import Detection
 
@@ -41,13 +42,22 @@ class ReferenceBackend:
         options: dict[str, Any],
         kinds: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         start = time.perf_counter()
         segments = reference.detect(image, options)
         found: dict[str, Any] = {}
-        if kinds:
-            h, w = image.shape[:2]
-            found = primitives.detect_primitives(segments, w, h, kinds, primitive_options)
+        h, w = image.shape[:2]
+        plain = [k for k in (kinds or []) if k != "markers"]
+        if plain:
+            found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
+        if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
+            quads = primitives.find_quads(
+                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+            )
+            found["markers"] = markers_decode.find_markers(
+                luminance(image), quads.corners, marker_options
+            )
         return Detection(
             width=int(image.shape[1]),
             height=int(image.shape[0]),
@@ -56,6 +66,7 @@ class ReferenceBackend:
             ms=(time.perf_counter() - start) * 1000.0,
             quads=found.get("quads"),
             parallel=found.get("parallel"),
+            markers=found.get("markers"),
         )
 
     def __enter__(self) -> ReferenceBackend:
@@ -186,6 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--parallel", action="store_true", help="find parallel line pairs (JSON 'parallel')"
     )
     add_option_flags(prims, "primitives", dest_prefix="prim_")
+    add_marker_arguments(detect)
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -202,6 +214,14 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench_primitives import add_arguments as add_prim_bench_arguments
 
     add_prim_bench_arguments(prim_bench)
+    marker_bench = sub.add_parser(
+        "bench-markers",
+        help="marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
+        description="Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
+    )
+    from .bench_markers import add_arguments as add_marker_bench_arguments
+
+    add_marker_bench_arguments(marker_bench)
     return parser
 
 
@@ -271,6 +291,7 @@ def _results(
     overlay: Path | None,
     kinds: list[str] | None = None,
     primitive_options: dict[str, Any] | None = None,
+    marker_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[dict[str, Any], bool]]:
     """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
     for path, out in zip(paths, overlay_paths(paths, overlay), strict=True):
@@ -281,11 +302,12 @@ def _results(
             yield error_record(path, error), False
             continue
         try:
-            detection = (
-                harness.detect(image, options, kinds, primitive_options)
-                if kinds
-                else harness.detect(image, options)
-            )
+            if marker_options is not None:
+                detection = harness.detect(image, options, kinds, primitive_options, marker_options)
+            elif kinds:
+                detection = harness.detect(image, options, kinds, primitive_options)
+            else:
+                detection = harness.detect(image, options)
         except HarnessError as error:
             print(f"error: {path}: {error}", file=sys.stderr)
             yield error_record(path, error), False
@@ -314,8 +336,14 @@ def run_detect(args: argparse.Namespace) -> int:
     try:
         options = schema.validate_options(given)
         primitive_options = schema.validate_primitive_options(given_prims)
+        marker_options = marker_request(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    if marker_options is not None:
+        kinds.append("markers")
+    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
+        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
         return EXIT_USAGE
     if args.scheduler or args.workers is not None or args.resume:
         try:
@@ -346,13 +374,15 @@ def run_detect(args: argparse.Namespace) -> int:
             if kinds:
                 header["primitives"] = kinds
                 header["primitiveOptions"] = primitive_options
+            if marker_options is not None:
+                header["markerOptions"] = marker_options
             results: list[dict[str, Any]] = []
             if args.jsonl:
                 _emit({"header": header}, None, out)
             for done, (result, ok) in enumerate(
                 # Only the options given travel on: the page (or the twin) merges them over the
                 # schema's defaults, once; the header reports the merged set.
-                _results(paths, harness, given, args.overlay, kinds, given_prims),
+                _results(paths, harness, given, args.overlay, kinds, given_prims, marker_options),
                 start=1,
             ):
                 failed += not ok
@@ -393,6 +423,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_primitives
 
             return bench_primitives.main(args)
+        if args.command == "bench-markers":
+            from . import bench_markers
+
+            return bench_markers.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
