@@ -153,7 +153,7 @@ def test_readme_tables_agree_with_the_schema() -> None:
     text = (ROOT / "README.md").read_text(encoding="utf-8")
     assert schema.readme_with_tables(text) == text, (
         "README.md's option tables differ from web/lib/options.schema.json: "
-        "run python scripts/options-tables.py"
+        "run python scripts/options_tables.py"
     )
     for group in schema.GROUPS:
         for key in schema.specs(group):

@@ -1,8 +1,8 @@
 #!/usr/bin/env python3
 """Writes the README's option tables from web/lib/options.schema.json.
 
-    python scripts/options-tables.py          rewrite README.md's tables in place
-    python scripts/options-tables.py --check  exit 1 if README.md disagrees with the schema
+    python scripts/options_tables.py          rewrite README.md's tables in place
+    python scripts/options_tables.py --check  exit 1 if README.md disagrees with the schema
 
 tests/test_options.py runs the check, so a schema change without this script fails the tests.
 """
@@ -28,7 +28,7 @@ def main() -> int:
         if wanted != text:
             print(
                 "README.md's option tables differ from web/lib/options.schema.json; run "
-                "python scripts/options-tables.py",
+                "python scripts/options_tables.py",
                 file=sys.stderr,
             )
             return 1
