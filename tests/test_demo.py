@@ -532,7 +532,7 @@ def test_no_webgl2_and_a_broken_shader_are_said(demo: Demo) -> None:
 
     async def broken_shader(page: Any) -> None:
         await page.route(
-            "**/shaders/atoms.frag",
+            "**/shaders/2-atoms/atoms.frag",
             lambda route: route.fulfill(body="void main() { this is not GLSL; }"),
         )
 
@@ -618,8 +618,10 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
         timeout=120,
     ).stdout
     files = {entry["path"] for entry in json.loads(out)[0]["files"]}
-    shaders = {f"web/shaders/{p.name}" for p in (ROOT / "web" / "shaders").iterdir()}
-    library = {f"web/lib/{p.name}" for p in (ROOT / "web" / "lib").glob("*.js")}
+    shaders = {
+        p.relative_to(ROOT).as_posix() for p in (ROOT / "web" / "shaders").rglob("*") if p.is_file()
+    }
+    library = {p.relative_to(ROOT).as_posix() for p in (ROOT / "web" / "lib").rglob("*.js")}
     assert shaders <= files
     assert library <= files
     assert {"package.json", "README.md", "LICENSE"} <= files
@@ -632,11 +634,12 @@ def test_npm_pack_contains_the_library_and_its_shaders() -> None:
             assert any(f.startswith(path.split("*")[0]) for f in files), target
         else:
             assert path in files, target
-    # Every module the library imports is in the package.
+    # Every module the library imports (relative to the importing module) is in the package.
     for module in library:
         text = (ROOT / module).read_text(encoding="utf-8")
-        for name in {line.split("'")[1] for line in text.splitlines() if " from './" in line}:
-            assert f"web/lib/{name.removeprefix('./')}" in files, (module, name)
+        for name in {line.split("'")[1] for line in text.splitlines() if " from '." in line}:
+            path = ((ROOT / module).parent / name).resolve().relative_to(ROOT).as_posix()
+            assert path in files, (module, name)
 
 
 def test_the_playing_clip_is_off_the_page_and_back_when_the_browser_pauses_it(

@@ -6,7 +6,7 @@
 //   const { segments, stride, count } = detector.detect(videoElement);
 //
 // The pipeline is the talk's stages, in order; each is one step in ./stages/ and one folder of
-// passes in ../shaders/ (../shaders/README.md has the table):
+// passes in ../shaders/ (1-luminance/ … 6-primitives/; ../shaders/README.md has the table):
 //   1 luminance    the frame's luma (stages/luminance.js)
 //   2 atoms        line hypotheses at every pixel and angle bin (stages/atoms.js)
 //   3 segment-map  the atoms compacted into the node list and linked along their layers
@@ -357,9 +357,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const detector = {
     gl,
     get options() { return { ...opts }; },
-    /** Changes options live; angleBins and blur recompile the passes, gap rebuilds the tables. */
-    setOptions(next) {
-      const merged = validateOptions(next, opts);
+    /**
+     * Changes options live, merged over `base` (the options in force; DEFAULT_OPTIONS to start
+     * from the defaults); angleBins and blur recompile the passes, gap rebuilds the tables.
+     */
+    setOptions(next, base = opts) {
+      const merged = validateOptions(next, base);
       const previous = opts;
       opts = merged;
       try {
@@ -452,7 +455,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
      * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
      * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
-     * as harness/reference.py has them).
+     * as harness/reference/ has them).
      */
     readStage(name) {
       const { last } = history;
