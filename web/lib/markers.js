@@ -117,12 +117,13 @@ export async function fetchDictionary(name) {
   return dictionaryCache.get(name);
 }
 
-const PASSES = [
-  { name: 'markers.decode', file: 'markers_decode.frag' },
-  { name: 'markers.out', file: 'markers_out.frag' },
-  { name: 'markers.pyramid', file: 'pyramid.frag' },
-  { name: 'markers.pyramid.base', file: 'pyramid.frag', defines: { PYRAMID_BASE: 1 } },
-  { name: 'markers.pyramid.top', file: 'pyramid_top.frag' },
+export const MARKER_PASSES = [
+  { name: 'markers.decode', file: '6-primitives/markers/markers_decode.frag' },
+  { name: 'markers.out', file: '6-primitives/markers/markers_out.frag' },
+  { name: 'markers.pyramid', file: 'common/histopyramid/pyramid.frag' },
+  { name: 'markers.pyramid.base', file: 'common/histopyramid/pyramid.frag',
+    defines: { PYRAMID_BASE: 1 } },
+  { name: 'markers.pyramid.top', file: 'common/histopyramid/pyramid_top.frag' },
 ];
 
 /**
@@ -162,12 +163,12 @@ export function dedupeMarkers(corners, ids, hamming) {
 /** Creates the marker stage on a detector's context; resolves once its passes compiled. */
 export async function createMarkerStage(gl) {
   const [sources, dictionaries] = await Promise.all([
-    Promise.all(PASSES.map((p) => fetchShader(p.file))),
+    Promise.all(MARKER_PASSES.map((p) => fetchShader(p.file))),
     Promise.all(MARKER_DICTIONARIES.map(fetchDictionary)),
   ]);
   const passes = {};
   try {
-    PASSES.forEach((pass, i) => {
+    MARKER_PASSES.forEach((pass, i) => {
       passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
         defines: { ...PYRAMID_DEFINES, ...pass.defines } });
     });
