@@ -97,6 +97,9 @@ void main() {
   int borderCells = 4 * (cells - 1);
   black /= float(borderCells);
   ring /= float(borderCells);
+  // A border no darker than its surround is no marker: most false quads stop here, before
+  // their code cells are sampled (white ≥ ring, so the test below would reject them too).
+  if (ring - black < u_minContrast) return;
   float code[64];
   float brightest = 0.0;
   for (int r = 0; r < n; r++) {
@@ -107,7 +110,7 @@ void main() {
     }
   }
   float white = max(ring, brightest);
-  if (white - black < u_minContrast || ring - black < u_minContrast) return;
+  if (white - black < u_minContrast) return;
   float threshold = 0.5 * (black + white);
   float quarter = 0.25 * (white - black);
   int uncertain = 0;
