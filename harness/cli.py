@@ -315,7 +315,11 @@ def save_overlay(image: Any, detection: Detection, out: Path) -> None:
     except FileExistsError:
         raise NotADirectoryError(errno.ENOTDIR, f"{out.parent} is not a folder") from None
     picture = draw_overlay(
-        image, detection.lines, quads=detection.quads, parallel=detection.parallel
+        image,
+        detection.lines,
+        quads=detection.quads,
+        parallel=detection.parallel,
+        markers=detection.markers,
     )
     try:
         picture.save(out)

@@ -24,13 +24,15 @@ def draw_overlay(
     quads: Any = None,
     parallel: Any = None,
     segments: np.ndarray | None = None,
+    markers: Any = None,
 ) -> Image.Image:
     """The image (dimmed to gray) with each segment drawn in its direction's colour.
 
     ``lines`` is (N, 4) x1, y1, x2, y2 with pixel centres at integers; PIL's pixel centres are at
     +0.5, hence the shift. ``quads`` (``primitives.Quads``) are drawn in green with a dot on
     corner 0; ``parallel`` (``primitives.Parallels``) pairs in yellow over their two segments
-    (rows of ``segments``, default ``lines``) with a thin line between their midpoints.
+    (rows of ``segments``, default ``lines``) with a thin line between their midpoints;
+    ``markers`` (``markers_decode.Markers``) in pink, their top side thicker, with their ids.
     """
     gray = np.asarray(rgba)[..., :3].mean(axis=2) if np.ndim(rgba) == 3 else np.asarray(rgba)
     base = (gray * 0.6).astype(np.uint8)
@@ -56,4 +58,11 @@ def draw_overlay(
             draw.line([*pts, pts[0]], fill=(0, 255, 60), width=width + 1)
             x, y = pts[0]
             draw.ellipse([x - 3, y - 3, x + 3, y + 3], fill=(0, 255, 60))
+    if markers is not None:
+        for marker_id, corners in zip(markers.ids, markers.corners, strict=True):
+            pts = [(float(x) + 0.5, float(y) + 0.5) for x, y in corners]
+            draw.line([*pts, pts[0]], fill=(255, 40, 200), width=width + 1)
+            draw.line(pts[:2], fill=(255, 40, 200), width=2 * width + 2)  # the marker's top
+            cx, cy = np.mean(pts, axis=0)
+            draw.text((cx, cy), str(int(marker_id)), fill=(255, 255, 255), anchor="mm")
     return image
