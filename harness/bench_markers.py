@@ -16,7 +16,7 @@ of the marker's side of the true centre; every other detection is a false id. Co
 mean distance of the four corners in each detector's own order (ours and OpenCV's start at the
 marker's top-left); rotation error: the angle between the poses' rotations. Speed: paired in
 one page, frame by frame: lines only, lines + the marker search's quads, lines + markers, and
-js-aruco2. Writes ``docs/MARKERS.md`` and ``docs/img/markers-*.png``.
+js-aruco2. Writes ``docs/MARKERS.md`` and its plot ``docs/img/markers-recall.png``.
 """
 
 from __future__ import annotations
@@ -396,6 +396,38 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
     return "\n".join(out) + "\n"
 
 
+def plot(res: dict[str, Any], out: Path) -> None:
+    """ID recall by tilt and by side, the three detectors side by side (matplotlib)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rows = res["rows"]
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.6), sharey=True)
+    for ax, key, bins, unit in (
+        (axes[0], "tilt", TILT_BINS, "°"),
+        (axes[1], "side", SIDE_BINS, " px"),
+    ):
+        labels = [f"{lo}–{hi}{unit}" for lo, hi in bins]
+        for k, name in enumerate(["ours", "opencv", "js-aruco2"]):
+            values = []
+            for lo, hi in bins:
+                hits = [r["hit"] for r in rows if r["detector"] == name and lo <= r[key] < hi]
+                values.append(np.mean(hits) if hits else np.nan)
+            ax.bar(np.arange(len(bins)) + (k - 1) * 0.27, values, 0.27, label=name)
+        ax.set_xticks(np.arange(len(bins)), labels, rotation=30)
+        ax.set_xlabel("tilt" if key == "tilt" else "shortest projected side")
+        ax.set_ylim(0, 1)
+        ax.grid(axis="y", alpha=0.3)
+    axes[0].set_ylabel("ID recall")
+    axes[0].legend(loc="lower left")
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=100)
+    plt.close(fig)
+
+
 def main(args: argparse.Namespace) -> int:
     try:
         import cv2  # noqa: F401
@@ -410,6 +442,12 @@ def main(args: argparse.Namespace) -> int:
     text = render(res, args)
     print(text)
     if not args.no_write:
+        plot(res, IMG / "markers-recall.png")
+        text = text.replace(
+            "## ID recall\n",
+            "## ID recall\n\n![ID recall by tilt and side](img/markers-recall.png)\n",
+            1,
+        )
         args.out.write_text(text)
         print(f"wrote {args.out} in {time.perf_counter() - started:.0f} s")
     return 0
