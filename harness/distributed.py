@@ -161,8 +161,10 @@ class BrowserPlugin(WorkerPlugin):
 
     def _open(self) -> Any:
         if self._harness is None:
+            # This plugin restarts and retries itself (below): the harness's own restart off.
+            options = {"restart_on_crash": False, **self.harness_options}
             if self.factory is not None:
-                harness = self.factory(**self.harness_options)
+                harness = self.factory(**options)
             elif self.backend == "reference":
                 from .cli import ReferenceBackend
 
@@ -170,7 +172,7 @@ class BrowserPlugin(WorkerPlugin):
             else:
                 from .browser import Harness
 
-                harness = Harness(**self.harness_options)
+                harness = Harness(**options)
             with _browser_environ():
                 harness.__enter__()
             self._harness = harness

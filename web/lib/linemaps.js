@@ -6,7 +6,7 @@
 //   const { segments, stride, count } = detector.detect(videoElement);
 //
 // The pipeline is the talk's stages, in order; each is one step in ./stages/ and one folder of
-// passes in ../shaders/ (../shaders/README.md has the table):
+// passes in ../shaders/ (1-luminance/ … 6-primitives/; ../shaders/README.md has the table):
 //   1 luminance    the frame's luma (stages/luminance.js)
 //   2 atoms        line hypotheses at every pixel and angle bin (stages/atoms.js)
 //   3 segment-map  the atoms compacted into the node list and linked along their layers
@@ -17,11 +17,12 @@
 //   6 primitives   quads and parallel pairs from the line list (primitives.js)
 // Only the compact line list is read back; after stage 3 every pass runs over atoms only.
 
-import { getContext, readTexture, rendererInfo } from './gl.js';
+import { ContextLostError, getContext, readTexture, rendererInfo } from './gl.js';
 import { topCount } from './histopyramid.js';
 import { defaultsOf, limitsOf, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
+import { validateMarkerOptions } from './markers.js';
 import { HEADER_BYTES, passTimer, ReadbackPool, whenDone } from './readback.js';
 import { interleave, longestOf, SEGMENT_FIELDS } from './records.js';
 import { sourceSize } from './source.js';
@@ -33,12 +34,15 @@ import { ScanStage } from './stages/scan.js';
 import { SegmentMapStage } from './stages/segment-map.js';
 import { TableTextures } from './table-textures.js';
 
-export { CapabilityError, ShaderError } from './gl.js';
+export { CapabilityError, ContextLostError, ShaderError } from './gl.js';
 export { OPTION_SCHEMA } from './options.js';
 export { NODE_WIDTH } from './passes.js';
 export {
   PRIMITIVE_DEFAULTS, PRIMITIVE_KINDS, validatePrimitiveOptions,
 } from './primitives.js';
+export {
+  cameraFromFov, MARKER_DEFAULTS, MARKER_DICTIONARIES, validateMarkerOptions,
+} from './markers.js';
 export { SEGMENT_FIELDS } from './records.js';
 export { jumpSchedule, mergeSchedule, scanSchedule } from './schedules.js';
 
@@ -90,6 +94,28 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // after its fence. Until it has, later calls wait (detectAsync) or refuse (detect), so that
   // none overwrites them: its promise while it is in flight, else null.
   let primitivesInFlight = null;
+
+  // A lost context turns every draw into a no-op and every read-back into zeros: say so. The
+  // events tell a context lost while the page was idle; isContextLost() one lost mid-frame.
+  // (The page decides whether to restore: preventDefault() on webglcontextlost is its call.)
+  let restored = false;
+  const canvas = gl.canvas;
+  const onRestored = () => { restored = true; };
+  if (canvas && canvas.addEventListener) {
+    canvas.addEventListener('webglcontextrestored', onRestored);
+  }
+  /** Throws ContextLostError when the context is lost, or was and has been restored. */
+  function checkContext(method) {
+    if (restored) {
+      throw new ContextLostError(`${method}: the WebGL context was lost and restored, which ` +
+        'freed every resource of this detector; create a new one (createLineDetector)',
+      { restored: true });
+    }
+    if (gl.isContextLost()) {
+      throw new ContextLostError(`${method}: the WebGL context is lost (GPU process crash, ` +
+        'driver reset or WEBGL_lose_context); its results would be empty');
+    }
+  }
 
   /** Compiles, builds the tables and the line list for the current options (each if changed). */
   function prepare() {
@@ -193,16 +219,18 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const planes = lineList.finalPlanes(opts.mergeGap >= 0);
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
+      frame: luminance.frame, // the markers' decode samples the frame's luma
       outWidth: OUT_WIDTH, rows: lineList.rows, pyramid: lineList.pyramid.tex,
       levels: lineList.pyramid.levels, top: lineList.pyramid.top,
     };
   }
 
   /** Validates a primitive request up front: null when none was asked for. */
-  function primitiveRequest(kinds, options) {
+  function primitiveRequest(kinds, options, markerOptions = {}) {
     const checked = validatePrimitiveOptions(options); // a bad option throws even without kinds
+    const markers = validateMarkerOptions(markerOptions);
     if (kinds === null || kinds === undefined) return null;
-    return { kinds: validateKinds(kinds), options: checked };
+    return { kinds: validateKinds(kinds), options: checked, markerOptions: markers };
   }
 
   /**
@@ -211,7 +239,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    */
   function queuePrimitives(request, width, height, count, longest = null) {
     primitiveStage.run(finalList(), request.kinds, request.options,
-      { width, height, count, longest });
+      { width, height, count, longest, markerOptions: request.markerOptions });
   }
 
   const boundOf = (count, longest) => ({ count: Math.ceil(count * 1.25) + 64, longest: longest + 32 });
@@ -329,9 +357,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const detector = {
     gl,
     get options() { return { ...opts }; },
-    /** Changes options live; angleBins and blur recompile the passes, gap rebuilds the tables. */
-    setOptions(next) {
-      const merged = validateOptions(next, opts);
+    /**
+     * Changes options live, merged over `base` (the options in force; DEFAULT_OPTIONS to start
+     * from the defaults); angleBins and blur recompile the passes, gap rebuilds the tables.
+     */
+    setOptions(next, base = opts) {
+      const merged = validateOptions(next, base);
       const previous = opts;
       opts = merged;
       try {
@@ -374,6 +405,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
     /** Runs the luminance pass and reads it back: Uint8Array, one byte per pixel, top row first. */
     luminance(source) {
+      checkContext('luminance');
       prepare();
       const { width, height } = upload(source);
       return luminance.read(programs.passes, width, height);
@@ -383,13 +415,17 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * The line list of one frame (synchronous read-back). `timings.total` covers upload to
      * read-back; with `{profile: true}` each pass is timed (each then waits for the GPU).
      */
-    detect(source, { profile = false, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions);
+    detect(source, { profile = false, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       if (primitivesInFlight) {
         throw new Error('detect(): a detectAsync() call with primitives is still in flight; ' +
           'await it first (its line list and primitive textures are shared)');
       }
-      return runAndRead(source, profile, request);
+      checkContext('detect');
+      const result = runAndRead(source, profile, request);
+      checkContext('detect'); // lost mid-frame: the read-backs were zeros
+      return result;
     },
 
     /**
@@ -399,9 +435,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * `truncated` when the node list was too small for this frame's atoms (it grows for the
      * next frame; detect() never truncates).
      */
-    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {} } = {}) {
-      const request = primitiveRequest(primitives, primitiveOptions);
+    async detectAsync(source, { timeout = 5000, primitives = null, primitiveOptions = {},
+      markerOptions = {} } = {}) {
+      const request = primitiveRequest(primitives, primitiveOptions, markerOptions);
       while (primitivesInFlight) await primitivesInFlight;
+      checkContext('detectAsync');
       if (!request) return queueAndRead(source, null, timeout);
       let finished;
       primitivesInFlight = new Promise((resolve) => { finished = resolve; });
@@ -417,7 +455,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
      * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
      * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
-     * as harness/reference.py has them).
+     * as harness/reference/ has them).
      */
     readStage(name) {
       const { last } = history;
@@ -439,6 +477,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     get primitiveTextures() { return primitiveStage.textures; },
 
     dispose() {
+      if (canvas && canvas.removeEventListener) {
+        canvas.removeEventListener('webglcontextrestored', onRestored);
+      }
       primitiveStage.dispose();
       [luminance, atoms, segmentMap, scan, lineList].forEach((stage) => stage.release());
       size = null;
