@@ -628,6 +628,19 @@ def run_cli(
                 file=sys.stderr,
             )
 
+    job: dict[str, Any] = {"options": options}
+    if kinds:
+        job["primitives"] = kinds
+        job["primitiveOptions"] = primitive_options
+    if resumed.header is not None and (differs := _same_job(resumed.header, job)):
+        # Checked before any cluster starts: mixing two jobs' records in one file is never meant.
+        print(
+            f"error: {args.output} was written with other {', '.join(differs)}; "
+            "resume with the same options, or write to a new --output",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+
     overlays_all = overlay_paths(paths, args.overlay)
     header: dict[str, Any] = {}
     progress: ClusterProgress | None = None
@@ -659,19 +672,7 @@ def run_cli(
         for address, h in good.items():
             if h != first:
                 print(f"warning: worker {address} renders with {h}, not {first}", file=sys.stderr)
-        header = {**first, "options": options}
-        if kinds:
-            header["primitives"] = kinds
-            header["primitiveOptions"] = primitive_options
-        if resumed.header is not None:
-            differs = _same_job(resumed.header, header)
-            if differs:
-                print(
-                    f"error: {args.output} was written with other {', '.join(differs)}; "
-                    "resume with the same options, or write to a new --output",
-                    file=sys.stderr,
-                )
-                return EXIT_USAGE
+        header = {**first, **job}
         if args.output is not None:
             args.output.parent.mkdir(parents=True, exist_ok=True)
             out = open(args.output, "a" if args.resume else "w", encoding="utf-8")  # noqa: SIM115

@@ -459,3 +459,14 @@ def test_no_browser_on_the_workers_exits_2_with_install_hint(folder: Path, tmp_p
     assert "no worker could start a browser" in proc.stderr
     assert "apt-get install chromium" in proc.stderr
     assert proc.stdout == ""
+
+
+def test_resume_refuses_a_file_written_with_other_options(folder: Path, tmp_path: Path) -> None:
+    out = tmp_path / "out.jsonl"
+    header = {"header": {"renderer": "x", "options": ref.validate_options({"minLength": 50})}}
+    text = json.dumps(header) + "\n" + json.dumps({"image": "a.png", "count": 0}) + "\n"
+    out.write_text(text)
+    proc = run_cli("detect", "--jsonl", "--resume", "--output", str(out), str(folder))
+    assert proc.returncode == 2
+    assert f"{out} was written with other options" in proc.stderr
+    assert out.read_text() == text, "the file is left as it was"
