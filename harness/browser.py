@@ -20,10 +20,11 @@ import asyncio
 import base64
 import contextlib
 import itertools
+import math
 import os
 import threading
 import time
-from collections.abc import Coroutine
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
@@ -34,6 +35,7 @@ from aiohttp import web
 from . import engines, server
 from .display import DisplayError, Xvfb, reap
 from .engines import EngineError, EngineNotFoundError, PageError
+from .markers_decode import Markers
 from .primitives import Parallels, Quads
 from .result import Detection
 
@@ -60,7 +62,11 @@ def fake_camera_args(video: str | os.PathLike[str], *, allow: bool = True) -> li
 
 
 class HarnessError(RuntimeError):
-    """The browser side failed: no WebGL2, a page error, a time-out."""
+    """The browser side failed: no WebGL2, a page error, a time-out.
+
+    Every error the harness's API raises is one of these (never a raw Playwright or engine
+    error): the subclasses below say which failures a restart can cure.
+    """
 
 
 class EngineMissingError(HarnessError):
@@ -69,6 +75,29 @@ class EngineMissingError(HarnessError):
 
 class ChromiumNotFoundError(EngineMissingError):
     """No Chromium binary could be found."""
+
+
+class HarnessClosedError(HarnessError):
+    """The harness was used before ``start()`` or after ``close()``."""
+
+
+class BrowserStartError(HarnessError):
+    """The browser or its page could not be started (or restarted after a crash)."""
+
+
+class BrowserCrashedError(HarnessError):
+    """The browser, its page or its driver died (or stopped answering) during a call.
+
+    A restart (``close()`` then ``start()``) gives a working harness again.
+    """
+
+
+class ContextLostError(HarnessError):
+    """The page's WebGL context was lost (GPU process crash, driver reset, ``WEBGL_lose_context``).
+
+    The page throws its ``ContextLostError`` instead of returning empty results; a restart gives
+    a fresh context.
+    """
 
 
 def find_chromium(explicit: str | os.PathLike[str] | None = None) -> Path:
@@ -172,6 +201,7 @@ class AsyncHarness:
         ready_timeout: float = 30.0,
         call_timeout: float = 300.0,
         extra_args: list[str] | None = None,
+        restart_on_crash: bool = True,
     ) -> None:
         try:
             self.renderer = engines.check_choice(browser, renderer)
@@ -203,6 +233,9 @@ class AsyncHarness:
         self.ready_timeout = ready_timeout
         self.call_timeout = call_timeout
         self.extra_args = list(extra_args or [])
+        self.restart_on_crash = restart_on_crash
+        #: One line per restart after a crash or a lost context (the CLI prints them).
+        self.restarts: list[str] = []
         self.info: BrowserInfo | None = None
         self.console: list[str] = []
         self.base_url: str | None = None
@@ -231,8 +264,27 @@ class AsyncHarness:
     async def start(self) -> None:
         """Server, display, browser, page; then the page's ready signal and the WebGL2 check.
 
-        After :meth:`close` it may be called again: a fresh browser on a fresh server.
+        After :meth:`close` it may be called again: a fresh browser on a fresh server. Any
+        failure is a :class:`BrowserStartError`; what was started is left for :meth:`close`.
         """
+        try:
+            await self._start()
+        except BrowserStartError:
+            raise
+        except HarnessError as error:
+            # One line: Playwright appends its call log and the browser's log (~90 lines).
+            raise BrowserStartError(_one_line(error)) from error
+        except Exception as error:
+            raise BrowserStartError(
+                f"could not start {self.browser} ({self.executable}): {_one_line(error)}"
+            ) from error
+
+    async def restart(self) -> None:
+        """``close()`` then ``start()``: a fresh browser, profile, server and page."""
+        await self.close()
+        await self.start()
+
+    async def _start(self) -> None:
         routes = [web.get("/_harness/blob/{key}", self._serve_blob)]
         self._runner = web.AppRunner(
             server.create_app(self.root, access_log=False, routes=routes), access_log=None
@@ -288,7 +340,7 @@ class AsyncHarness:
 
     def _driver(self) -> engines.EnginePage:
         if self.driver is None:
-            raise HarnessError("the harness is not started")
+            raise HarnessClosedError(CLOSED_MESSAGE)
         return self.driver
 
     async def open(self, page: str) -> None:
@@ -406,18 +458,67 @@ class AsyncHarness:
         return self._driver().pids()
 
     async def call(self, method: str, *args: Any, timeout: float | None = None) -> Any:  # noqa: ASYNC109
-        """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result."""
+        """Calls ``window.harnessPage[method](...args)`` and returns its (awaited) result.
+
+        Failures are :class:`HarnessError`: :class:`ContextLostError` when the page's WebGL
+        context is lost, :class:`BrowserCrashedError` when the browser, page or driver died or
+        the call did not answer within ``timeout`` (``call_timeout``), a plain
+        :class:`HarnessError` with the page's one-line message otherwise.
+        """
         driver = self._driver()
         script = "([method, args]) => window.harnessPage[method](...args)"
         limit = self.call_timeout if timeout is None else timeout
         try:
             return await asyncio.wait_for(driver.evaluate(script, [method, list(args)]), limit)
         except TimeoutError as error:
-            raise HarnessError(f"{method} did not finish within {limit:g} s") from error
-        except PageError as error:
-            raise HarnessError(f"{method} failed in the page: {error}") from error
-        except EngineError as error:
-            raise HarnessError(f"{method}: {self.browser} failed: {error}") from error
+            raise BrowserCrashedError(f"{method} did not answer within {limit:g} s") from error
+        except Exception as error:
+            raise self._classify(method, error) from error
+
+    def _classify(self, method: str, error: Exception) -> HarnessError:
+        """An engine's or Playwright's error of a call as the harness's own."""
+        if isinstance(error, HarnessError):
+            return error
+        if isinstance(error, PageError):
+            if error.name == "ContextLostError":
+                return ContextLostError(_one_line(error))
+            return HarnessError(f"{method} failed in the page: {_one_line(error)}")
+        # The engine or its driver going away: Playwright's TargetClosedError, "Connection
+        # closed" when its driver dies, "Target crashed", a WebDriver session gone, ...
+        text = str(error)
+        alive = self.driver is not None and self.driver.root_pid() is not None
+        if not alive or type(error).__name__ == "TargetClosedError" or any(g in text for g in GONE):
+            return BrowserCrashedError(
+                f"{self.browser} went away during {method} (crashed or killed): {_one_line(error)}"
+            )
+        return HarnessError(f"{method}: {self.browser} failed: {_one_line(error)}")
+
+    async def _recovering(self, attempt: Callable[[], Coroutine[Any, Any, T]]) -> T:
+        """``attempt()``; after a crash or a lost context, a restart and one more try.
+
+        A second failure of the same call is raised (the harness is restarted again first, so
+        the next call finds a working browser); a restart that fails raises
+        :class:`BrowserStartError` and leaves the harness closed.
+        """
+        try:
+            return await attempt()
+        except (BrowserCrashedError, ContextLostError) as first:
+            if not self.restart_on_crash:
+                raise
+            await self._restart_after(first)
+            try:
+                return await attempt()
+            except (BrowserCrashedError, ContextLostError) as second:
+                await self._restart_after(second)
+                raise type(second)(f"{second} (again after a restart: given up)") from second
+
+    async def _restart_after(self, error: HarnessError) -> None:
+        self.restarts.append(f"{type(error).__name__}: {error}")
+        try:
+            await self.restart()
+        except BrowserStartError:
+            await self.close()
+            raise
 
     @property
     def page(self) -> Any:
@@ -443,8 +544,8 @@ class AsyncHarness:
         driver = self._driver()
         try:
             return await driver.evaluate(script, arg)
-        except PageError as error:
-            raise HarnessError(f"evaluate failed in the page: {error}") from error
+        except Exception as error:
+            raise self._classify("evaluate", error) from error
 
     async def luminance(self, image: np.ndarray) -> np.ndarray:
         """The GPU luminance pass of an image, read back: HxW uint8."""
@@ -461,21 +562,34 @@ class AsyncHarness:
         method: str = "detect",
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> dict:
         """Runs the detector on one image; segments as an (N, stride) float32 array.
 
         ``method="detectAsync"`` uses the page's non-blocking read-back (fence + PBO) instead.
         ``primitives`` (``["quads", "parallel"]``) also runs the primitive stage: the result
-        then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`).
+        then has ``quads`` (:class:`Quads`) and ``parallel`` (:class:`Parallels`); ``"markers"``
+        decodes the quads with ``marker_options`` (``dictionary``, ``size``, ``camera``, …) into
+        ``markers`` (:class:`harness.markers_decode.Markers`).
         """
+        _check_finite(method, options, "option")
+        _check_finite(method, primitive_options, "primitive option")
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         request = (
             None
             if primitives is None
-            else {"kinds": list(primitives), "options": primitive_options or {}}
+            else {
+                "kinds": list(primitives),
+                "options": primitive_options or {},
+                "markerOptions": marker_options or {},
+            }
         )
-        result = await self.call(method, self._blob(rgba), width, height, options or {}, request)
+        # Each try registers the bytes again: the page fetches a blob once, and a restart
+        # starts a new server.
+        result = await self._recovering(
+            lambda: self.call(method, self._blob(rgba), width, height, options or {}, request)
+        )
         stride = int(result["stride"])
         flat = decode(result["segments"], np.float32)
         result["segments"] = flat[: int(result["count"]) * stride].reshape(-1, stride)
@@ -483,6 +597,8 @@ class AsyncHarness:
             result["quads"] = _decode_quads(result["quads"])
         if "parallel" in result:
             result["parallel"] = _decode_parallel(result["parallel"])
+        if "markers" in result:
+            result["markers"] = _decode_markers(result["markers"])
         return result
 
     async def stages(
@@ -526,10 +642,15 @@ class AsyncHarness:
         options: dict[str, Any] | None = None,
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         """The line list of one image (and the primitives asked for), as a :class:`Detection`."""
         raw = await self.detect_raw(
-            image, options, primitives=primitives, primitive_options=primitive_options
+            image,
+            options,
+            primitives=primitives,
+            primitive_options=primitive_options,
+            marker_options=marker_options,
         )
         return Detection(
             width=int(raw["width"]),
@@ -540,6 +661,7 @@ class AsyncHarness:
             timings={k: float(v) for k, v in raw.get("timings", {}).items()},
             quads=raw.get("quads"),
             parallel=raw.get("parallel"),
+            markers=raw.get("markers"),
         )
 
     async def primitive_maps(
@@ -591,6 +713,22 @@ def _decode_quads(raw: dict[str, Any]) -> Quads:
     )
 
 
+def _decode_markers(raw: dict[str, Any]) -> Markers:
+    n = int(raw["count"])
+    out = Markers(
+        dictionary=str(raw["dictionary"]),
+        ids=decode(raw["ids"], np.int32).astype(np.int64),
+        corners=decode(raw["corners"], np.float32).reshape(n, 4, 2),
+        hamming=decode(raw["hamming"], np.int32).astype(np.int64),
+        quads=decode(raw["quads"], np.int32).astype(np.int64),
+    )
+    if "rotation" in raw:
+        out.rotation = decode(raw["rotation"], np.float64).reshape(n, 3, 3)
+        out.translation = decode(raw["translation"], np.float64).reshape(n, 3)
+        out.reprojection = decode(raw["reprojection"], np.float64)
+    return out
+
+
 def _decode_parallel(raw: dict[str, Any]) -> Parallels:
     n = int(raw["count"])
     return Parallels(
@@ -599,6 +737,45 @@ def _decode_parallel(raw: dict[str, Any]) -> Parallels:
         distance=decode(raw["distance"], np.float32),
         overlap=decode(raw["overlap"], np.float32),
     )
+
+
+# The engines' words for a browser, page or driver that went away mid-call.
+GONE = (
+    "Target page, context or browser has been closed",
+    "Target crashed",
+    "Browser has been closed",
+    "Connection closed",
+    "has disconnected",
+    "Execution context was destroyed",
+    "is not running",
+    "closed the WebDriver BiDi connection",
+    "exited with",
+)
+
+CLOSED_MESSAGE = "the harness is closed (use it inside `with Harness() as h:` or start() it)"
+
+
+def _check_finite(method: str, options: dict[str, Any] | None, what: str) -> None:
+    """NaN and ±Infinity cannot travel as JSON to the page: refused here, in the page's words."""
+    for key, value in (options or {}).items():
+        if isinstance(value, float) and not math.isfinite(value):
+            words = "NaN" if math.isnan(value) else ("Infinity" if value > 0 else "-Infinity")
+            raise HarnessError(f'{method}: {what} "{key}" must be a finite number, got {words}')
+
+
+def _one_line(error: BaseException) -> str:
+    """The first line of an error's message (Playwright appends call logs and browser logs)."""
+    lines = str(error).strip().splitlines()
+    return lines[0].strip() if lines else type(error).__name__
+
+
+def _quiet_driver_loss(loop: asyncio.AbstractEventLoop, context: dict[str, Any]) -> None:
+    # When Playwright's driver dies, its reader future fails with nobody awaiting it; the call
+    # that noticed has already raised BrowserCrashedError, so the traceback is only noise.
+    error = context.get("exception")
+    if error is not None and "Connection closed" in str(error):
+        return
+    loop.default_exception_handler(context)
 
 
 class Harness:
@@ -614,7 +791,9 @@ class Harness:
         self._thread: threading.Thread | None = None
 
     def _run(self, coro: Coroutine[Any, Any, T]) -> T:
-        assert self._loop is not None
+        if self._loop is None:
+            coro.close()
+            raise HarnessClosedError(CLOSED_MESSAGE)
         future = asyncio.run_coroutine_threadsafe(coro, self._loop)
         try:
             return future.result()
@@ -644,6 +823,7 @@ class Harness:
 
     def __enter__(self) -> Harness:
         self._loop = asyncio.new_event_loop()
+        self._loop.set_exception_handler(_quiet_driver_loss)
         self._thread = threading.Thread(
             target=self._loop.run_forever, name="linemaps-harness", daemon=True
         )
@@ -672,8 +852,18 @@ class Harness:
 
     @property
     def info(self) -> BrowserInfo:
-        assert self._async.info is not None
+        if self._async.info is None:
+            raise HarnessClosedError(CLOSED_MESSAGE)
         return self._async.info
+
+    @property
+    def restarts(self) -> list[str]:
+        """One line per restart after a crash or a lost context."""
+        return self._async.restarts
+
+    def restart(self) -> None:
+        """A fresh browser and page (``close()`` and ``start()`` of the async harness)."""
+        self._run(self._async.restart())
 
     @property
     def profile_dir(self) -> Path | None:
@@ -697,6 +887,7 @@ class Harness:
         method: str = "detect",
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> dict:
         return self._run(
             self._async.detect_raw(
@@ -705,6 +896,7 @@ class Harness:
                 method=method,
                 primitives=primitives,
                 primitive_options=primitive_options,
+                marker_options=marker_options,
             )
         )
 
@@ -714,8 +906,11 @@ class Harness:
         options: dict[str, Any] | None = None,
         primitives: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
-        return self._run(self._async.detect(image, options, primitives, primitive_options))
+        return self._run(
+            self._async.detect(image, options, primitives, primitive_options, marker_options)
+        )
 
     def stages(
         self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None

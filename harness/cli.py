@@ -1,29 +1,47 @@
 """``python -m harness``: the command line.
 
 ``python -m harness detect [options] IMAGE...`` prints ONE JSON document on stdout (or one result
-per line with ``--jsonl``); messages and the progress bar go to stderr. Exit codes: 0 all images
-processed, 1 some inputs failed (each named on stderr), 2 no browser engine (or its driver, or
-Xvfb) installed, or bad usage, 3 the browser side failed.
+per line with ``--jsonl``); messages and the progress bar go to stderr. Every input gets exactly
+one record, in input order: its result, or an error naming it. Exit codes: 0 all inputs
+processed, 1 some inputs failed (each named on stderr and in its record), 2 bad usage or no
+browser engine (or its driver, or Xvfb) installed (nothing on stdout), 3 the browser could not
+be started or restarted (the inputs it left get error records), 4 the output could not be
+written (stdout closed, a broken pipe, a full disk), 130 interrupted.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import errno
 import json
+import math
+import os
 import sys
 import time
-from collections.abc import Iterator, Sequence
-from contextlib import nullcontext
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar, TextIO
 
+from . import markers_decode, primitives, reference
 from . import options as schema
-from . import primitives, reference
-from .browser import EngineMissingError, Harness, HarnessError
+from .browser import BrowserStartError, EngineMissingError, Harness, HarnessError
 from .engines import ENGINES, RENDERERS
-from .images import ImageError, expand_inputs, load_image
+from .images import ImageError, expand_inputs, load_image, luminance
+from .markers_cli import add_marker_arguments, marker_request
 from .overlay import draw_overlay
 from .result import Detection
+
+
+def positive_seconds(text: str) -> float:
+    """A time limit: a finite number of seconds above 0 (``nan``, ``inf``, ``-1`` refused)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a number of seconds: {text!r}") from None
+    if not math.isfinite(value) or value <= 0:
+        raise argparse.ArgumentTypeError(f"must be a finite number of seconds > 0, got {text}")
+    return value
 
 
 class ReferenceBackend:
@@ -41,13 +59,22 @@ class ReferenceBackend:
         options: dict[str, Any],
         kinds: list[str] | None = None,
         primitive_options: dict[str, Any] | None = None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         start = time.perf_counter()
         segments = reference.detect(image, options)
         found: dict[str, Any] = {}
-        if kinds:
-            h, w = image.shape[:2]
-            found = primitives.detect_primitives(segments, w, h, kinds, primitive_options)
+        h, w = image.shape[:2]
+        plain = [k for k in (kinds or []) if k != "markers"]
+        if plain:
+            found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
+        if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
+            quads = primitives.find_quads(
+                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+            )
+            found["markers"] = markers_decode.find_markers(
+                luminance(image), quads.corners, marker_options
+            )
         return Detection(
             width=int(image.shape[1]),
             height=int(image.shape[0]),
@@ -56,6 +83,7 @@ class ReferenceBackend:
             ms=(time.perf_counter() - start) * 1000.0,
             quads=found.get("quads"),
             parallel=found.get("parallel"),
+            markers=found.get("markers"),
         )
 
     def __enter__(self) -> ReferenceBackend:
@@ -65,7 +93,9 @@ class ReferenceBackend:
         return None
 
 
-EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER = 0, 1, 2, 3
+#: Exit codes (README, "The batch promise"). 2 and 4 before any input write nothing on stdout.
+EXIT_OK, EXIT_INPUT, EXIT_USAGE, EXIT_BROWSER, EXIT_OUTPUT = 0, 1, 2, 3, 4
+EXIT_INTERRUPTED = 130
 
 
 class Progress:
@@ -154,7 +184,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_engine_arguments(detect)
     detect.add_argument(
-        "--timeout", type=float, default=60.0, help="seconds for the page to become ready"
+        "--timeout",
+        type=positive_seconds,
+        default=60.0,
+        help="seconds for the browser and its page to become ready (60)",
     )
     detect.add_argument("--indent", type=int, default=None, help="indent the JSON document")
     detect.add_argument(
@@ -186,6 +219,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--parallel", action="store_true", help="find parallel line pairs (JSON 'parallel')"
     )
     add_option_flags(prims, "primitives", dest_prefix="prim_")
+    add_marker_arguments(detect)
     bench_parser = sub.add_parser(
         "bench",
         help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
@@ -202,6 +236,22 @@ def build_parser() -> argparse.ArgumentParser:
     from .bench_primitives import add_arguments as add_prim_bench_arguments
 
     add_prim_bench_arguments(prim_bench)
+    soak_parser = sub.add_parser(
+        "soak",
+        help="many frames through detectAsync, the browser's memory every 1000 (a benchmark)",
+        description="Soak: frames through detectAsync; the browser's memory as it goes.",
+    )
+    from .soak import add_arguments as add_soak_arguments
+
+    add_soak_arguments(soak_parser)
+    marker_bench = sub.add_parser(
+        "bench-markers",
+        help="marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
+        description="Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
+    )
+    from .bench_markers import add_arguments as add_marker_bench_arguments
+
+    add_marker_bench_arguments(marker_bench)
     return parser
 
 
@@ -223,6 +273,7 @@ def backend_header(harness: Any) -> dict[str, Any]:
             "renderer": info.renderer_string,
             "browser": info.browser_json(),
             "webgl": info.version,
+            "maxTextureSize": info.max_texture_size,
         }
     return dict(harness.header)
 
@@ -258,44 +309,126 @@ def overlay_paths(paths: list[str], overlay: Path | None) -> list[Path | None]:
 
 
 def save_overlay(image: Any, detection: Detection, out: Path) -> None:
-    out.parent.mkdir(parents=True, exist_ok=True)
-    draw_overlay(image, detection.lines, quads=detection.quads, parallel=detection.parallel).save(
-        out
+    """Writes one overlay PNG; an OSError names the file (no half-written PNG is left)."""
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+    except FileExistsError:
+        raise NotADirectoryError(errno.ENOTDIR, f"{out.parent} is not a folder") from None
+    picture = draw_overlay(
+        image, detection.lines, quads=detection.quads, parallel=detection.parallel
     )
+    try:
+        picture.save(out)
+    except OSError as error:
+        with contextlib.suppress(OSError):
+            out.unlink()  # a full disk leaves a truncated file
+        raise OSError(error.errno, f"{out}: {error.strerror or error}") from None
 
 
-def _results(
-    paths: list[str],
+class OutputError(Exception):
+    """stdout could not be written (closed, a broken pipe, a full disk)."""
+
+
+class Output:
+    """Where the records go: the JSON document at the end, or JSONL as they come.
+
+    Whatever happens to the browser, each input gets exactly one record, in input order; the
+    JSON document is written once, whole, and a JSONL stream is valid up to its last line.
+    """
+
+    def __init__(self, jsonl: bool, indent: int | None, stream: TextIO, name: str) -> None:
+        self.jsonl, self.indent = jsonl, indent
+        self.stream, self.name = stream, name
+        self.header: dict[str, Any] = {}
+        self.records: list[dict[str, Any]] = []
+        self.failed = 0
+
+    def start(self, header: dict[str, Any]) -> None:
+        self.header = header
+        if self.jsonl:
+            self.write(json.dumps({"header": header}) + "\n")
+
+    def add(self, record: dict[str, Any]) -> None:
+        self.failed += "error" in record
+        self.records.append(record)
+        if self.jsonl:
+            self.write(json.dumps(record) + "\n")
+
+    def write(self, text: str) -> None:
+        try:
+            self.stream.write(text)
+            self.stream.flush()
+        except (OSError, ValueError) as error:  # ValueError: the stream is already closed
+            if self.stream is sys.stdout:
+                # Nothing more can reach stdout; point it at /dev/null so that the interpreter's
+                # own flush at exit does not print a second traceback.
+                with contextlib.suppress(OSError, ValueError):
+                    devnull = os.open(os.devnull, os.O_WRONLY)
+                    os.dup2(devnull, sys.stdout.fileno())
+            reason = getattr(error, "strerror", None) or str(error)
+            raise OutputError(f"cannot write to {self.name}: {reason}") from None
+
+    def finish(self) -> None:
+        if not self.jsonl:
+            document = {**self.header, "results": self.records}
+            self.write(json.dumps(document, indent=self.indent) + "\n")
+
+
+def _error_record(path: str, message: str) -> dict[str, Any]:
+    print(f"error: {message}", file=sys.stderr)
+    return error_record(path, message)
+
+
+def _one_record(
+    path: str,
     harness: Any,
     options: dict[str, Any],
     overlay: Path | None,
-    kinds: list[str] | None = None,
-    primitive_options: dict[str, Any] | None = None,
-) -> Iterator[tuple[dict[str, Any], bool]]:
-    """(JSON result, ok) per input path; a bad input yields an error record and goes on."""
-    for path, out in zip(paths, overlay_paths(paths, overlay), strict=True):
+    kinds: list[str] | None,
+    primitive_options: dict[str, Any] | None,
+    max_side: int | None,
+    marker_options: dict[str, Any] | None = None,
+) -> dict[str, Any]:
+    """The record of one input: its result, or an error naming it (never an exception, except
+    BrowserStartError: no browser for this input or any after it)."""
+    try:
+        image = load_image(path, max_side=max_side)
+    except ImageError as error:
+        return _error_record(path, str(error))
+    restarts = len(getattr(harness, "restarts", ()))
+    try:
+        if marker_options is not None:
+            detection = harness.detect(image, options, kinds, primitive_options, marker_options)
+        elif kinds:
+            detection = harness.detect(image, options, kinds, primitive_options)
+        else:
+            detection = harness.detect(image, options)
+    except BrowserStartError:
+        raise
+    except HarnessError as error:
+        _say_restarts(harness, restarts, path)
+        return _error_record(path, f"{path}: {error}")
+    _say_restarts(harness, restarts, path)
+    result = result_record(path, detection)
+    if overlay is not None:
         try:
-            image = load_image(path)
-        except ImageError as error:
-            print(f"error: {error}", file=sys.stderr)
-            yield error_record(path, error), False
-            continue
-        try:
-            detection = (
-                harness.detect(image, options, kinds, primitive_options)
-                if kinds
-                else harness.detect(image, options)
-            )
-        except HarnessError as error:
-            print(f"error: {path}: {error}", file=sys.stderr)
-            yield error_record(path, error), False
-            continue
-        if out is not None:
-            save_overlay(image, detection, out)
-        yield result_record(path, detection, out), True
+            save_overlay(image, detection, overlay)
+            result["overlay"] = str(overlay)
+        except OSError as error:
+            result["error"] = f"{path}: overlay not written: {error}"
+            print(f"error: {result['error']}", file=sys.stderr)
+    return result
+
+
+def _say_restarts(harness: Any, before: int, path: str) -> None:
+    for line in getattr(harness, "restarts", [])[before:]:
+        print(f"warning: {path}: browser restarted after {line}", file=sys.stderr)
 
 
 def run_detect(args: argparse.Namespace) -> int:
+    if sys.stdout is None:  # started with stdout closed (`>&-`)
+        print("error: stdout is closed; nothing would be written", file=sys.stderr)
+        return EXIT_OUTPUT
     paths = expand_inputs(args.images)
     if not paths:
         print("error: no images given (folders and globs matched nothing)", file=sys.stderr)
@@ -314,8 +447,17 @@ def run_detect(args: argparse.Namespace) -> int:
     try:
         options = schema.validate_options(given)
         primitive_options = schema.validate_primitive_options(given_prims)
+        marker_options = marker_request(args)
     except ValueError as error:
         print(f"error: {error}", file=sys.stderr)
+        return EXIT_USAGE
+    if marker_options is not None:
+        kinds.append("markers")
+    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
+        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
+        return EXIT_USAGE
+    if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
+        print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
         return EXIT_USAGE
     if args.scheduler or args.workers is not None or args.resume:
         try:
@@ -336,48 +478,78 @@ def run_detect(args: argparse.Namespace) -> int:
         except HarnessError as error:  # a renderer the engine does not offer
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-    failed = 0
+    if args.output is not None:
+        try:
+            stream: TextIO = open(args.output, "w", encoding="utf-8")  # noqa: SIM115
+        except OSError as error:
+            print(f"error: --output {args.output}: {error.strerror or error}", file=sys.stderr)
+            return EXIT_USAGE
+        out = Output(args.jsonl, args.indent, stream, str(args.output))
+    else:
+        out = Output(args.jsonl, args.indent, sys.stdout, "stdout")
+    overlays = overlay_paths(paths, args.overlay)
     progress = Progress(len(paths))
+    done = 0
+    code = EXIT_OK
     try:
-        sink = open(args.output, "w", encoding="utf-8") if args.output else nullcontext(sys.stdout)  # noqa: SIM115
-        with sink as out, harness:
-            header = backend_header(harness)
-            header["options"] = options
-            if kinds:
-                header["primitives"] = kinds
-                header["primitiveOptions"] = primitive_options
-            results: list[dict[str, Any]] = []
-            if args.jsonl:
-                _emit({"header": header}, None, out)
-            for done, (result, ok) in enumerate(
-                # Only the options given travel on: the page (or the twin) merges them over the
-                # schema's defaults, once; the header reports the merged set.
-                _results(paths, harness, given, args.overlay, kinds, given_prims),
-                start=1,
-            ):
-                failed += not ok
-                progress.update(done, result["image"])
-                if args.jsonl:
-                    _emit(result, None, out)
-                else:
-                    results.append(result)
-            progress.close()
-            if not args.jsonl:
-                _emit({**header, "results": results}, args.indent, out)
-    except HarnessError as error:
+        try:
+            with harness:
+                header = backend_header(harness)
+                max_side: int | None = header.get("maxTextureSize")
+                header["options"] = options
+                if kinds:
+                    header["primitives"] = kinds
+                    header["primitiveOptions"] = primitive_options
+                if marker_options is not None:
+                    header["markerOptions"] = marker_options
+                out.start(header)
+                for path, overlay in zip(paths, overlays, strict=True):
+                    out.add(
+                        _one_record(
+                            path,
+                            harness,
+                            given,
+                            overlay,
+                            kinds,
+                            given_prims,
+                            max_side,
+                            marker_options,
+                        )
+                    )
+                    done += 1
+                    progress.update(done, path)
+        except BrowserStartError as error:
+            # No browser for the rest: each remaining input still gets its record.
+            print(f"error: {error}", file=sys.stderr)
+            if not out.header:
+                out.start({"renderer": None, "browser": None, "webgl": None, "options": options})
+            for path in paths[done:]:
+                out.add({"image": path, "error": f"{path}: not processed: {error}"})
+            code = EXIT_BROWSER
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+            if not out.jsonl and out.header:
+                for path in paths[done:]:
+                    out.add({"image": path, "error": f"{path}: not processed: interrupted"})
+            else:
+                raise
+            code = EXIT_INTERRUPTED
         progress.close()
-        print(f"error: {error}", file=sys.stderr)
-        return EXIT_BROWSER
-    if failed:
-        print(f"{failed} of {len(paths)} inputs failed", file=sys.stderr)
+        out.finish()
+    except OutputError as error:
+        progress.close()
+        print(f"error: {error}; stopped after {done} of {len(paths)} inputs", file=sys.stderr)
+        return EXIT_OUTPUT
+    finally:
+        if out.stream is not sys.stdout:
+            with contextlib.suppress(OSError):
+                out.stream.close()
+    if code != EXIT_OK:
+        return code
+    if out.failed:
+        print(f"{out.failed} of {len(paths)} inputs failed", file=sys.stderr)
         return EXIT_INPUT
     return EXIT_OK
-
-
-def _emit(document: dict[str, Any], indent: int | None, out: TextIO | None = None) -> None:
-    out = out or sys.stdout
-    out.write(json.dumps(document, indent=indent) + "\n")
-    out.flush()
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -393,7 +565,15 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_primitives
 
             return bench_primitives.main(args)
+        if args.command == "bench-markers":
+            from . import bench_markers
+
+            return bench_markers.main(args)
+        if args.command == "soak":
+            from . import soak
+
+            return soak.main(args)
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     return EXIT_USAGE
