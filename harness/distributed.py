@@ -85,7 +85,7 @@ def is_url(name: str) -> bool:
     return name.startswith(("http://", "https://"))
 
 
-def read_image(name: str, location: str | None = None) -> Any:
+def read_image(name: str, location: str | None = None, max_side: int | None = None) -> Any:
     """The image ``name`` as an RGBA array, read from ``location`` (an absolute path) if given.
 
     Errors are :class:`ImageError` naming ``name`` — as given by the user, so that a record's
@@ -102,12 +102,12 @@ def read_image(name: str, location: str | None = None) -> Any:
             tmp.write(data)
             tmp.flush()
             try:
-                return load_image(tmp.name)
+                return load_image(tmp.name, max_side=max_side)
             except ImageError as error:
                 raise ImageError(str(error).replace(tmp.name, name, 1)) from None
     path = location or name
     try:
-        return load_image(path)
+        return load_image(path, max_side=max_side)
     except ImageError as error:
         raise ImageError(str(error).replace(str(path), name, 1)) from None
 
@@ -201,11 +201,16 @@ class BrowserPlugin(WorkerPlugin):
         primitive_options: dict[str, Any] | None,
         overlay: str | None,
     ) -> Detection | Failure:
-        try:
-            image = read_image(name, location)
-        except ImageError as error:
-            return Failure(name, str(error))
+        from .cli import backend_header
+
         with self._lock:
+            # As the single-machine CLI: an image larger than the renderer's textures is an
+            # input error, read against the worker's own browser's limit.
+            max_side = backend_header(self._open()).get("maxTextureSize")
+            try:
+                image = read_image(name, location, max_side)
+            except ImageError as error:
+                return Failure(name, str(error))
             failure: BaseException | None = None
             for _attempt in range(2):
                 # A browser that cannot start raises here: the task fails and Dask runs it
@@ -230,8 +235,8 @@ class BrowserPlugin(WorkerPlugin):
                 from .browser import HarnessError
 
                 if isinstance(failure, HarnessError):
-                    return Failure(name, str(failure))
-                return Failure(name, f"browser failed twice: {_first_line(failure)}")
+                    return Failure(name, f"{name}: {failure}")
+                return Failure(name, f"{name}: browser failed twice: {_first_line(failure)}")
         if overlay is not None:
             from .cli import save_overlay
 
@@ -418,11 +423,13 @@ def stream(
                     continue
                 result = Failure(
                     names[i],
-                    f"every worker that ran it died ({2 * (error.allowed_failures + 1)} tries)",
+                    f"{names[i]}: every worker that ran it died "
+                    f"({2 * (error.allowed_failures + 1)} tries)",
                 )
             except Exception as error:
                 # The task itself failed, three times: a worker whose browser cannot start.
-                result = Failure(names[i], f"no worker could run it: {_first_line(error)}")
+                why = f"{names[i]}: no worker could run it: {_first_line(error)}"
+                result = Failure(names[i], why)
             future.release()
             if ordered:
                 done[i] = result
@@ -699,12 +706,7 @@ def run_cli(
             i = todo[k]
             if isinstance(result, Failure):
                 record = error_record(paths[i], result.error)
-                print(
-                    f"error: {result.error}"
-                    if result.error.startswith(paths[i])
-                    else f"error: {paths[i]}: {result.error}",
-                    file=sys.stderr,
-                )
+                print(f"error: {result.error}", file=sys.stderr)  # it names the input
                 failed += 1
             else:
                 record = result_record(paths[i], result, overlays_all[i])

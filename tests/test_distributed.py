@@ -339,6 +339,7 @@ def test_an_image_that_crashes_the_browser_twice_gets_an_error_record(
     crashed = results[1][1]
     assert isinstance(crashed, hd.Failure)
     assert crashed.image == names[1]
+    assert crashed.error.startswith(f"{names[1]}: ")
     assert "Target crashed" in crashed.error
     # The image after it ran in a fresh browser: three launches (first, retry, after).
     assert isinstance(results[2][1], hd.Detection)
@@ -442,7 +443,7 @@ def test_an_image_that_kills_every_worker_it_meets_gets_an_error_record(tmp_path
     assert [i for i, _ in results] == [0, 1, 2, 3]
     deadly = results[1][1]
     assert isinstance(deadly, hd.Failure)
-    assert deadly.error == "every worker that ran it died (2 tries)"
+    assert deadly.error == f"{names[1]}: every worker that ran it died (2 tries)"
     assert all(isinstance(r, hd.Detection) for k, r in results if k != 1)
 
 
