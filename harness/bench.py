@@ -38,8 +38,9 @@ from typing import Any
 import numpy as np
 from PIL import Image
 
-from . import baselines, reference, scoring, synthetic
+from . import baselines, bench_engines, reference, scoring, synthetic
 from .browser import ChromiumNotFoundError, Harness, HarnessError, encode, to_rgba
+from .engines import matrix_names
 from .images import IMAGE_SUFFIXES, load_image, luminance
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -953,6 +954,7 @@ class Report:
     plots: dict[str, str] = field(default_factory=dict)  # caption -> path relative to report
     accuracy_notes: list[str] = field(default_factory=list)  # shown inside the accuracy block
     command: str = ""
+    engines: list[str] = field(default_factory=list)  # the per-engine block (bench_engines)
 
 
 def profile_comparison(report: Report) -> str:
@@ -1145,6 +1147,8 @@ def render_report(report: Report) -> str:
         ]
         if any(r.method not in (OURS, OURS_ASYNC) for r in report.speed):
             out += [ratio_table(report.speed), ""]
+    if report.engines:
+        out += [*report.engines, ""]
     if report.profiles:
         out += [
             "### Per pass (ours, `profile: true`)",
@@ -1216,6 +1220,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument(
         "--chromium", metavar="PATH", help="Chromium binary (or $LINEMAPS_CHROMIUM)"
+    )
+    parser.add_argument(
+        "--engines",
+        default="all",
+        metavar="LIST",
+        help="engines of the per-engine speed table: all (default), none, or a comma-separated "
+        "list of chromium, chromium-llvmpipe, firefox, webkit",
+    )
+    parser.add_argument(
+        "--engines-only",
+        action="store_true",
+        help="only the per-engine table: rewrites that block of the report, keeps the rest",
     )
 
 
@@ -1456,6 +1472,37 @@ def _write_plots(report: Report, out: Path) -> None:
         report.plots["ms per frame vs image size"] = f"img/{path.name}"
 
 
+def engines_block(
+    names: Sequence[str], frames: int, warmup: int, reuse: dict[str, Harness] | None = None
+) -> list[str]:
+    """The per-engine section (harness.bench_engines), also printed."""
+    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    frames_rgba = {size: speed_frame(*size) for size in SIZES}
+    rows, notes = bench_engines.run_engines(names, frames_rgba, frames, warmup, log, reuse)
+    load_end = ", ".join(f"{x:.2f}" for x in os.getloadavg())
+    meta = (
+        f"Measured {dt.datetime.now(dt.UTC).strftime('%Y-%m-%d %H:%M UTC')} on "
+        f"{_cpu_model()} ({os.cpu_count()} logical CPUs), load average {load} at the start "
+        f"and {load_end} at the end."
+    )
+    print("\n### Per engine\n")
+    print(bench_engines.engine_table(rows))
+    return bench_engines.engines_section(rows, notes, meta)
+
+
+def run_engines_only(names: Sequence[str], frames: int, warmup: int, out: Path) -> int:
+    """``--engines-only``: the per-engine block alone, spliced into ``out``."""
+    if not names:
+        log("error: --engines-only with --engines none measures nothing")
+        return 2
+    block = "\n".join(engines_block(names, frames, warmup))
+    old = out.read_text() if out.is_file() else "# Benchmarks\n"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    out.write_text(bench_engines.splice_engines(old, block))
+    log(f"rewrote the per-engine block of {out}")
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
     quick = bool(args.quick)
     count = args.images if args.images is not None else (3 if quick else 20)
@@ -1489,6 +1536,14 @@ def main(args: argparse.Namespace) -> int:
     if cv2_version is None:
         report.notes.append("OpenCV (cv2) is not installed: only our detector is reported.")
 
+    try:
+        engine_names = [] if args.engines == "none" else matrix_names(args.engines)
+    except ValueError as error:
+        log(f"error: --engines: {error}")
+        return 2
+    if args.engines_only:
+        return run_engines_only(engine_names, frames, warmup, out or DEFAULT_OUT)
+
     started = time.perf_counter()
     with contextlib.ExitStack() as stack:
         root = stack.enter_context(web_root_with_opencvjs()) if use_opencvjs else None
@@ -1512,6 +1567,13 @@ def main(args: argparse.Namespace) -> int:
             if not args.no_speed:
                 log("speed:")
                 run_speed(harness, report, frames, warmup, use_opencvjs)
+                if engine_names:
+                    log("speed per engine:")
+                    if use_opencvjs:
+                        harness.open("harness.html")
+                    report.engines = engines_block(
+                        engine_names, frames, warmup, {"chromium": harness}
+                    )
         except HarnessError as error:
             log(f"error: {error}")
             return 3

@@ -439,6 +439,25 @@ class AsyncHarness:
             )
         return self.driver.context if self.driver is not None else None
 
+    async def goto(self, page: str) -> None:
+        """Navigates to a page of ``web/`` (``index.html#minLength=30``) without waiting for
+        anything but its load; :meth:`wait_for` what the page signals."""
+        assert self.base_url is not None
+        try:
+            await self._driver().goto(self.base_url + page.lstrip("/"), self.ready_timeout)
+        except (EngineError, TimeoutError) as error:
+            raise HarnessError(f"page {page} failed to load: {error}") from error
+
+    async def wait_for(self, script: str, arg: Any = None, timeout: float = 60.0) -> Any:  # noqa: ASYNC109
+        """Evaluates a JS function (of ``arg``) until it returns something truthy; returns it."""
+        try:
+            return await self._driver().wait_for(script, timeout, arg)
+        except TimeoutError as error:
+            detail = "; ".join(self.console[-3:]) or "no console errors"
+            raise HarnessError(f"waited {timeout:g} s in vain for {script} ({detail})") from error
+        except PageError as error:
+            raise HarnessError(f"wait_for failed in the page: {error}") from error
+
     async def evaluate(self, script: str, arg: Any = None) -> Any:
         """Evaluates a JavaScript function of one JSON argument in the page and returns its
         awaited result as JSON (its modules import as './lib/…'); the same in every engine."""
@@ -747,3 +766,9 @@ class Harness:
 
     def open(self, page: str) -> None:
         self._run(self._async.open(page))
+
+    def goto(self, page: str) -> None:
+        self._run(self._async.goto(page))
+
+    def wait_for(self, script: str, arg: Any = None, timeout: float = 60.0) -> Any:
+        return self._run(self._async.wait_for(script, arg, timeout))

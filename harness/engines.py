@@ -55,6 +55,26 @@ RENDERERS = {
 }
 DEFAULT_RENDERER = {"chromium": "swiftshader", "firefox": None, "webkit": None}
 
+# The engine × rasteriser configurations this machine kind has, by name (the test matrix's and
+# the per-engine benchmark's): name -> (browser, renderer).
+MATRIX = {
+    "chromium": ("chromium", "swiftshader"),
+    "chromium-llvmpipe": ("chromium", "llvmpipe"),
+    "firefox": ("firefox", "llvmpipe"),
+    "webkit": ("webkit", "llvmpipe"),
+}
+
+
+def matrix_names(text: str | None) -> list[str]:
+    """``"all"`` or a comma-separated list of MATRIX names; ValueError naming an unknown one."""
+    text = (text or "all").strip()
+    names = list(MATRIX) if text == "all" else [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in MATRIX]
+    if unknown:
+        raise ValueError(f"unknown engine {', '.join(unknown)} (of {', '.join(MATRIX)}, or all)")
+    return names
+
+
 INSTALL = {
     "chromium": "apt-get install chromium",
     "firefox": "apt-get install firefox-esr xvfb",
@@ -93,6 +113,8 @@ FIREFOX_PREFS = {
     "datareporting.policy.dataSubmissionEnabled": False,
     "toolkit.telemetry.reportingpolicy.firstRun": False,
     "browser.sessionstore.resume_from_crash": False,
+    # performance.now() to the microsecond (Firefox rounds it to 1 ms by default): for timings.
+    "privacy.reduceTimerPrecision": False,
 }
 
 # Collects console errors and warnings in pages of an engine whose protocol has no console
@@ -198,11 +220,17 @@ class EnginePage:
         """Calls the JS function ``fn`` with ``arg`` (JSON) in the page; awaits and returns."""
         raise NotImplementedError
 
-    async def wait_for(self, fn: str, timeout: float, interval: float = 0.05) -> Any:  # noqa: ASYNC109
+    async def wait_for(
+        self,
+        fn: str,
+        timeout: float,  # noqa: ASYNC109
+        arg: Any = None,
+        interval: float = 0.05,
+    ) -> Any:
         """Evaluates ``fn`` until it returns something truthy (TimeoutError after ``timeout``)."""
         async with asyncio.timeout(timeout):
             while True:
-                value = await self.evaluate(fn)
+                value = await self.evaluate(fn, arg)
                 if value:
                     return value
                 await asyncio.sleep(interval)

@@ -1,4 +1,10 @@
-"""Shared fixtures: one headless Chromium per test session (browser tests), test images."""
+"""Shared fixtures: one browser per engine and test session (browser tests), test images.
+
+The engine matrix: a test marked ``engines`` runs once in every engine of ``--engines`` (or
+$LINEMAPS_ENGINES; default all four: chromium on SwiftShader, chromium on llvmpipe, firefox,
+webkit); every other browser test runs in Chromium on SwiftShader only. Each engine's browser is
+started once, for all the tests that use it, and closed before the next engine's starts.
+"""
 
 from __future__ import annotations
 
@@ -7,11 +13,13 @@ import subprocess
 import sys
 from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 
 from harness import Harness, load_image
+from harness.engines import MATRIX, matrix_names
 
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
@@ -19,10 +27,58 @@ PHOTOS = DATA / "photos"
 SHARED = ROOT.parent / "shared" / "data"
 
 
+# Engine name -> (browser, renderer): the renderer is checked against the one that renders.
+ENGINES = MATRIX
+
+
+def selected_engines(config: pytest.Config) -> list[str]:
+    text = config.getoption("--engines") or os.environ.get("LINEMAPS_ENGINES") or "all"
+    try:
+        return matrix_names(text)
+    except ValueError as error:
+        raise pytest.UsageError(f"--engines: {error}") from None
+
+
+def pytest_generate_tests(metafunc: pytest.Metafunc) -> None:
+    if "engine" not in metafunc.fixturenames:
+        return
+    if metafunc.definition.get_closest_marker("engines"):
+        names = selected_engines(metafunc.config)
+    else:
+        names = ["chromium"]
+    metafunc.parametrize("engine", names, indirect=True, scope="session")
+
+
 @pytest.fixture(scope="session")
-def harness() -> Iterator[Harness]:
-    """One browser for the whole session: launching one per test would dominate the run time."""
-    with Harness() as h:
+def engine(request: pytest.FixtureRequest) -> str:
+    """The engine a browser test runs in (a name of ENGINES)."""
+    return str(request.param)
+
+
+FLOAT_DIFFERENCES = pytest.StashKey[dict[str, dict[str, float]]]()
+
+
+@pytest.fixture(scope="session")
+def float_differences(pytestconfig: pytest.Config) -> dict[str, dict[str, float]]:
+    """engine -> field -> the largest |GPU − NumPy| the parity tests saw (printed at the end)."""
+    return pytestconfig.stash.setdefault(FLOAT_DIFFERENCES, {})
+
+
+def pytest_terminal_summary(terminalreporter: Any, config: pytest.Config) -> None:
+    seen = config.stash.get(FLOAT_DIFFERENCES, {})
+    if not seen:
+        return
+    terminalreporter.section("largest float difference from the NumPy twin, per engine")
+    for name, fields in seen.items():
+        text = ", ".join(f"{f} {v:.2e}" for f, v in fields.items() if v) or "none: identical"
+        terminalreporter.write_line(f"{name}: {text}")
+
+
+@pytest.fixture(scope="session")
+def harness(engine: str) -> Iterator[Harness]:
+    """One browser per engine for the whole session: one per test would dominate the run time."""
+    browser, renderer = ENGINES[engine]
+    with Harness(browser=browser, renderer=renderer) as h:
         yield h
 
 
@@ -53,6 +109,12 @@ def pytest_addoption(parser: pytest.Parser) -> None:
         action="store_true",
         default=False,
         help="rewrite tests/golden/*.json from the current pipeline instead of comparing",
+    )
+    parser.addoption(
+        "--engines",
+        default=None,
+        help="comma-separated engines for the tests marked 'engines' "
+        f"({', '.join(ENGINES)}, or all; default $LINEMAPS_ENGINES or all)",
     )
 
 

@@ -11,7 +11,7 @@ from harness import reference as ref
 
 from .conftest import photo, photo_names
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.engines]
 
 INTS = ("bin", "polarity", "atoms")
 # Float fields: both sides compute in float32 with the same operation order; the GPU may fuse
@@ -40,7 +40,11 @@ def parity_images() -> list[tuple[str, np.ndarray]]:
     return cases
 
 
-def assert_same_segments(gpu: np.ndarray, cpu: np.ndarray, label: str) -> None:
+def assert_same_segments(
+    gpu: np.ndarray, cpu: np.ndarray, label: str, seen: dict[str, float] | None = None
+) -> None:
+    """Same count and integer fields, floats within FLOAT_TOLERANCE (the largest difference of
+    each float field goes into ``seen``)."""
     assert gpu.shape == cpu.shape, f"{label}: {len(gpu)} segments on the GPU, {len(cpu)} in NumPy"
     for i, name in enumerate(ref.FIELDS):
         if name in INTS:
@@ -50,17 +54,22 @@ def assert_same_segments(gpu: np.ndarray, cpu: np.ndarray, label: str) -> None:
             if name == "angle":
                 diff = np.minimum(diff, 360.0 - diff)
             worst = float(diff.max(initial=0.0))
+            if seen is not None:
+                seen[name] = max(seen.get(name, 0.0), worst)
             assert worst <= FLOAT_TOLERANCE[name], f"{label}: {name} differs by {worst}"
 
 
-def test_gpu_matches_reference_on_twenty_images(harness: Harness) -> None:
+def test_gpu_matches_reference_on_twenty_images(
+    harness: Harness, engine: str, float_differences: dict[str, dict[str, float]]
+) -> None:
     cases = parity_images()
     assert len(cases) >= 20
     total = 0
+    seen = float_differences.setdefault(engine, {})
     for label, image in cases:
         gpu = harness.detect(image)
         cpu = ref.detect(image)
-        assert_same_segments(gpu.segments, cpu, label)
+        assert_same_segments(gpu.segments, cpu, label, seen)
         total += len(cpu)
     assert total > 2000, "the parity set should hold many segments"
 

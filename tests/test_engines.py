@@ -34,17 +34,17 @@ def _all_pids(pids: dict[str, list[int]]) -> list[int]:
 
 
 @browser
-@pytest.mark.parametrize("engine", ["firefox", "webkit"])
-def test_detect_prints_the_same_json_shape_in_every_engine(engine: str) -> None:
+@pytest.mark.parametrize("browser_name", ["firefox", "webkit"])
+def test_detect_prints_the_same_json_shape_in_every_engine(browser_name: str) -> None:
     image = str(PHOTOS / "box.png")
     chromium = run_cli("detect", image)
-    other = run_cli("detect", image, "--browser", engine)
+    other = run_cli("detect", image, "--browser", browser_name)
     assert chromium.returncode == 0, chromium.stderr
     assert other.returncode == 0, other.stderr
     want, got = json.loads(chromium.stdout), json.loads(other.stdout)
     assert sorted(got) == sorted(want)
     assert sorted(got["results"][0]) == sorted(want["results"][0])
-    assert got["browser"]["name"] == engine
+    assert got["browser"]["name"] == browser_name
     assert got["browser"]["version"][0].isdigit()
     assert want["browser"]["name"] == "chromium"
     assert got["webgl"].startswith("WebGL 2")
@@ -53,17 +53,17 @@ def test_detect_prints_the_same_json_shape_in_every_engine(engine: str) -> None:
 
 
 @pytest.mark.parametrize(
-    ("variable", "engine", "line"),
+    ("variable", "browser_name", "line"),
     [
         ("LINEMAPS_FIREFOX", "firefox", "apt-get install firefox-esr"),
         ("LINEMAPS_WEBKIT_DRIVER", "webkit", "apt-get install webkit2gtk-driver"),
     ],
 )
 def test_a_missing_engine_exits_2_with_the_install_line(
-    tmp_path: Path, variable: str, engine: str, line: str
+    tmp_path: Path, variable: str, browser_name: str, line: str
 ) -> None:
     proc = run_cli(
-        "detect", str(PHOTOS / "box.png"), "--browser", engine,
+        "detect", str(PHOTOS / "box.png"), "--browser", browser_name,
         env={variable: str(tmp_path / "nope")},
     )  # fmt: skip
     assert proc.returncode == 2, proc.stderr
@@ -130,12 +130,12 @@ with Harness(browser=sys.argv[1]) as h:
 
 
 @browser
-@pytest.mark.parametrize("engine", ["firefox", "webkit"])
+@pytest.mark.parametrize("browser_name", ["firefox", "webkit"])
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill-9"])
-def test_interrupted_harness_leaves_no_process(engine: str, how: signal.Signals) -> None:
+def test_interrupted_harness_leaves_no_process(browser_name: str, how: signal.Signals) -> None:
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
     child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, engine], cwd=ROOT, env=env,
+        [sys.executable, "-c", CHILD, browser_name], cwd=ROOT, env=env,
         stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
     )  # fmt: skip
     try:
@@ -160,9 +160,9 @@ def test_interrupted_harness_leaves_no_process(engine: str, how: signal.Signals)
 
 
 @browser
-@pytest.mark.parametrize("engine", ["firefox", "webkit"])
-def test_start_after_close_is_a_fresh_browser(engine: str) -> None:
-    h = AsyncHarness(browser=engine)
+@pytest.mark.parametrize("browser_name", ["firefox", "webkit"])
+def test_start_after_close_is_a_fresh_browser(browser_name: str) -> None:
+    h = AsyncHarness(browser=browser_name)
 
     async def twice() -> list[int]:
         roots = []

@@ -34,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.mark.browser
+@pytest.mark.engines
 @pytest.mark.parametrize("case", CASES)
 def test_golden(case: str, harness: Harness, update_goldens: bool) -> None:
     image = case_image(case)

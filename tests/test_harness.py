@@ -11,18 +11,28 @@ import pytest
 
 from harness import ChromiumNotFoundError, Harness, HarnessError, find_chromium, luminance
 
-from .conftest import ROOT, photo, photo_names
+from .conftest import ENGINES, ROOT, photo, photo_names
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.engines]
 
 
-def test_launch_records_webgl2_renderer_and_chromium(harness: Harness) -> None:
+PRODUCTS = {"chromium": {"Chrome", "HeadlessChrome", "Chromium"}, "firefox": {"Firefox"},
+            "webkit": {"WebKitGTK"}}  # fmt: skip
+
+
+def test_launch_records_webgl2_renderer_and_browser(harness: Harness, engine: str) -> None:
     info = harness.info
+    browser, renderer = ENGINES[engine]
     assert info.version.startswith("WebGL 2.0")
     assert info.renderer_string  # e.g. "ANGLE (Google, Vulkan 1.3.0 (SwiftShader Device ...))"
-    assert info.chromium.split("/")[0] in {"Chrome", "HeadlessChrome", "Chromium"}
-    assert int(info.chromium.split("/")[1].split(".")[0]) >= 100
+    assert info.browser == browser
+    assert info.rasteriser == renderer
+    assert info.chromium.split("/")[0] in PRODUCTS[browser]
+    assert info.chromium.split("/")[1] == info.browser_version
+    assert int(info.browser_version.split(".")[0]) >= 2
     assert info.max_texture_size >= 4096
+    if browser != "webkit":  # WebKit says "Apple GPU" whatever renders (checked otherwise)
+        assert renderer in info.renderer_string.lower()
 
 
 def _random_images() -> list[np.ndarray]:

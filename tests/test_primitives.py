@@ -19,6 +19,8 @@ from harness.bench_primitives import align, score_scene
 from .conftest import PHOTOS, photo, run_cli
 
 browser = pytest.mark.browser
+# The GPU tests run in every engine of the matrix (see tests/conftest.py).
+pytestmark = pytest.mark.engines
 BOTH = ["quads", "parallel"]
 SIZE = 256
 
