@@ -3,6 +3,8 @@ reference, geometry at every angle, determinism across launches, bad input."""
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import pytest
 
@@ -11,7 +13,11 @@ from harness import reference as ref
 
 from .conftest import photo, photo_names
 
-pytestmark = [pytest.mark.browser, pytest.mark.engines]
+pytestmark = pytest.mark.browser
+# The tests marked `engines` run in every engine of the matrix (tests/conftest.py): a
+# representative subset (whole-pipeline parity, every stage, async read-back, errors), so that
+# the matrix fits CI's time.
+engines = pytest.mark.engines
 
 INTS = ref.INT_FIELDS
 # Float fields: both sides compute in float32 with the same operation order; the GPU may fuse
@@ -40,6 +46,16 @@ def parity_images() -> list[tuple[str, np.ndarray]]:
     return cases
 
 
+_REFERENCE: dict[str, np.ndarray] = {}
+
+
+def reference_segments(label: str, image: np.ndarray) -> np.ndarray:
+    """The NumPy twin's line list of a parity image, computed once for every engine."""
+    if label not in _REFERENCE:
+        _REFERENCE[label] = ref.detect(image)
+    return _REFERENCE[label]
+
+
 def assert_same_segments(
     gpu: np.ndarray, cpu: np.ndarray, label: str, seen: dict[str, float] | None = None
 ) -> None:
@@ -59,6 +75,7 @@ def assert_same_segments(
             assert worst <= FLOAT_TOLERANCE[name], f"{label}: {name} differs by {worst}"
 
 
+@engines
 def test_gpu_matches_reference_on_twenty_images(
     harness: Harness, engine: str, float_differences: dict[str, dict[str, float]]
 ) -> None:
@@ -68,7 +85,7 @@ def test_gpu_matches_reference_on_twenty_images(
     seen = float_differences.setdefault(engine, {})
     for label, image in cases:
         gpu = harness.detect(image)
-        cpu = ref.detect(image)
+        cpu = reference_segments(label, image)
         assert_same_segments(gpu.segments, cpu, label, seen)
         total += len(cpu)
     assert total > 2000, "the parity set should hold many segments"
@@ -86,14 +103,21 @@ STAGES = [
 ]
 
 
-@pytest.mark.parametrize("name", ["building.jpg", "left01.jpg", "scene"])
-def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
+@functools.cache
+def stage_case(name: str) -> tuple[np.ndarray, ref.Stages]:
+    """An image and the NumPy twin's stages of it (computed once for every engine)."""
     if name == "scene":
         image = synthetic.benchmark_set("low", count=1, seed=5)[0][1]
     else:
         image = photo(name)
+    return image, ref.run(image)
+
+
+@engines
+@pytest.mark.parametrize("name", ["building.jpg", "left01.jpg", "scene"])
+def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
+    image, st = stage_case(name)
     gpu = harness.stages(image, STAGES)
-    st = ref.run(image)
     g = gpu["gradient"]
     np.testing.assert_array_equal(g[..., 0], st.gx)
     np.testing.assert_array_equal(g[..., 1], st.gy)
@@ -330,6 +354,7 @@ def test_same_bytes_across_launches() -> None:
     assert len(set(results)) == 1
 
 
+@engines
 def test_bad_options_are_named(harness: Harness) -> None:
     image = photo("box.png")
     with pytest.raises(HarnessError, match='unknown option "bogus"'):
@@ -371,6 +396,7 @@ def test_a_4096_square_image(harness: Harness) -> None:
             assert min(np.hypot(x - cx, y - cy) for cx, cy in corners) < 1.5
 
 
+@engines
 def test_async_read_back_gives_the_same_line_list(harness: Harness) -> None:
     harness.call("recreate", {})  # a fresh detector: its node list starts small
     image = photo("sudoku.png")

@@ -13,13 +13,14 @@ from harness import ChromiumNotFoundError, Harness, HarnessError, find_chromium,
 
 from .conftest import ENGINES, ROOT, photo, photo_names
 
-pytestmark = [pytest.mark.browser, pytest.mark.engines]
+pytestmark = pytest.mark.browser
 
 
 PRODUCTS = {"chromium": {"Chrome", "HeadlessChrome", "Chromium"}, "firefox": {"Firefox"},
             "webkit": {"WebKitGTK"}}  # fmt: skip
 
 
+@pytest.mark.engines
 def test_launch_records_webgl2_renderer_and_browser(harness: Harness, engine: str) -> None:
     info = harness.info
     browser, renderer = ENGINES[engine]
@@ -46,6 +47,7 @@ def _random_images() -> list[np.ndarray]:
     ]
 
 
+@pytest.mark.engines
 def test_luminance_round_trip_is_exact_on_synthetic_images(harness: Harness) -> None:
     for image in _random_images():
         expected = luminance(image)

@@ -19,8 +19,8 @@ from harness.bench_primitives import align, score_scene
 from .conftest import PHOTOS, photo, run_cli
 
 browser = pytest.mark.browser
-# The GPU tests run in every engine of the matrix (see tests/conftest.py).
-pytestmark = pytest.mark.engines
+# Marked `engines`: run in every engine of the matrix (tests/conftest.py).
+engines = pytest.mark.engines
 BOTH = ["quads", "parallel"]
 SIZE = 256
 
@@ -264,6 +264,7 @@ def test_parallel_pairs_at_several_angles(harness: Harness, angle: float) -> Non
     assert_parity(det, f"steps {angle}")
 
 
+@engines
 @browser
 def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> None:
     cases = [(name, photo(name)) for name in ("left01.jpg", "sudoku.png", "box.png")]
@@ -278,6 +279,7 @@ def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> 
     assert pairs > 200
 
 
+@engines
 @browser
 @pytest.mark.parametrize("name", ["left01.jpg", "markers"])
 def test_lookup_maps_match_the_reference_pixel_for_pixel(harness: Harness, name: str) -> None:
