@@ -60,7 +60,8 @@ def test_demo_plays_the_clip_and_finds_lines(demo: Harness) -> None:
     assert result["count"] > 10
     assert len(result["segments"]) == result["count"]
     assert result["fields"] == list(ref.FIELDS)
-    assert demo.evaluate("() => document.querySelector('#stage video').currentTime") != t0
+    # It plays (WebKitGTK may read 0 for a while after the clip loops: poll, don't sample).
+    demo.wait_for("(t0) => document.querySelector('#stage video').currentTime !== t0", t0, 30)
     assert demo.evaluate("() => document.getElementById('alert').hidden")
 
 
