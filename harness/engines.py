@@ -146,7 +146,12 @@ class EngineNotFoundError(EngineError):
 
 
 class PageError(EngineError):
-    """JavaScript evaluated in the page threw; the message is the exception's."""
+    """JavaScript evaluated in the page threw; the message is the exception's, ``name`` its
+    class's (``RangeError``, the page's ``ContextLostError``, ...)."""
+
+    def __init__(self, message: str, name: str | None = None) -> None:
+        super().__init__(message)
+        self.name = name
 
 
 def wrap(fn: str) -> str:
@@ -157,7 +162,8 @@ def wrap(fn: str) -> str:
         "async (json) => { try { const value = await (" + fn + ")(JSON.parse(json));"
         " return JSON.stringify({ok: value === undefined ? null : value}); }"
         " catch (e) {"
-        " return JSON.stringify({error: e instanceof Error ? e.message : String(e)}); } }"
+        " return JSON.stringify({error: e instanceof Error ? e.message : String(e),"
+        " name: e instanceof Error ? e.name : null}); } }"
     )
 
 
@@ -165,7 +171,7 @@ def unwrap(text: str) -> Any:
     """The value of a :func:`wrap`-ed function's answer; PageError for a thrown one."""
     reply = json.loads(text)
     if "error" in reply:
-        raise PageError(str(reply["error"]))
+        raise PageError(str(reply["error"]), reply.get("name"))
     return reply.get("ok")
 
 
