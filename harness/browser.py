@@ -42,6 +42,7 @@ from .result import Detection
 T = TypeVar("T")
 
 DEFAULT_PAGE = "harness.html"
+LAUNCH_TIMEOUT = 60.0  # s: at least this long for the browser (and its driver) to start
 INSTALL_HINT = (
     "install it with `apt-get install chromium` (Debian/Ubuntu), or point --chromium / "
     "LINEMAPS_CHROMIUM at a Chromium or Chrome binary"
@@ -319,7 +320,8 @@ class AsyncHarness:
             self.driver = engines.WebKitPage(self.executable, renderer=self.renderer, env=env)
         self.driver.console = self.console
         try:
-            await self.driver.launch(self.ready_timeout)
+            # ready_timeout is the page's; a browser on a loaded machine may need longer.
+            await self.driver.launch(max(self.ready_timeout, LAUNCH_TIMEOUT))
         except (EngineError, TimeoutError) as error:
             raise HarnessError(
                 f"could not launch {self.browser} ({self.executable}): {error}"
