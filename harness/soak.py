@@ -44,6 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--size", default="320x240", help="frame size WxH (320x240)")
     parser.add_argument("--image", type=Path, default=DEFAULT_IMAGE, help="photo to resize")
     parser.add_argument("--method", choices=("detectAsync", "detect"), default="detectAsync")
+    parser.add_argument(
+        "--gc-each",
+        action="store_true",
+        help="collect the page's garbage before every sample (what is held, not what waits)",
+    )
     parser.add_argument("--out", type=Path, help="also write the table as Markdown here")
 
 
@@ -146,6 +151,8 @@ def main(args: argparse.Namespace) -> int:
             step = min(step, args.frames - done)
             h.benchmark(rgba, frames=step, method=args.method)
             done += step
+            if args.gc_each:
+                h.run(_heap_usage(h, collect=True))
             samples.append(sample(h, done, time.monotonic() - start))
             print(row(samples[-1]), flush=True)
         h.run(_heap_usage(h, collect=True))
@@ -153,8 +160,9 @@ def main(args: argparse.Namespace) -> int:
         print(row(after).replace(f"| {done} |", f"| {done}, after a GC |", 1), flush=True)
         renderer = h.info.renderer_string
     if args.out is not None:
+        gc = " (a GC before each sample)" if args.gc_each else ""
         lines = [
-            f"Soak: {args.frames} frames of {args.size} through `{args.method}` on {renderer}.",
+            f"Soak: {args.frames} frames of {args.size} through `{args.method}`{gc} on {renderer}.",
             "Memory in MB (RSS: resident; anon: private heap; shmem: shared memory mapped).",
             "",
             HEADER,
