@@ -20,9 +20,11 @@ pytestmark = pytest.mark.browser
 engines = pytest.mark.engines
 
 INTS = ref.INT_FIELDS
-# Float fields: both sides compute in float32 with the same operation order; the GPU may fuse
-# multiply-adds and its atan/sqrt differ in the last bits, which moves a fitted endpoint by far
-# less than a thousandth of a pixel (measured: ≤ 1e-4 px, angle ≤ 1e-4°).
+# Float fields: both sides compute in float32 with the same operation order; the GPU's atan
+# and its evaluation of the contrast samples differ in the last bits. Measured on the parity
+# images in every engine of the matrix: endpoints, length and rms bit-identical; angle
+# ≤ 2.2e-4° (Mesa llvmpipe; SwiftShader 6.1e-5°), score ≤ 6.1e-5, contrast ≤ 3.1e-5. The
+# tolerances leave 5–50× that for GPUs not measured (README: what is the same everywhere).
 FLOAT_TOLERANCE = {
     "x1": 1e-3,
     "y1": 1e-3,
