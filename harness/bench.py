@@ -1539,7 +1539,8 @@ def engines_block(
     )
     print("\n### Per engine\n")
     print(bench_engines.engine_table(rows))
-    return bench_engines.engines_section(rows, notes, meta)
+    busy = max(os.getloadavg()[0], float(load.split(",")[0])) > (os.cpu_count() or 1)
+    return bench_engines.engines_section(rows, notes, meta, busy)
 
 
 def run_engines_only(names: Sequence[str], frames: int, warmup: int, out: Path) -> int:

@@ -184,13 +184,22 @@ def renderer_list(rows: Sequence[EngineSpeed]) -> list[str]:
     return list(seen.values())
 
 
-def engines_section(rows: Sequence[EngineSpeed], notes: Sequence[str], meta: str) -> list[str]:
-    """The report's per-engine block, between its markers."""
+BUSY = (
+    " The machine was busy (load above its CPU count): compare the rows of this run with "
+    "each other, not with figures measured on a quiet machine."
+)
+
+
+def engines_section(
+    rows: Sequence[EngineSpeed], notes: Sequence[str], meta: str, busy: bool = False
+) -> list[str]:
+    """The report's per-engine block, between its markers (``busy``: say the load was high)."""
     out = [
         ENGINES_BEGIN,
         "### Per engine",
         "",
-        f"{meta} The same frames (as above) in every engine of the test matrix, all browsers "
+        meta + (BUSY if busy else "") + " The same frames (as above) in every engine of the "
+        "test matrix, all browsers "
         f"open at once and timed in {ROUNDS} rounds, engine after engine, so that the load of "
         "the machine falls on all alike. *Pipeline* and *Total* as for ours above "
         "(`detect`); *detectAsync*: the total of the non-blocking call a video page makes. "

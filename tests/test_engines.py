@@ -182,3 +182,28 @@ def test_start_after_close_is_a_fresh_browser(browser_name: str) -> None:
     assert not _alive(first)
     assert not _alive(second)
     assert process_tree(second) == []
+
+
+def test_the_per_engine_block_is_spliced_into_the_report_alone() -> None:
+    from harness.bench_engines import (
+        ENGINES_BEGIN,
+        ENGINES_END,
+        EngineSpeed,
+        engines_section,
+        splice_engines,
+    )
+
+    row = EngineSpeed("webkit", "WebKitGTK/2.50.6", "Apple GPU", 640, 480, 9.0, 10.0, 8.0, 30,
+                      5, True, {"angle": 1e-4})  # fmt: skip
+    block = "\n".join(engines_section([row], [], "Measured now.", busy=True))
+    assert "| webkit | 640×480 | 9.0 | 10.0 | 8.0 | 1.00× | 30 | 5 |" in block
+    assert "angle ≤ 1.0e-04" in block
+    assert "busy" in block
+    old = "# Benchmarks\n\nintro\n\n## Reproduce\n\nsteps\n"
+    once = splice_engines(old, block)
+    assert once.index(ENGINES_BEGIN) < once.index("## Reproduce")
+    again = splice_engines(once, block.replace("9.0", "7.0"))
+    assert again.count(ENGINES_BEGIN) == again.count(ENGINES_END) == 1
+    assert "| 7.0 |" in again
+    assert again.startswith("# Benchmarks\n\nintro\n")
+    assert again.endswith("steps\n")
