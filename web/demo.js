@@ -71,7 +71,12 @@ const app = {
 
 // ---------------------------------------------------------------- messages
 
-function showError(error) {
+// What the alert on show is about: 'address' (bad settings in the URL, which stay bad until
+// the address changes) or 'page' (anything else). A good source clears only the latter.
+let alertAbout = null;
+
+function showError(error, about = 'page') {
+  alertAbout = about;
   const message = typeof error === 'string' ? error : error.message;
   $('alert-text').textContent = message;
   const details = $('alert-details');
@@ -81,6 +86,7 @@ function showError(error) {
 }
 
 function clearError() {
+  alertAbout = null;
   $('alert').hidden = true;
   $('alert-text').textContent = '';
 }
@@ -681,7 +687,8 @@ async function setSource(kind, url, label, { fallback = false } = {}) {
   if (app.lost && src.rejectFirst) src.rejectFirst(lostError()); // no frame until restored
   await src.firstFrame;
   // A good source: an alert about an earlier one is stale now (a fallback keeps the reason).
-  if (!fallback && token === app.sourceToken) clearError();
+  // The address's own alert stays: the source did not make it stale.
+  if (!fallback && token === app.sourceToken && alertAbout !== 'address') clearError();
   return src.kind;
 }
 
@@ -784,7 +791,7 @@ function applyHash() {
   app.view = view;
   if (problems.length) {
     showError(new DemoError(`Some settings in the address were not valid and the defaults are ` +
-      `used instead: ${problems.join('; ')}.`));
+      `used instead: ${problems.join('; ')}.`), 'address');
   }
 }
 
