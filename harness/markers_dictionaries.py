@@ -15,7 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
+# The repository's tables; an installed package carries a copy beside this module (the link
+# harness/dictionaries, copied by pyproject.toml's package-data).
 DICTIONARY_DIR = Path(__file__).resolve().parent.parent / "web" / "lib" / "dictionaries"
+if not DICTIONARY_DIR.is_dir():
+    DICTIONARY_DIR = Path(__file__).resolve().parent / "dictionaries"
 
 # The shipped dictionaries, in the order the demo's picker lists them.
 DICTIONARY_NAMES = (

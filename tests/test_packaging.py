@@ -28,6 +28,13 @@ def test_install_lands_only_the_harness_package(tmp_path: Path) -> None:
     assert not schema.is_symlink()
     assert schema.read_bytes() == (ROOT / "web" / "lib" / "options.schema.json").read_bytes()
     assert (target / "harness" / "reference" / "line_list.py").is_file()
+    tables = target / "harness" / "dictionaries"  # the marker dictionaries, as files
+    assert tables.is_dir()
+    assert not tables.is_symlink()
+    assert (tables / "NOTICE").is_file()
+    assert sorted(p.name for p in tables.glob("*.json")) == sorted(
+        p.name for p in (ROOT / "web" / "lib" / "dictionaries").glob("*.json")
+    )
     # The installed copy, imported from outside the repository, reads its own schema.
     probe = (
         f"import sys; sys.path[:0] = [{str(target)!r}];"
