@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import errno
+import importlib
 import json
 import math
 import os
@@ -161,6 +162,35 @@ def add_engine_arguments(parser: argparse.ArgumentParser) -> None:
     )
 
 
+# (command, module, help, description) of the benchmark subcommands.
+BENCH_COMMANDS = [
+    (
+        "bench",
+        ".bench",
+        "accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
+        "Benchmark the detector against OpenCV (LSD, FLD, EDLines, OpenCV.js).",
+    ),
+    (
+        "bench-primitives",
+        ".bench_primitives",
+        "quadrilateral figures on synthetic marker scenes; writes docs/PRIMITIVES.md",
+        "Benchmark the primitive stage (quadrilaterals) on synthetic scenes.",
+    ),
+    (
+        "soak",
+        ".soak",
+        "many frames through detectAsync, the browser's memory every 1000 (a benchmark)",
+        "Soak: frames through detectAsync; the browser's memory as it goes.",
+    ),
+    (
+        "bench-markers",
+        ".bench_markers",
+        "marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
+        "Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
+    ),
+]
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="python -m harness",
@@ -220,38 +250,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     add_option_flags(prims, "primitives", dest_prefix="prim_")
     add_marker_arguments(detect)
-    bench_parser = sub.add_parser(
-        "bench",
-        help="accuracy and speed figures next to OpenCV; writes docs/BENCHMARKS.md",
-        description="Benchmark the detector against OpenCV (LSD, FLD, EDLines, OpenCV.js).",
-    )
-    from .bench import add_arguments as add_bench_arguments
-
-    add_bench_arguments(bench_parser)
-    prim_bench = sub.add_parser(
-        "bench-primitives",
-        help="quadrilateral figures on synthetic marker scenes; writes docs/PRIMITIVES.md",
-        description="Benchmark the primitive stage (quadrilaterals) on synthetic scenes.",
-    )
-    from .bench_primitives import add_arguments as add_prim_bench_arguments
-
-    add_prim_bench_arguments(prim_bench)
-    soak_parser = sub.add_parser(
-        "soak",
-        help="many frames through detectAsync, the browser's memory every 1000 (a benchmark)",
-        description="Soak: frames through detectAsync; the browser's memory as it goes.",
-    )
-    from .soak import add_arguments as add_soak_arguments
-
-    add_soak_arguments(soak_parser)
-    marker_bench = sub.add_parser(
-        "bench-markers",
-        help="marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
-        description="Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
-    )
-    from .bench_markers import add_arguments as add_marker_bench_arguments
-
-    add_marker_bench_arguments(marker_bench)
+    # The benchmark commands: each module adds its own flags (imported only here, so that
+    # `detect` does not load them).
+    for command, module, help_text, description in BENCH_COMMANDS:
+        bench = sub.add_parser(command, help=help_text, description=description)
+        importlib.import_module(module, __package__).add_arguments(bench)
     return parser
 
 
