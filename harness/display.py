@@ -165,8 +165,11 @@ def _alive(pid: int) -> bool:
 
 
 def process_tree(root: int) -> list[tuple[int, list[str]]]:
-    """``root`` and all its descendants, each as (pid, command line), read from /proc."""
+    """``root`` and all its live descendants, each as (pid, command line), read from /proc.
+
+    Zombies are left out (and so are their children, re-parented elsewhere anyway)."""
     children: dict[int, list[int]] = {}
+    zombies: set[int] = set()
     for entry in Path("/proc").iterdir():
         if not entry.name.isdigit():
             continue
@@ -174,13 +177,19 @@ def process_tree(root: int) -> list[tuple[int, list[str]]]:
             stat = (entry / "stat").read_text()
         except OSError:
             continue
-        # The command name in parentheses may hold spaces: the ppid follows the last ')'.
-        ppid = int(stat.rsplit(")", 1)[1].split()[1])
-        children.setdefault(ppid, []).append(int(entry.name))
+        # The command name in parentheses may hold spaces: state and ppid follow the last ')'.
+        state, ppid = stat.rsplit(")", 1)[1].split()[:2]
+        if state == "Z":
+            # A zombie has exited and holds nothing but its exit status, until its parent
+            # (e.g. WebKitWebDriver for MiniBrowser) reaps it: not a process left running.
+            zombies.add(int(entry.name))
+        children.setdefault(int(ppid), []).append(int(entry.name))
     found: list[tuple[int, list[str]]] = []
     todo = [root]
     while todo:
         pid = todo.pop()
+        if pid in zombies:
+            continue
         try:
             raw = Path(f"/proc/{pid}/cmdline").read_bytes()
         except OSError:
