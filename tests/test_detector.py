@@ -322,8 +322,9 @@ def test_merge_is_exact_with_more_long_segments_than_its_long_list_holds(
 
 
 def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
-    # Two 16 px squares: one faint (contrast 30: each side scores about 16 × 30 / 255 ≈ 1.9),
-    # one strong (contrast 120), and a long faint edge (200 px at contrast 30 scores ≈ 24).
+    # Two 16 px squares: one faint (contrast 30: each side scores about 16 × 30 / 255 ≈ 1.9,
+    # above the default cut but below 2.2), one strong (contrast 120), and a long faint edge
+    # (200 px at contrast 30 scores ≈ 24). All are clean, so the NFA test keeps every side.
     image = np.full((120, 300), 100, np.uint8)
     image[30:46, 30:46] = 130
     image[30:46, 90:106] = 220
@@ -334,7 +335,13 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
         inside = (mid[:, 0] >= x0) & (mid[:, 0] <= x1) & (mid[:, 1] >= y0) & (mid[:, 1] <= y1)
         return int(np.count_nonzero(inside))
 
-    for options in ({}, {"minScore": 0}, {"minScore": 0, "mergeGap": -1}, {"mergeGap": -1}):
+    for options in (
+        {},
+        {"minScore": 0},
+        {"minScore": 2.2},
+        {"minScore": 2.2, "mergeGap": -1},
+        {"mergeGap": -1},
+    ):
         got = harness.detect(image, options).segments
         assert_same_segments(got, ref.detect(image, options), f"{options}")
         opts = ref.validate_options(options)
@@ -342,7 +349,30 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
         faint = sides(got, 25, 51, 25, 51)
         assert sides(got, 85, 111, 25, 51) == 4, f"{options}: the strong square has 4 sides"
         assert sides(got, 45, 255, 75, 85) == 1, f"{options}: the long faint edge is kept"
-        assert faint == (4 if opts["minScore"] == 0 else 0), f"{options}: {faint} faint sides"
+        assert faint == (4 if opts["minScore"] < 1.9 else 0), f"{options}: {faint} faint sides"
+
+
+@engines
+def test_nfa_keeps_what_the_twin_keeps_at_every_epsilon(harness: Harness) -> None:
+    # The NFA decision on the GPU is the twin's: k and n are integer counts from the same
+    # sample positions, log10 NFA the same float32 formula (the GPU's log differs in the last
+    # bits). At thresholds midway between two consecutive values of the twin's log10 NFA the
+    # GPU must keep exactly the entries the twin keeps, and all of them.
+    image = synthetic.benchmark_set("high", count=1, seed=3)[0][1]
+    every = ref.run(image, {"logEpsilon": 1000})
+    seg, luma = every.segments, every.luma
+    every_nfa = ref.segment_log10_nfa(seg, luma, 16)
+    lognfa = np.unique(every_nfa)
+    assert len(lognfa) > 40, "too few distinct values to test thresholds between them"
+    for q in (0.1, 0.3, 0.5, 0.7, 0.9):
+        j = int(q * (len(lognfa) - 1))
+        gap = float(lognfa[j + 1] - lognfa[j])
+        assert gap > 1e-3, "the GPU's log may differ by a few ulps: thresholds need room"
+        epsilon = float(lognfa[j] + lognfa[j + 1]) / 2
+        got = harness.detect(image, {"logEpsilon": epsilon}).segments
+        want = ref.detect(image, {"logEpsilon": epsilon})
+        assert_same_segments(got, want, f"logEpsilon {epsilon:.4f}")
+        assert len(want) == int(np.count_nonzero(every_nfa <= epsilon))
 
 
 def test_same_bytes_across_launches() -> None:

@@ -90,7 +90,10 @@ def runs(pattern: str, gap: int) -> list[tuple[float, float, int]]:
     """(x of the first atom, x of the last atom, atom count) of each reported segment."""
     at = row_of_atoms(pattern)
     luma = np.zeros(at.bin.shape, np.uint8)
-    opts = ref.validate_options({"gap": gap, "minLength": 2, "mergeGap": -1, "minScore": 0})
+    # a row of atoms without an image behind it: no gradient, so the NFA test is off here
+    opts = ref.validate_options(
+        {"gap": gap, "minLength": 2, "mergeGap": -1, "minScore": 0, "logEpsilon": 1000}
+    )
     st = ref.from_atoms(luma, luma.astype(np.int32), luma.astype(np.int32), at, opts)
     seg = st.segments
     ext = ref.END_EXTENSION
@@ -220,3 +223,70 @@ def test_merge_absorbs_a_double_report_inside_a_longer_segment() -> None:
     )
     merged = ref.merge_segments(seg, bridge=10)
     np.testing.assert_allclose(merged[:, :4], seg[1:, :4])
+
+
+# --- the a-contrario test (pass nfa) --------------------------------------------------------------
+
+
+def test_nfa_bound_is_chernoffs_and_never_below_the_binomial_tail() -> None:
+    # log10 NFA = log10 N_tests + log10 of a bound on B(n, k, p) = P[Binomial(n, p) ≥ k]: it
+    # must never claim a segment is less likely than it is (the bound is conservative), be exact
+    # where every sample is aligned (B = p^n) and give B ≤ 1 when k ≤ np.
+    import math
+
+    p = np.float32(0.125)
+    for n in (2, 16, 24, 60, 400):
+        k = np.arange(n + 1)
+        bound = ref.log10_nfa(k, np.full_like(k, n), p, np.float32(0.0)).astype(np.float64)
+        # the log of each binomial term, in float64 (0.125^400 underflows as a product)
+        terms = [
+            math.lgamma(n + 1)
+            - math.lgamma(j + 1)
+            - math.lgamma(n - j + 1)
+            + j * math.log(0.125)
+            + (n - j) * math.log(0.875)
+            for j in range(n + 1)
+        ]
+        for kk in range(n + 1):
+            top = max(terms[kk:])
+            tail = (top + math.log(sum(math.exp(t - top) for t in terms[kk:]))) / math.log(10)
+            assert bound[kk] >= tail - 1e-4 * max(1.0, abs(tail))
+            if kk <= n * 0.125:
+                assert bound[kk] == 0.0
+        assert abs(bound[n] - n * math.log10(0.125)) <= 1e-5 * n
+        assert (np.diff(bound) <= 0).all()  # more aligned samples: never less significant
+
+
+def faint_squares(contrast: float) -> np.ndarray:
+    """Four 12 px squares, `contrast` grey levels above the background, slightly blurred."""
+    image = np.full((100, 200), 100.0)
+    for i in range(4):
+        y, x = 20 + (i // 2) * 40, 30 + (i % 2) * 80
+        image[y : y + 12, x : x + 12] += contrast
+    return np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+
+
+def test_short_clean_faint_sides_are_found_and_were_not_before() -> None:
+    # A 12 px side at contrast 30 scores 12 × 30 / 255 ≈ 1.4: below the old fixed cut (2.2),
+    # but its aligned gradients make it very unlikely by chance, so the NFA test keeps it.
+    image = faint_squares(30)
+    seg = ref.detect(image)
+    sides = seg[(seg[:, 4] > 10) & (seg[:, 4] < 14)]
+    assert len(sides) == 16, f"{len(sides)} of the 16 sides"
+    for x1, y1, x2, y2 in sides[:, :4]:
+        # each lies on a side of a square: along one of its four border lines
+        on_x = min(abs(x1 - (x0 + d)) for x0 in (30, 110) for d in (-0.5, 11.5)) < 1.0
+        on_y = min(abs(y1 - (y0 + d)) for y0 in (20, 60) for d in (-0.5, 11.5)) < 1.0
+        assert (on_x and abs(x2 - x1) < 1.0) or (on_y and abs(y2 - y1) < 1.0)
+    assert len(ref.detect(image, {"minScore": 2.2, "logEpsilon": 1000})) == 0  # the old default
+
+
+@pytest.mark.parametrize("sigma", [12.0, 20.0])
+def test_runs_in_pure_noise_are_rejected(sigma: float) -> None:
+    # Noise lays down many short runs of atoms (hundreds at σ 20 with every filter off); their
+    # gradients are not aligned beyond chance, so the NFA test rejects every one of them even
+    # with no score cut at all.
+    rng = np.random.default_rng(1)
+    noise = np.clip(np.rint(128 + rng.normal(0, sigma, (240, 320))), 0, 255).astype(np.uint8)
+    assert len(ref.detect(noise, {"minScore": 0, "logEpsilon": 1000})) > 20
+    assert len(ref.detect(noise, {"minScore": 0})) == 0

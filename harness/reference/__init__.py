@@ -18,9 +18,9 @@ stage  module          twin functions                              GPU passes
 4      ``scan``        ``scan_init``, ``scan_step``                scan.init, scan.step,
                                                                    scan.leap, scan.last
 5      ``line_list``   ``start_flags``, ``line_list``,             starts, pyramid, linelist,
-                       ``merge_segments``, ``keep_scored``         merge.* (blocks, reach, absorb,
-                                                                   link, mark, winner, init,
-                                                                   step, out)
+                       ``merge_segments``, ``keep_scored``,        merge.* (blocks, reach, absorb,
+                       ``keep_valid``                              link, mark, winner, init,
+                                                                   step, out), nfa
 =====  ==============  ==========================================  =============================
 
 ``common`` holds what the stages share (web/shaders/common/): the angle tables, layers and
@@ -90,11 +90,20 @@ from .line_list import (
     MERGE_COS,
     MERGE_GAP_RATIO,
     MERGE_SLACK,
+    NFA_MIN_GRADIENT2,
+    NFA_OFFSETS,
+    NFA_WIDTHS,
     keep_scored,
+    keep_valid,
     line_list,
+    log10_nfa,
     merge_segments,
+    nfa_counts,
+    nfa_log_tests,
+    nfa_tolerance,
     refine_end,
     sample_bilinear,
+    segment_log10_nfa,
     start_flags,
     start_pixels,
 )
@@ -120,6 +129,9 @@ __all__ = [
     "MERGE_GAP_RATIO",
     "MERGE_JUMPS",
     "MERGE_SLACK",
+    "NFA_MIN_GRADIENT2",
+    "NFA_OFFSETS",
+    "NFA_WIDTHS",
     "NONE",
     "OPTION_LIMITS",
     "ORIENTATION_RADIUS",
@@ -142,13 +154,18 @@ __all__ = [
     "in_layer",
     "jump_schedule",
     "keep_scored",
+    "keep_valid",
     "layer_directions",
     "layer_offsets",
     "line_list",
+    "log10_nfa",
     "luminance",
     "merge_schedule",
     "merge_segments",
     "morton_order",
+    "nfa_counts",
+    "nfa_log_tests",
+    "nfa_tolerance",
     "nms_direction",
     "orientation_gradient",
     "orientation_rows",
@@ -160,6 +177,7 @@ __all__ = [
     "scan_schedule",
     "scan_step",
     "sector_boundaries",
+    "segment_log10_nfa",
     "slot_in",
     "slot_layer",
     "start_flags",
@@ -184,7 +202,7 @@ class Stages:
     pred: np.ndarray  # segment-map: the one predecessor per slot (predecessor.glsl)
     scan: ScanState  # scan: after scan.last
     start: np.ndarray  # line-list: the start flags (scan.last writes them, starts counts them)
-    segments: np.ndarray  # line-list: after the merge and the score filter
+    segments: np.ndarray  # line-list: after the merge, the score filter and the NFA test
     options: dict[str, Any] = field(default_factory=dict)
 
 
@@ -211,7 +229,8 @@ def from_atoms(
     start = start_flags(at, pred, state, bins, opts["minLength"])
     listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
     starts_xy = start_pixels(start, opts["maxSegments"])
-    segments = keep_scored(merge_segments(listed, opts["mergeGap"], starts_xy), opts["minScore"])
+    merged = keep_scored(merge_segments(listed, opts["mergeGap"], starts_xy), opts["minScore"])
+    segments = keep_valid(merged, luma, bins, opts["logEpsilon"])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

@@ -11,6 +11,7 @@ merge.out) and the score filter (merge.out, or linelist when the merge is off).
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -330,3 +331,116 @@ def keep_scored(seg: np.ndarray, min_score: float) -> np.ndarray:
     """The segments (merged chains, when merging is on) whose score reaches ``min_score``:
     the last filter, after the merge, so that weak pieces can still join a strong chain."""
     return seg[seg[:, FIELDS.index("score")] >= np.float32(min_score)]
+
+
+# --- the a-contrario validation (pass nfa) --------------------------------------------------------
+
+# A segment is kept when it is unlikely to arise by chance: LSD's number of false alarms (von
+# Gioi et al., "LSD: a Line Segment Detector", IPOL 2012), per entry of the final list. The
+# statistic is LSD's, not the atoms': the atoms of a run are aligned by construction, and the
+# 7×7 gradient correlates neighbouring directions, so counting atoms measured a weaker test
+# (docs/HISTORY.md). Along the segment, one sample per pixel of length (m = ⌊length⌋, at the
+# centres of m equal steps) on three lines: the segment's own and one 0.5 px either side. Each
+# sample takes the 2×2 block of pixels nearest it, LSD's gradient of the luma there (com1 =
+# d - a, com2 = b - c, gx = com1 + com2, gy = com1 - com2, integer), and is aligned when |g|
+# is above LSD's quantisation bound (‖g‖/2 ≥ 2 / sin 22.5°, i.e. gx² + gy² ≥ 110) and its
+# edge direction (-gy, gx) lies within one bin either side of the segment's direction p1 → p2
+# (polarity kept: the layer's tolerance, p = 2 / bins of all directions). Two rectangles are
+# tried, as LSD tries widths: the outer lines (n = 2m: an edge spread over two pixels by blur)
+# and the centre line (n = m: a sharp edge, which only one row of blocks sees). k aligned of
+# n; under the a-contrario model (independent, uniformly distributed directions) P[≥ k of n]
+# = B(n, k, p), bounded by Chernoff's relative-entropy bound B ≤ exp(-n·KL(k/n ‖ p)) for
+# k > np (exact at k = n; a closed form, so float32 on the GPU needs no log-gamma nor a sum
+# over the tail). NFA = N_tests · B with N_tests = W·H·bins·2: one candidate per start pixel
+# and layer (the run from a start is fixed by the line segment map, so, unlike LSD's
+# (W·H)^{5/2} rectangles, the candidates are not every pair of endpoints and every width),
+# times the two widths. The better rectangle counts; kept when log10 NFA ≤ logEpsilon.
+NFA_OFFSETS = (-0.5, 0.0, 0.5)  # px across the line: the sample lines (see nfa_counts)
+NFA_WIDTHS = 2  # the rectangles tried per segment: the two outer lines, or the centre line
+NFA_MIN_GRADIENT2 = 110  # gx² + gy² ≥ 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2 grey levels
+INV_LN10 = 0.4342944819  # 1 / ln 10, as the shader's constant
+
+
+def nfa_tolerance(bins: int) -> tuple[np.float32, np.float32]:
+    """(p, cos² τ): the share of directions within τ = one bin either side (2 / bins), and the
+    squared cosine the alignment test compares with (the uniforms u_p and u_cos2)."""
+    return np.float32(2.0 / bins), np.float32(math.cos(2.0 * math.pi / bins) ** 2)
+
+
+def nfa_log_tests(width: int, height: int, bins: int) -> np.float32:
+    """log10 N_tests = log10(W·H·bins·NFA_WIDTHS) (the uniform u_logTests)."""
+    return np.float32(math.log10(float(width * height * bins * NFA_WIDTHS)))
+
+
+def nfa_counts(
+    seg: np.ndarray, luma: np.ndarray, bins: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(k on the two outer lines, k on the centre line, m) per segment: aligned samples of m =
+    ⌊length⌋ per line (see above), in the shader's float32 operation order."""
+    f32 = np.float32
+    h, w = luma.shape
+    count = len(seg)
+    zeros = np.zeros(count, np.int64)
+    if count == 0:
+        return zeros, zeros, zeros
+    _, cos2 = nfa_tolerance(bins)
+    length = seg[:, FIELDS.index("length")].astype(f32)
+    e = (seg[:, 2:4] - seg[:, 0:2]).astype(f32)
+    v = (e / np.maximum(length, f32(1e-6))[:, None]).astype(f32)
+    m = np.maximum(1, np.floor(length).astype(np.int64))
+    inv = (f32(0.5) / m.astype(f32)).astype(f32)
+    owner = np.repeat(np.arange(count), m)
+    step = np.arange(owner.size) - np.repeat(np.cumsum(m) - m, m)
+    fr = (2 * step + 1).astype(f32) * inv[owner]
+    qx = seg[owner, 0] + e[owner, 0] * fr
+    qy = seg[owner, 1] + e[owner, 1] * fr
+    lum = luma.astype(np.int32)
+    outer, centre = zeros.copy(), zeros.copy()
+    for j in NFA_OFFSETS:
+        x = np.floor(qx - v[owner, 1] * f32(j)).astype(np.int64)
+        y = np.floor(qy + v[owner, 0] * f32(j)).astype(np.int64)
+        inside = (x >= 0) & (x < w - 1) & (y >= 0) & (y < h - 1)
+        x0, y0 = np.clip(x, 0, max(w - 2, 0)), np.clip(y, 0, max(h - 2, 0))
+        x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
+        com1 = lum[y1, x1] - lum[y0, x0]
+        com2 = lum[y0, x1] - lum[y1, x0]
+        gx, gy = com1 + com2, com1 - com2
+        mag2 = gx * gx + gy * gy
+        dot = (-gy).astype(f32) * v[owner, 0] + gx.astype(f32) * v[owner, 1]
+        aligned = inside & (mag2 >= NFA_MIN_GRADIENT2) & (dot > 0)
+        aligned &= dot * dot >= cos2 * mag2.astype(f32)
+        hits = np.bincount(owner[aligned], minlength=count)
+        if j == 0.0:
+            centre += hits
+        else:
+            outer += hits
+    return outer, centre, m
+
+
+def log10_nfa(k: np.ndarray, n: np.ndarray, p: np.float32, log_tests: np.float32) -> np.ndarray:
+    """log10 NFA ≤ log10 N_tests - n·KL(k/n ‖ p) / ln 10 (Chernoff), float32 as the shader:
+    kl = k ln(k / np) + (n - k) ln((n - k) / (n - np)) for k > np, else 0 (B ≤ 1)."""
+    f32 = np.float32
+    kf, nf = k.astype(f32), n.astype(f32)
+    npf = nf * p
+    with np.errstate(divide="ignore", invalid="ignore"):
+        head = kf * np.log(kf / npf)
+        tail = np.where(kf < nf, (nf - kf) * np.log((nf - kf) / (nf - npf)), f32(0.0))
+    kl = np.where(kf > npf, head + tail, f32(0.0)).astype(f32)
+    return (log_tests - kl * f32(INV_LN10)).astype(f32)
+
+
+def segment_log10_nfa(seg: np.ndarray, luma: np.ndarray, bins: int) -> np.ndarray:
+    """Per segment, the better (lower) log10 NFA of its two rectangles: the outer lines (2m
+    samples, an edge spread over two pixels) and the centre line (m samples, a sharp edge)."""
+    h, w = luma.shape
+    outer, centre, m = nfa_counts(seg, luma, bins)
+    p, _ = nfa_tolerance(bins)
+    log_tests = nfa_log_tests(w, h, bins)
+    return np.minimum(log10_nfa(outer, 2 * m, p, log_tests), log10_nfa(centre, m, p, log_tests))
+
+
+def keep_valid(seg: np.ndarray, luma: np.ndarray, bins: int, log_epsilon: float) -> np.ndarray:
+    """The segments whose number of false alarms is at most 10^log_epsilon (pass nfa, after
+    merge.out, or after linelist when the merge is off)."""
+    return seg[segment_log10_nfa(seg, luma, bins) <= np.float32(log_epsilon)]

@@ -86,6 +86,8 @@ export const PASSES = [
     defines: { JUMPS: MERGE_JUMPS } },
   { name: 'merge.out', file: '5-line-list/merge/merge_out.frag', counted: true,
     defines: { JUMPS: MERGE_JUMPS } },
+  // 5 line-list: the a-contrario test over the final list (stages/line-list.js validate).
+  { name: 'nfa', file: '5-line-list/nfa.frag', counted: true },
 ];
 
 /** Fetches the shader files of PASSES, in its order (with each pass's vertex shader, if any). */

@@ -1,14 +1,19 @@
 // Stage 5 of the talk, line-list: every value ≥ T of the scan preceded by a zero is a segment
 // start; the starts are compacted by a HistoPyramid over the node list, and one thread per
 // segment fits its line, refines and scores it (linelist.frag), then the merge joins collinear
-// pieces (merge.js). Passes: starts (level 1 of the starts' pyramid, from the scan's flags),
-// pyramid, linelist, merge.*. Only this compact list is read back.
+// pieces (merge.js), and the a-contrario test (nfa.frag) keeps the entries that are unlikely
+// by chance. Passes: starts (level 1 of the starts' pyramid, from the scan's flags), pyramid,
+// linelist, merge.*, nfa. Only this compact list is read back.
 
 import { countedRows, readTop, readTotal as readPyramidTotal, reducePyramid } from '../histopyramid.js';
 import { NODE_WIDTH, OUT_WIDTH, pyramidPasses } from '../passes.js';
 import { interleave } from '../records.js';
 import { ResourceGroup } from '../resources.js';
+import { uniformValue } from '../options.js';
 import { MergeStep } from './merge.js';
+
+/** The rectangles pass nfa tries per segment (nfa.frag; NFA_WIDTHS in the twin). */
+const NFA_WIDTHS = 2;
 
 export class LineListStage {
   constructor(gl) {
@@ -20,6 +25,7 @@ export class LineListStage {
     this.capacity = 0; // entries the list holds (maxSegments); 0: none yet
     this.rows = 0;
     this.textures = this.starts = this.merged = this.target = this.mergedTarget = null;
+    this.validated = this.validatedTarget = null;
   }
 
   /**
@@ -51,6 +57,9 @@ export class LineListStage {
     this.merged = ['ends', 'shape', 'extra'].map((name) => t(`merged.${name}`, 'rgba32f'));
     this.target = g.target('linelist', [...this.textures, this.starts]);
     this.mergedTarget = g.target('merged', this.merged);
+    // The final list: the merged (or, without the merge, the fitted) one after the NFA test.
+    this.validated = ['ends', 'shape', 'extra'].map((name) => t(`validated.${name}`, 'rgba32f'));
+    this.validatedTarget = g.target('validated', this.validated);
     this.rows = rows;
     this.capacity = capacity;
     this.merge.resizeList(rows);
@@ -91,6 +100,25 @@ export class LineListStage {
         mergeGap: opts.mergeGap, minScore: opts.minScore, maxSegments: opts.maxSegments,
         marked }, timer);
     }
+    this.validate(passes, { frame, width, height, opts }, timer);
+  }
+
+  /**
+   * Pass nfa: the a-contrario test over the merged list (the fitted one without the merge),
+   * into the final list. N_tests = W·H·bins·2 (a candidate per start pixel and layer, two
+   * rectangle widths); p and cos² τ for one bin either side (the twin's nfa_tolerance and
+   * nfa_log_tests compute the same float64 values, rounded to float32).
+   */
+  validate(passes, { frame, width, height, opts }, timer) {
+    const [ends, shape, extra] = this.finalPlanes(opts.mergeGap >= 0, false);
+    const bins = opts.angleBins;
+    passes.nfa.run(this.counted(this.validatedTarget), {
+      u_pyramid: this.pyramid.tex, u_ends: ends, u_shape: shape, u_extra: extra, u_frame: frame,
+    }, { u_levels: this.pyramid.levels, u_maxSegments: opts.maxSegments, u_p: 2 / bins,
+      u_cos2: Math.cos((2 * Math.PI) / bins) ** 2,
+      u_logTests: Math.log10(width * height * bins * NFA_WIDTHS),
+      u_logEpsilon: uniformValue('detector', 'logEpsilon', opts.logEpsilon) });
+    timer.done('nfa', this.validatedTarget);
   }
 
   /** The count of segments (a 1-pixel read-back through `pixel`: it waits for the GPU). */
@@ -103,13 +131,17 @@ export class LineListStage {
     readTop(this.gl, this.pyramid, offset);
   }
 
-  /** The target that holds the final line list: the merged one when merging is on. */
-  finalTarget(merging) {
-    return merging ? this.mergedTarget : this.target;
+  /** The target that holds the final line list (after the NFA test). */
+  finalTarget() {
+    return this.validatedTarget;
   }
 
-  /** The final line list's planes: the merged ones when merging is on. */
-  finalPlanes(merging) {
+  /**
+   * The final line list's planes (after the NFA test); `validated` false: the list the test
+   * reads, the merged one when merging is on.
+   */
+  finalPlanes(merging, validated = true) {
+    if (validated) return this.validated;
     return merging ? this.merged : this.textures;
   }
 
@@ -149,7 +181,7 @@ export class LineListStage {
     this.listed.release();
     this.merge.release();
     this.pyramid = this.textures = this.starts = this.merged = null;
-    this.target = this.mergedTarget = null;
+    this.target = this.mergedTarget = this.validated = this.validatedTarget = null;
     this.capacity = this.rows = 0;
   }
 }

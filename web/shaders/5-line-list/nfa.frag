@@ -1,0 +1,89 @@
+// @include common/histopyramid/histopyramid.glsl
+// @include 1-luminance/luma.glsl
+// Pass "nfa": the a-contrario validation of the final line list (after merge.out, or after
+// linelist when the merge is off), one fragment per entry: LSD's number of false alarms (von
+// Gioi et al., IPOL 2012). Along the segment, one sample per pixel of length (m = ⌊length⌋
+// samples, at the centres of m equal steps) on each of three lines: the segment's own and one
+// 0.5 px either side. Each sample takes the 2×2 block of pixels nearest it and LSD's gradient
+// of the luma there (integer), and is aligned when gx² + gy² ≥ NFA_MIN_GRADIENT2 (LSD's
+// quantisation bound) and its edge direction (-gy, gx) lies within one bin of the segment's
+// direction p1 → p2 (a cos² test, polarity kept). Two rectangles are tried, as LSD tries
+// widths: the two outer lines (n = 2m: an edge spread over two pixels) and the centre line
+// (n = m: a sharp edge, whose gradient only one row of blocks sees). For each, k aligned of
+// n; under the a-contrario model each sample is aligned with probability p = 2 / bins, and
+// the binomial tail is bounded by Chernoff's B(n, k, p) ≤ exp(-n·KL(k/n ‖ p)) (exact at
+// k = n; a closed form, robust in float32: no log-gamma, no sum over the tail). log10 NFA =
+// log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·2 (one candidate per start pixel and
+// layer, two widths); the better rectangle counts. The entry is kept when log10 NFA ≤
+// u_logEpsilon, else written as zeros (length 0: dropped on read-back, like a merged-away
+// piece). harness/reference/line_list.py (nfa_counts, log10_nfa) computes the same in the
+// same float32 order.
+uniform sampler2D u_ends;   // the list being validated: (x1, y1, x2, y2)
+uniform sampler2D u_shape;  // (length, angle, bin, score)
+uniform sampler2D u_extra;  // (contrast, polarity, atoms, rms)
+uniform sampler2D u_frame;  // its luma
+uniform int u_maxSegments;
+uniform float u_p;          // 2 / bins: the share of directions within one bin either side
+uniform float u_cos2;       // cos²(360° / bins)
+uniform float u_logTests;   // log10(W·H·bins·2)
+uniform float u_logEpsilon;
+layout(location = 0) out vec4 o_ends;
+layout(location = 1) out vec4 o_shape;
+layout(location = 2) out vec4 o_extra;
+
+const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
+const float INV_LN10 = 0.4342944819;
+
+// Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v.
+bool aligned(vec2 s, vec2 v, ivec2 size) {
+  ivec2 b = ivec2(floor(s));
+  if (b.x < 0 || b.y < 0 || b.x >= size.x - 1 || b.y >= size.y - 1) return false;
+  int a = lumaAt(u_frame, b), r = lumaAt(u_frame, b + ivec2(1, 0));
+  int c = lumaAt(u_frame, b + ivec2(0, 1)), d = lumaAt(u_frame, b + ivec2(1, 1));
+  int com1 = d - a, com2 = r - c;
+  int gx = com1 + com2, gy = com1 - com2;
+  int mag2 = gx * gx + gy * gy;
+  float dot_ = float(-gy) * v.x + float(gx) * v.y;
+  return mag2 >= NFA_MIN_GRADIENT2 && dot_ > 0.0 && dot_ * dot_ >= u_cos2 * float(mag2);
+}
+
+// log10 N_tests - n·KL(k/n ‖ p) / ln 10: kl = k ln(k / np) + (n - k) ln((n - k) / (n - np))
+// for k > np, else 0 (the bound B ≤ 1).
+float log10Nfa(int k, int n) {
+  float nf = float(n), kf = float(k);
+  float npf = nf * u_p;
+  float kl = 0.0;  // n·KL(k/n ‖ p), nats
+  if (kf > npf) {
+    kl = kf * log(kf / npf);
+    if (kf < nf) kl += (nf - kf) * log((nf - kf) / (nf - npf));
+  }
+  return u_logTests - kl * INV_LN10;
+}
+
+void main() {
+  ivec2 t = ivec2(gl_FragCoord.xy);
+  int i = t.y * (1 << OUT_SHIFT) + t.x;
+  o_ends = o_shape = o_extra = vec4(0.0);
+  if (i >= min(pyramidTotal(), u_maxSegments)) return;
+  vec4 shape = texelFetch(u_shape, t, 0);
+  if (shape.x <= 0.0) return;  // merged away, or below minScore
+  vec4 ends = texelFetch(u_ends, t, 0);
+  vec2 e = ends.zw - ends.xy;
+  vec2 v = e / max(shape.x, 1e-6);
+  int m = max(1, int(floor(shape.x)));
+  float inv = 0.5 / float(m);
+  vec2 across = vec2(-v.y, v.x) * 0.5;
+  ivec2 size = textureSize(u_frame, 0);
+  int outer = 0, centre = 0;
+  for (int j = 0; j < m; j++) {
+    float fr = float(2 * j + 1) * inv;
+    vec2 q = vec2(ends.x + e.x * fr, ends.y + e.y * fr);
+    outer += int(aligned(q - across, v, size)) + int(aligned(q + across, v, size));
+    centre += int(aligned(q, v, size));
+  }
+  float logNfa = min(log10Nfa(outer, 2 * m), log10Nfa(centre, m));
+  if (logNfa > u_logEpsilon) return;
+  o_ends = ends;
+  o_shape = shape;
+  o_extra = texelFetch(u_extra, t, 0);
+}
