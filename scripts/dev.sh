@@ -38,16 +38,34 @@ ensure_system() {
   fi
 }
 
+# covers HAVE WANT: every comma-separated extra in WANT is in HAVE.
+covers() {
+  local have=",$1," extra
+  local IFS=,
+  for extra in $2; do
+    case "$have" in *",$extra,"*) ;; *) return 1 ;; esac
+  done
+  return 0
+}
+
 ensure_python() {
   if ! python3 -c 'import sys; sys.exit(sys.version_info < (3, 11))'; then
     say "Python >= 3.11 is required (found $(python3 --version 2>&1))"
     exit 2
   fi
   local stamp=.venv/.installed extras="$1"
-  local want
-  want="$(sha256sum pyproject.toml | cut -c1-16)-$extras"
-  if [ -x .venv/bin/python ] && [ -f "$stamp" ] && [ "$(cat "$stamp")" = "$want" ]; then
-    return 0
+  local want hash have
+  hash="$(sha256sum pyproject.toml | cut -c1-16)"
+  want="$hash-$extras"
+  # The stamp is "<pyproject hash>-<extras installed>". A venv set up with more extras than
+  # this job asks for is kept as it is: `serve` after `test` must not reinstall (and `test`
+  # after `serve` then reinstall again), so only a missing extra or a changed pyproject.toml
+  # triggers pip.
+  if [ -x .venv/bin/python ] && [ -f "$stamp" ]; then
+    have="$(cat "$stamp")"
+    if [ "${have%%-*}" = "$hash" ] && covers "${have#*-}" "$extras"; then
+      return 0
+    fi
   fi
   say "setting up .venv (pip install -e '.[$extras]')"
   [ -x .venv/bin/python ] || python3 -m venv .venv

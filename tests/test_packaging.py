@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -48,3 +50,48 @@ def test_install_lands_only_the_harness_package(tmp_path: Path) -> None:
     threshold, where = out.stdout.split()
     assert threshold == "30.0"
     assert where.startswith(str(target))
+
+
+def _dev_sh_ensure_python(venv_stamp: str, extras: str, tmp_path: Path) -> str:
+    """Runs dev.sh's own ``ensure_python`` in a scratch directory whose ``.venv`` holds only a
+    stamp and a fake interpreter, with pip replaced by an echo: returns what it would do."""
+    root = ROOT
+    (tmp_path / ".venv" / "bin").mkdir(parents=True)
+    fake = tmp_path / ".venv" / "bin" / "python"
+    fake.write_text('#!/bin/sh\necho "pip $*"\n')
+    fake.chmod(0o755)
+    shutil.copy(root / "pyproject.toml", tmp_path / "pyproject.toml")
+    (tmp_path / ".venv" / ".installed").write_text(venv_stamp + "\n")
+    script = (root / "scripts" / "dev.sh").read_text()
+    # Only the function definitions: everything before the job dispatch.
+    functions = script.split('job="${1:-}"')[0].replace("set -euo pipefail", "")
+    functions = functions.replace('cd "$(dirname "$0")/.."', "")
+    out = subprocess.run(
+        ["bash", "-c", functions + f'\nensure_python "{extras}"\ncat .venv/.installed'],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    return out.stdout + out.stderr
+
+
+def test_dev_sh_serve_keeps_a_venv_with_more_extras(tmp_path: Path) -> None:
+    """``dev.sh serve`` after ``dev.sh test`` must not reinstall (nor ``test`` again after)."""
+    digest = hashlib.sha256((ROOT / "pyproject.toml").read_bytes())
+    stamp = f"{digest.hexdigest()[:16]}-test,bench,dask"
+    out = _dev_sh_ensure_python(stamp, "test", tmp_path)
+    assert "setting up" not in out, out
+    assert "pip" not in out, out
+    assert out.strip() == stamp  # the fuller stamp stays
+
+
+def test_dev_sh_installs_a_missing_extra_or_a_changed_pyproject(tmp_path: Path) -> None:
+    digest = hashlib.sha256((ROOT / "pyproject.toml").read_bytes())
+    stamp = f"{digest.hexdigest()[:16]}-test"
+    out = _dev_sh_ensure_python(stamp, "test,bench,dask", tmp_path / "a")
+    assert "setting up .venv" in out, out
+    assert "-e .[test,bench,dask]" in out, out
+    out = _dev_sh_ensure_python("0000000000000000-test,bench,dask", "test", tmp_path / "b")
+    assert "setting up .venv" in out, out
+    assert "-e .[test]" in out, out
