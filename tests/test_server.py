@@ -619,33 +619,24 @@ def test_main_https(spawn: type[ServerProcess], site: Path, tmp_path: Path) -> N
     assert "Traceback" not in process.stderr()
 
 
-def test_main_missing_cert_exits_2(tmp_path: Path) -> None:
-    missing = tmp_path / "missing-cert.pem"
-    key = tmp_path / "key.pem"
-    key.write_text("not a key\n", encoding="utf-8")
-    result = run_server("--port", "0", "--cert", str(missing), "--key", str(key))
+@pytest.mark.parametrize(
+    ("cert", "key", "named"),
+    [
+        ("missing-cert.pem", "key.pem", "missing-cert.pem"),  # no certificate file
+        ("cert.pem", "nokey.pem", "nokey.pem"),  # no key file
+        ("garbage-cert.pem", "garbage-key.pem", "garbage-cert.pem"),  # both exist, neither parses
+    ],
+)
+def test_main_bad_cert_or_key_exits_2_naming_it(
+    tmp_path: Path, cert: str, key: str, named: str
+) -> None:
+    """A certificate or key that is missing or does not parse: exit 2 and one line naming it."""
+    for name, text in ((cert, "not a cert\n"), (key, "not a key\n")):
+        if not name.startswith(("missing", "no")):
+            (tmp_path / name).write_text(text, encoding="utf-8")
+    result = run_server("--port", "0", "--cert", str(tmp_path / cert), "--key", str(tmp_path / key))
     assert result.returncode == 2, result
-    assert "missing-cert.pem" in result.stderr
-    assert "Traceback" not in result.stderr
-    assert len(result.stderr.strip().splitlines()) == 1
-
-
-def test_main_missing_key_exits_2(tmp_path: Path) -> None:
-    cert = tmp_path / "cert.pem"
-    cert.write_text("not a cert\n", encoding="utf-8")
-    result = run_server("--port", "0", "--cert", str(cert), "--key", str(tmp_path / "nokey.pem"))
-    assert result.returncode == 2, result
-    assert "nokey.pem" in result.stderr
-    assert "Traceback" not in result.stderr
-
-
-def test_main_bad_cert_exits_2(tmp_path: Path) -> None:
-    cert, key = tmp_path / "garbage-cert.pem", tmp_path / "garbage-key.pem"
-    cert.write_text("not a cert\n", encoding="utf-8")
-    key.write_text("not a key\n", encoding="utf-8")
-    result = run_server("--port", "0", "--cert", str(cert), "--key", str(key))
-    assert result.returncode == 2, result
-    assert "garbage-cert.pem" in result.stderr
+    assert named in result.stderr
     assert "Traceback" not in result.stderr
     assert len(result.stderr.strip().splitlines()) == 1
 
