@@ -644,17 +644,19 @@ class AsyncHarness:
         frames: int = 30,
         profile: bool = False,
         method: str = "detect",
+        primitives: dict[str, Any] | None = None,
     ) -> list[dict[str, float]]:
         """Timings of ``frames`` runs of the pipeline on the same frame (uploaded each time),
         through ``detect`` or, one frame at a time, ``detectAsync`` (timings queue, wait, total;
-        no profile)."""
+        no profile). ``primitives`` (``{"kinds": [...], "options": {...}, "markerOptions":
+        {...}}``) times the primitive stage too."""
         if method not in ("detect", "detectAsync"):
             raise ValueError(f"benchmark: unknown method {method!r} (detect or detectAsync)")
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         key = self._blob(rgba)
         return await self.call(
-            "benchmark", key, width, height, options or {}, frames, profile, None, method
+            "benchmark", key, width, height, options or {}, frames, profile, primitives, method
         )
 
     async def detect(
@@ -945,8 +947,9 @@ class Harness:
         frames: int = 30,
         profile: bool = False,
         method: str = "detect",
+        primitives: dict[str, Any] | None = None,
     ) -> list[dict[str, float]]:
-        return self._run(self._async.benchmark(image, options, frames, profile, method))
+        return self._run(self._async.benchmark(image, options, frames, profile, method, primitives))
 
     def primitive_maps(
         self, image: np.ndarray, options: dict[str, Any] | None = None

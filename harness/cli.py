@@ -188,6 +188,12 @@ BENCH_COMMANDS = [
         "marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
         "Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
     ),
+    (
+        "bench-paired",
+        ".bench_paired",
+        "the speed of a change: web/ at --base against this checkout's, alternating, per engine",
+        "Time web/ at a base commit against this checkout's web/ in one run, rounds alternating.",
+    ),
 ]
 
 
@@ -576,6 +582,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_markers
 
             return bench_markers.main(args)
+        if args.command == "bench-paired":
+            from . import bench_paired
+
+            return bench_paired.main(args)
         if args.command == "soak":
             from . import soak
 
