@@ -289,6 +289,29 @@ def _make_shape(
     raise ValueError(f"unknown shape kind {kind!r}")
 
 
+class _Grid:
+    """The jittered grid both generators lay scenes out on: ``rows × cols`` cells of about
+    ``CELL_SIZE`` px, one shape per cell inside a circle of radius at most ``r_max`` (the
+    cell's inscribed circle less ``CELL_MARGIN``), so shapes never overlap or touch."""
+
+    def __init__(self, width: int, height: int) -> None:
+        self.cols = max(1, round(width / CELL_SIZE))
+        self.rows = max(1, round(height / CELL_SIZE))
+        self.cw, self.ch = width / self.cols, height / self.rows
+        self.r_max = min(self.cw, self.ch) / 2 - CELL_MARGIN
+        if self.r_max < 20:
+            raise ValueError(f"image {width}x{height} is too small for the layout")
+
+    def place(self, rng: np.random.Generator, row: int, col: int) -> tuple[FloatArray, float]:
+        """(centre, radius) of the shape in cell (row, col): a radius of 60–100 % of
+        ``r_max``, the centre moved off the cell's centre by at most the slack left. The two
+        draws, in this order, are part of every seed's scenes: keep them."""
+        radius = self.r_max * rng.uniform(0.6, 1.0)
+        slack = self.r_max - radius
+        centre = np.array([-0.5 + (col + 0.5) * self.cw, -0.5 + (row + 0.5) * self.ch])
+        return centre + rng.uniform(-slack, slack, 2), radius
+
+
 def make_scene(
     rng: np.random.Generator,
     width: int = 640,
@@ -301,12 +324,8 @@ def make_scene(
     polygon and rectangle sides, the two long edges of each bar (its ends are shorter
     than the minimum for the default), and the outer and inner sides of each marker.
     """
-    cols = max(1, round(width / CELL_SIZE))
-    rows = max(1, round(height / CELL_SIZE))
-    cw, ch = width / cols, height / rows
-    r_max = min(cw, ch) / 2 - CELL_MARGIN
-    if r_max < 20:
-        raise ValueError(f"image {width}x{height} is too small for the layout")
+    grid = _Grid(width, height)
+    rows, cols = grid.rows, grid.cols
     # Backgrounds leave room for MIN_CONTRAST against the markers' black, and both ways
     # for the other shapes.
     background = float(rng.integers(70, 201))
@@ -315,10 +334,7 @@ def make_scene(
     for row in range(rows):
         for col in range(cols):
             kind = SHAPE_KINDS[int(rng.integers(len(SHAPE_KINDS)))]
-            radius = r_max * rng.uniform(0.6, 1.0)
-            slack = r_max - radius
-            cell_centre = np.array([-0.5 + (col + 0.5) * cw, -0.5 + (row + 0.5) * ch])
-            center = cell_centre + rng.uniform(-slack, slack, 2)
+            center, radius = grid.place(rng, row, col)
             shape = _make_shape(kind, rng, center, radius, background)
             polygons.extend(shape.polygons)
             segments.extend(shape.gt)
@@ -873,12 +889,8 @@ def make_broad_scene(
     with a separate camera generator every level shows the same scene."""
     if level != "clean" and level not in CAMERAS:
         raise ValueError(f"unknown level {level!r}; choose from clean, {', '.join(CAMERAS)}")
-    cols = max(1, round(width / CELL_SIZE))
-    rows = max(1, round(height / CELL_SIZE))
-    cw, ch = width / cols, height / rows
-    r_max = min(cw, ch) / 2 - CELL_MARGIN
-    if r_max < 20:
-        raise ValueError(f"image {width}x{height} is too small for the layout")
+    grid = _Grid(width, height)
+    rows, cols = grid.rows, grid.cols
     canvas = _background_field(rng, width, height, ss)
     xs = np.arange(width, dtype=np.float64)
     ys = np.arange(height, dtype=np.float64)
@@ -893,10 +905,7 @@ def make_broad_scene(
     kinds = [kinds[int(i)] for i in rng.permutation(n_cells)]
     for cell, kind in enumerate(kinds):
         row, col = divmod(cell, cols)
-        radius = r_max * rng.uniform(0.6, 1.0)
-        slack = r_max - radius
-        centre = np.array([-0.5 + (col + 0.5) * cw, -0.5 + (row + 0.5) * ch])
-        centre = centre + rng.uniform(-slack, slack, 2)
+        centre, radius = grid.place(rng, row, col)
         ic = int(np.clip(np.rint(centre[1]), 0, height - 1)) * ss
         jc = int(np.clip(np.rint(centre[0]), 0, width - 1)) * ss
         background = float(canvas[ic, jc])
