@@ -71,7 +71,11 @@ class ReferenceBackend:
             found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
         if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
             quads = primitives.find_quads(
-                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+                segments,
+                w,
+                h,
+                markers_decode.quad_options(marker_options, primitive_options),
+                luma=luminance(image),
             )
             found["markers"] = markers_decode.find_markers(
                 luminance(image), quads.corners, marker_options

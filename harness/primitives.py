@@ -16,7 +16,8 @@ It consumes a line list (``(N, len(reference.FIELDS))`` float32 records, the GPU
   chain's lowest segment index, so every quadrilateral is reported once, from one thread. The
   best chain per sense is the one with the highest summed score (ties: the first in (a, b, c)
   order). Corners are the intersections of the four fitted lines, clockwise on screen from the
-  top-left-most (smallest x + y).
+  top-left-most (smallest x + y). The marker search (given the luma) also closes open chains
+  of three sides (:func:`closing_side`); their fourth side is -1.
 - **Parallel pairs.** Every segment of at least ``minParallelLength`` px is drawn into a
   *coverage map* (a point per step of its major axis, highest id wins). One thread per segment
   casts 8 rays along its normal on each side, up to ``maxDistance`` px; a ray stops at the
@@ -41,6 +42,7 @@ from .options import PRIMITIVE_DEFAULTS as PRIMITIVE_DEFAULTS  # re-exported for
 from .options import PRIMITIVE_LIMITS as PRIMITIVE_LIMITS
 from .options import validate_primitive_options as validate_primitive_options
 from .reference import FIELDS
+from .reference.line_list import sample_bilinear
 
 F32 = np.float32
 
@@ -175,20 +177,76 @@ def canonical_corners(corners: np.ndarray, sense: np.ndarray) -> np.ndarray:
     return np.take_along_axis(cw, order[..., None], axis=1)
 
 
+def _angle(vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
+    """Direction in degrees [0, 360), as linelist.frag computes a segment's angle."""
+    a = (np.degrees(np.arctan2(vy, vx)).astype(F32) + F32(360.0)) % F32(360.0)
+    return np.where((vy == 0) & (vx < 0), F32(180.0), a).astype(F32)
+
+
+CLOSE_SAMPLES = 16  # along an open chain's closing side
+CLOSE_REACH = 1.5  # px either side of it, as the line list's contrast
+
+
+def closing_side(
+    seg: np.ndarray,
+    luma: np.ndarray,
+    i: np.ndarray,
+    j: np.ndarray,
+    k: np.ndarray,
+    sense: int,
+    opts: dict[str, Any],
+) -> np.ndarray:
+    """Whether the side from k's end to i's start closes the open chain i → j → k: at least
+    ``minSide`` long, turning from k and into i by ``minAngle``…``maxAngle`` in the chain's
+    sense (so the four sides are convex), and an edge along it in the luma: its mean contrast
+    across (``CLOSE_SAMPLES`` samples ``CLOSE_REACH`` px either side, bright on the left of
+    its direction as for every segment) at least half the mean of the three sides' own."""
+    c = _columns(seg)
+    px, py = c["x2"][k], c["y2"][k]
+    vx, vy = c["x1"][i] - px, c["y1"][i] - py
+    length = np.sqrt(vx * vx + vy * vy)
+    angle = _angle(vx, vy)
+    sign = F32(1.0) if sense == 0 else F32(-1.0)
+    t1 = sign * _wrap180(angle - c["angle"][k])
+    t2 = sign * _wrap180(c["angle"][i] - angle)
+    lo, hi = F32(opts["minAngle"]), F32(opts["maxAngle"])
+    ok = (length >= F32(opts["minSide"])) & (t1 >= lo) & (t1 <= hi) & (t2 >= lo) & (t2 <= hi)
+    safe = np.maximum(length, F32(1e-6))
+    ax, ay = vy / safe * F32(CLOSE_REACH), -(vx / safe) * F32(CLOSE_REACH)
+    total = np.zeros(len(px), F32)
+    for s in range(CLOSE_SAMPLES):  # the shader's sum order
+        f = (F32(s) + F32(0.5)) / F32(CLOSE_SAMPLES)
+        qx, qy = px + vx * f, py + vy * f
+        total = total + (
+            sample_bilinear(luma, qx + ax, qy + ay) - sample_bilinear(luma, qx - ax, qy - ay)
+        )
+    contrast = total / F32(CLOSE_SAMPLES)
+    theirs = ((c["contrast"][i] + c["contrast"][j]) + c["contrast"][k]) / F32(3.0)
+    return ok & (contrast >= F32(0.5) * theirs)
+
+
 def find_quads(
-    seg: np.ndarray, width: int, height: int, options: dict[str, Any] | None = None
+    seg: np.ndarray,
+    width: int,
+    height: int,
+    options: dict[str, Any] | None = None,
+    luma: np.ndarray | None = None,
 ) -> Quads:
-    """The quadrilaterals of a line list (see the module docstring for the rules)."""
+    """The quadrilaterals of a line list (see the module docstring for the rules). Given the
+    frame's ``luma`` (the marker search), a segment through which no chain of four closes in a
+    sense reports its best open chain of three whose closing side passes :func:`closing_side`
+    instead; its fourth side is -1."""
     opts = validate_primitive_options(options)
     c = _columns(seg)
     n = len(c["x1"])
+    empty = Quads(
+        np.zeros((0, 4, 2), F32),
+        np.zeros((0, 4), np.int64),
+        np.zeros(0, np.int64),
+        np.zeros(0, F32),
+    )
     if n == 0:
-        return Quads(
-            np.zeros((0, 4, 2), F32),
-            np.zeros((0, 4), np.int64),
-            np.zeros(0, np.int64),
-            np.zeros(0, F32),
-        )
+        return empty
     nxt = successors(seg, start_map(seg, width, height, opts["minSide"]), opts)
     ids = np.arange(n)
     score = c["score"]
@@ -197,6 +255,7 @@ def find_quads(
         s = nxt[:, sense, :]  # (N, 2)
         best_score = np.full(n, -np.inf, F32)
         best = np.full((n, 3), -1, np.int64)
+        any_closed = np.zeros(n, bool)
         for a in range(CANDIDATES):
             j = s[:, a]
             for b in range(CANDIDATES):
@@ -205,35 +264,54 @@ def find_quads(
                     l_ = np.where(k >= 0, s[np.maximum(k, 0), cc], -1)
                     lq = np.maximum(l_, 0)
                     closed = (s[lq] == ids[:, None]).any(axis=1)
-                    ok = (
-                        (j > ids)
-                        & (k > ids)
-                        & (l_ > ids)
-                        & (j != k)
-                        & (k != l_)
-                        & (l_ != j)
-                        & closed
+                    distinct = (
+                        (j >= 0) & (k >= 0) & (l_ >= 0) & (j != ids) & (k != ids) & (l_ != ids)
                     )
+                    distinct &= (j != k) & (k != l_) & (l_ != j)
+                    any_closed |= distinct & closed
+                    ok = distinct & (j > ids) & (k > ids) & (l_ > ids) & closed
                     jq, kq = np.maximum(j, 0), np.maximum(k, 0)
                     total = ((score + score[jq]) + score[kq]) + score[lq]
                     better = ok & (total > best_score)
                     best_score = np.where(better, total, best_score)
                     best[better] = np.stack([j, k, l_], axis=1)[better]
+        if luma is not None:
+            # open chains i → j → k, only where no chain of four closes through i at all (a
+            # closed quad is reported from its lowest side; its other sides stay silent)
+            open_score = np.full(n, -np.inf, F32)
+            open_best = np.full((n, 2), -1, np.int64)
+            for a in range(CANDIDATES):
+                j = s[:, a]
+                for b in range(CANDIDATES):
+                    k = np.where(j >= 0, s[np.maximum(j, 0), b], -1)
+                    jq, kq = np.maximum(j, 0), np.maximum(k, 0)
+                    ok = (j >= 0) & (k >= 0) & (j != ids) & (k != ids) & (k != j)
+                    ok &= closing_side(seg, luma, ids, jq, kq, sense, opts)
+                    ok &= ~any_closed & (best[:, 0] < 0)
+                    total = (score + score[jq]) + score[kq]
+                    better = ok & (total > open_score)
+                    open_score = np.where(better, total, open_score)
+                    open_best[better] = np.stack([j, k], axis=1)[better]
+            has_open = open_best[:, 0] >= 0
+            best[has_open] = np.concatenate(
+                [open_best[has_open], np.full((int(has_open.sum()), 1), -1)], axis=1
+            )
+            best_score = np.where(has_open, open_score, best_score)
         has = best[:, 0] >= 0
         for i in ids[has]:
             found.append((i, sense, best[i], best_score[i]))
     found.sort(key=lambda f: (f[0], f[1]))
     if not found:
-        return Quads(
-            np.zeros((0, 4, 2), F32),
-            np.zeros((0, 4), np.int64),
-            np.zeros(0, np.int64),
-            np.zeros(0, F32),
-        )
+        return empty
     found = found[: opts["maxQuads"]]  # the GPU keeps the first in its pyramid order instead
     chain = np.array([[f[0], *f[2]] for f in found], np.int64)
     sense_arr = np.array([f[1] for f in found], np.int64)
-    lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[chain]  # (Q, 4, 4)
+    lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[np.maximum(chain, 0)]
+    open_ = chain[:, 3] < 0
+    if open_.any():  # the closing side of an open chain: k's end → i's start
+        lines[open_, 3] = np.stack(
+            [lines[open_, 2, 2], lines[open_, 2, 3], lines[open_, 0, 0], lines[open_, 0, 1]], 1
+        )
     corners = _intersect(lines, np.roll(lines, -1, axis=1))  # c_m = side m ∩ side m+1
     return Quads(
         corners=canonical_corners(corners, sense_arr),

@@ -359,3 +359,106 @@ def test_cli_names_bad_marker_flags(args: list[str], message: str) -> None:
     assert done.returncode == 2
     assert message in done.stderr
     assert done.stderr.count("\n") == 1  # one line
+
+
+# ------------------------------------------------------------------ markers a quad of four misses
+
+
+def _frontal_markers(centres, side: float = 100.0, dictionary: str = "4X4_50", extra=()):
+    """Markers facing the camera (no quiet zone: their black borders may touch), ids 3, 10, …,
+    on a light ground, with ``extra`` (polygon, gray) pairs drawn over them; light blur."""
+    from harness.markers_scenes import dictionary_cells, marker_polygons
+    from harness.synthetic import gaussian_blur, render_polygons
+
+    cam = default_camera()
+    polys, truth = [], []
+    for n, (cx, cy) in enumerate(centres):
+        ray = np.array([(cx - cam.cx) / cam.fx, (cy - cam.cy) / cam.fy, 1.0])
+        mid = 3 + 7 * n
+        mp, corners = marker_polygons(
+            dictionary_cells(dictionary, mid),
+            cam,
+            np.diag([1.0, -1.0, -1.0]),
+            ray * cam.fx / side,
+            1.0,
+        )
+        polys += mp[1:]  # without the white quiet zone
+        truth.append((mid, corners))
+    image = render_polygons(640, 480, 200.0, [*polys, *extra]).astype(np.float64)
+    return np.clip(np.rint(gaussian_blur(image, 0.6)), 0, 255).astype(np.uint8), truth
+
+
+def _assert_found(got, truth, tol: float = 0.5) -> None:
+    assert sorted(got.ids.tolist()) == sorted(m for m, _ in truth), got.ids.tolist()
+    for mid, corners in truth:
+        k = got.ids.tolist().index(mid)
+        assert np.abs(got.corners[k] - corners).max() < tol, (mid, got.corners[k], corners)
+
+
+@browser
+def test_gpu_finds_a_marker_whose_border_a_finger_crosses(harness) -> None:
+    """A finger across one side of the border (skin-gray, from outside to a cell deep): that
+    side's edge is cut in two and no quad of four closes; the three other sides and the edge
+    the luma still shows on either side of the finger close it. Every side, both ways."""
+    for k in range(4):
+        _, (corners,) = zip(*_frontal_markers([(320, 240)])[1], strict=True)
+        a, b = corners[k], corners[(k + 1) % 4]
+        u = (b - a) / np.linalg.norm(b - a)
+        out = np.array([u[1], -u[0]])  # the side's outward normal (corners run clockwise)
+        mid = a + (b - a) * 0.45
+        finger = np.array([mid - u * 8 + out * 60, mid + u * 8 + out * 60,
+                           mid + u * 8 - out * 12, mid - u * 8 - out * 12])  # fmt: skip
+        image, truth = _frontal_markers([(320, 240)], extra=[(finger, 150.0)])
+        got = harness.detect(image, primitives=["markers"]).markers
+        _assert_found(got, truth, tol=1.0)
+
+
+@browser
+def test_gpu_finds_two_markers_whose_borders_touch(harness) -> None:
+    """Two markers, the second half a side lower, its border touching the first's right side:
+    neither outline is a closed quad of four segments (their sides meet in T-junctions); both
+    are found, each from three sides and the edge the luma shows for the fourth."""
+    image, truth = _frontal_markers([(260, 220), (360, 270)])
+    got = harness.detect(image, primitives=["markers"]).markers
+    _assert_found(got, truth, tol=1.0)
+
+
+@browser
+def test_gpu_decodes_small_markers_tilted_70_degrees(harness) -> None:
+    """Markers of 30–60 px tilted 70° from the line of sight (sides foreshortened to a third,
+    corners turning by 35°–145°), light blur and noise: each decoded with its own id, corners
+    within 0.5 px."""
+    for seed in range(6):
+        scene = marker_scene(
+            np.random.default_rng([seed, 70]), "4X4_50", count=1, sides=(30.0, 60.0),
+            tilts=(70.0, 70.0), blur=0.6, noise=2.0, clutter=0,
+        )  # fmt: skip
+        got = harness.detect(scene.image, primitives=["markers"]).markers
+        found, false = match_truth(scene.markers, got.ids, got.corners)
+        assert false == [], (seed, got.ids.tolist())
+        assert found[0] is not None, (seed, got.ids.tolist())
+        assert np.abs(got.corners[found[0]] - scene.markers[0].corners).max() < 0.5
+
+
+@browser
+def test_marker_search_quads_are_the_twins(harness) -> None:
+    """The marker search's quads (chains of four, and open chains of three closed by the luma's
+    edge) are the NumPy twin's on the GPU's own line list: same sides, senses and corners."""
+    from harness.markers_decode import quad_options
+    from harness.primitives import CORNER_TOLERANCE, find_quads
+
+    cases = [(s.name, s.image) for s in (
+        _scene(30 + k, tilts=(0.0, 75.0), sides=(20.0, 300.0), occlude=0.5) for k in range(3)
+    )]  # fmt: skip
+    cases += [(name, photo(name)) for name in ("sudoku.png", "left01.jpg")]
+    opened = 0
+    for label, image in cases:
+        r = harness.detect(image, primitives=["quads", "markers"])
+        h, w = image.shape[:2]
+        twin = find_quads(r.segments, w, h, quad_options({}), luma=luminance(image))
+        np.testing.assert_array_equal(r.quads.segments, twin.segments, err_msg=label)
+        np.testing.assert_array_equal(r.quads.sense, twin.sense, err_msg=label)
+        if len(twin):
+            assert float(np.abs(r.quads.corners - twin.corners).max()) <= CORNER_TOLERANCE, label
+        opened += int((twin.segments[:, 3] < 0).sum())
+    assert opened >= 5, "the set should hold open chains of three"

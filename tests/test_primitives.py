@@ -492,3 +492,22 @@ def test_cli_reference_backend_and_bad_primitive_flag() -> None:
     bad = run_cli("detect", str(PHOTOS / "box.png"), "--quads", "--min-angle", "120")
     assert bad.returncode == 2
     assert '"minAngle"' in bad.stderr
+
+
+def test_an_open_chain_of_three_closes_only_where_the_luma_shows_the_fourth_side() -> None:
+    """Given the luma (the marker search), three sides of a dark square close a quad when the
+    image has an edge along the missing fourth side, and not when it has none (the dark region
+    runs on: a U, a T-junction, a glyph)."""
+    truth = square((128.0, 128.0), 80.0)
+    sides = [[*truth[k], *truth[(k + 1) % 4]] for k in range(3)]  # clockwise, the 4th missing
+    seg = records(sides)
+    seg[:, ref.FIELDS.index("contrast")] = 150.0
+    closed = render([(truth, 40.0)])
+    found = prim.find_quads(seg, SIZE, SIZE, luma=closed)
+    assert len(found) == 1
+    assert found.segments[0, 3] == -1
+    assert_corners(found.corners[0], truth)
+    assert len(prim.find_quads(seg, SIZE, SIZE)) == 0  # without the luma: chains of four only
+    runs_on = truth.copy()
+    runs_on[[0, 3], 0] -= 60.0  # the dark region goes on past the missing (left) side
+    assert len(prim.find_quads(seg, SIZE, SIZE, luma=render([(runs_on, 40.0)]))) == 0

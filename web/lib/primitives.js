@@ -5,7 +5,8 @@
 //   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out
 //   parallel: primitives.map (coverage map, points) → parallel.partner → parallel.mutual →
 //             pyramid → parallel.out
-//   markers:  the quads (with markerOptions' wider turn range) → markers.js
+//   markers:  the quads (with markerOptions' wider turn range, and open chains of three
+//             sides closed by a fourth from the third's end to the first's start) → markers.js
 //
 // The stage runs on the detector's GL context after the line list exists; only the compact
 // primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
@@ -240,7 +241,12 @@ export async function createPrimitiveStage(gl) {
       passes['quads.next'].run(listed.targets.next, { ...inputs, u_starts: sized.starts },
         { ...ints, u_window: opts.window, u_minSide: opts.minSide, u_minAngle: opts.minAngle,
           u_maxAngle: opts.maxAngle });
-      passes['quads.close'].run(listed.targets.close, { ...inputs, u_next: tex.next }, ints);
+      // the marker search also closes chains of three (one border side missing): the
+      // decode tells markers from the false quads that lets in
+      passes['quads.close'].run(listed.targets.close,
+        { ...inputs, u_next: tex.next, u_frame: list.frame, u_extra: list.extra },
+        { ...ints, u_threeSides: markers ? 1 : 0, u_minSide: opts.minSide,
+          u_minAngle: opts.minAngle, u_maxAngle: opts.maxAngle });
       reduce(listed.quadPyramid);
       const p = listed.quadPyramid;
       passes['quads.out'].run(listed.targets.quads, {
@@ -308,7 +314,10 @@ export async function createPrimitiveStage(gl) {
       order.forEach((q, k) => {
         quads.corners.set(c01.subarray(q * 4, q * 4 + 4), k * 8);
         quads.corners.set(c23.subarray(q * 4, q * 4 + 4), k * 8 + 4);
-        for (let m = 0; m < 4; m++) quads.segments[k * 4 + m] = rank[ids[q * 4 + m]];
+        for (let m = 0; m < 4; m++) {
+          const id = ids[q * 4 + m];
+          quads.segments[k * 4 + m] = id < 0 ? -1 : rank[id]; // -1: an open chain's fourth
+        }
         quads.sense[k] = info[q * 4 + 1];
         quads.score[k] = info[q * 4];
       });

@@ -1,11 +1,44 @@
+// @include 1-luminance/luma.glsl
 // @include 6-primitives/primitives.glsl
 // Pass "quads.close": one thread per segment i follows its successors (quads.next) for three
 // steps, 2³ chains per turning sense, and keeps those that come back to i. Only the chain's
 // lowest index reports it (so each quadrilateral comes from one thread, once); of several, the
 // highest summed score wins (ties: the first in (a, b, c) order).
+// With u_threeSides (the marker search), a segment through which no chain of four closes at
+// all in a sense reports its best open chain i → j → k instead (ties: the first in (a, b)
+// order), closed by the side from k's end to i's start when that side is at least u_minSide
+// long, turns from k and into i by u_minAngle…u_maxAngle, and the luma shows an edge along it:
+// its mean contrast across (16 samples, 1.5 px either side, bright on the left as for every
+// segment) is at least half the mean of the three sides' own. That is a border side the line
+// list lacks (crossed by an occluder, or lost by the detector) while its edge is there; the
+// decode rejects the chains that are no marker.
 // Out: the HistoPyramid base (bit 0: a clockwise quad, bit 1: a counter-clockwise one) and
-// per sense the chain's other three segments (j, k, l, 0), -1 = none.
+// per sense the chain's other three segments (j, k, l, 0), -1 = none (l = -1: open).
 uniform isampler2D u_next;
+uniform int u_threeSides;
+uniform float u_minSide;
+uniform float u_minAngle;
+uniform float u_maxAngle;
+uniform sampler2D u_frame;  // the frame, for the closing side's contrast
+uniform sampler2D u_extra;  // the line list's (contrast, polarity, atoms, rms)
+
+const int CLOSE_SAMPLES = 16;
+const float CLOSE_REACH = 1.5;  // px either side, as the line list's contrast
+
+// Luma at a point, bilinear, clamped to the image (harness/reference sample_bilinear).
+float closeLuma(vec2 s, ivec2 hi) {
+  s = clamp(s, vec2(0.0), vec2(hi));
+  ivec2 i0 = ivec2(floor(s));
+  vec2 f = s - vec2(i0);
+  ivec2 i1 = min(i0 + 1, hi);
+  float a = float(lumaAt(u_frame, i0));
+  float b = float(lumaAt(u_frame, ivec2(i1.x, i0.y)));
+  float c = float(lumaAt(u_frame, ivec2(i0.x, i1.y)));
+  float d = float(lumaAt(u_frame, i1));
+  float top = a + (b - a) * f.x;
+  float bottom = c + (d - c) * f.x;
+  return top + (bottom - top) * f.y;
+}
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_cw;
 layout(location = 2) out ivec4 o_ccw;
@@ -19,6 +52,39 @@ float scoreOf(int j) {
   return segmentShape(j).w;
 }
 
+float contrastOf(int j) {
+  return texelFetch(u_extra, listTexel(j), 0).x;
+}
+
+// Whether the side from k's end to i's start closes the open chain i → j → k in `sense`
+// (harness/primitives.py's closing_side, in its operation order): long enough, turning
+// within the range at both ends, and an edge along it.
+bool closes(int i, int j, int k, int sense) {
+  vec4 ek = segmentEnds(k);
+  vec2 p = ek.zw;
+  vec2 v = segmentEnds(i).xy - p;
+  float length_ = sqrt(v.x * v.x + v.y * v.y);
+  float angle = mod(degrees(atan(v.y, v.x)) + 360.0, 360.0);
+  if (v.y == 0.0 && v.x < 0.0) angle = 180.0;
+  float sign_ = sense == 0 ? 1.0 : -1.0;
+  float t1 = sign_ * wrap180(angle - segmentShape(k).y);
+  float t2 = sign_ * wrap180(segmentShape(i).y - angle);
+  if (!(length_ >= u_minSide && t1 >= u_minAngle && t1 <= u_maxAngle && t2 >= u_minAngle &&
+        t2 <= u_maxAngle)) return false;
+  vec2 u = v / length_;
+  vec2 across = vec2(u.y, -u.x) * CLOSE_REACH;
+  ivec2 hi = textureSize(u_frame, 0) - 1;
+  float sum = 0.0;
+  for (int s = 0; s < CLOSE_SAMPLES; s++) {
+    float f = (float(s) + 0.5) / float(CLOSE_SAMPLES);
+    vec2 q = vec2(p.x + v.x * f, p.y + v.y * f);
+    sum += closeLuma(q + across, hi) - closeLuma(q - across, hi);
+  }
+  float contrast = sum / float(CLOSE_SAMPLES);
+  float theirs = ((contrastOf(i) + contrastOf(j)) + contrastOf(k)) / 3.0;
+  return contrast >= 0.5 * theirs;
+}
+
 void main() {
   ivec2 t = ivec2(gl_FragCoord.xy);
   int i = t.y * u_outWidth + t.x;
@@ -30,23 +96,42 @@ void main() {
     ivec2 si = nextOf(i, sense);
     float best = -1e30;
     ivec3 chain = ivec3(-1);
+    bool anyClosed = false;  // a chain of four through i, whichever side is the lowest
     for (int a = 0; a < 2; a++) {
       int j = si[a];
-      if (j <= i) continue;
+      if (j < 0 || j == i) continue;
       ivec2 sj = nextOf(j, sense);
       for (int b = 0; b < 2; b++) {
         int k = sj[b];
-        if (k <= i || k == j) continue;
+        if (k < 0 || k == i || k == j) continue;
         ivec2 sk = nextOf(k, sense);
         for (int c = 0; c < 2; c++) {
           int l = sk[c];
-          if (l <= i || l == j || l == k) continue;
+          if (l < 0 || l == i || l == j || l == k) continue;
           ivec2 sl = nextOf(l, sense);
           if (sl.x != i && sl.y != i) continue;
+          anyClosed = true;
+          if (j < i || k < i || l < i) continue;
           float total = ((scoreOf(i) + scoreOf(j)) + scoreOf(k)) + scoreOf(l);
           if (total > best) {
             best = total;
             chain = ivec3(j, k, l);
+          }
+        }
+      }
+    }
+    if (u_threeSides != 0 && !anyClosed) {
+      for (int a = 0; a < 2; a++) {
+        int j = si[a];
+        if (j < 0 || j == i) continue;
+        ivec2 sj = nextOf(j, sense);
+        for (int b = 0; b < 2; b++) {
+          int k = sj[b];
+          if (k < 0 || k == i || k == j || !closes(i, j, k, sense)) continue;
+          float total = (scoreOf(i) + scoreOf(j)) + scoreOf(k);
+          if (total > best) {
+            best = total;
+            chain = ivec3(j, k, -1);
           }
         }
       }

@@ -4,7 +4,8 @@
 // HistoPyramid traversal of quads.close's mask. Corners are the intersections of consecutive
 // fitted lines (side m ∩ side m+1), clockwise on screen from the top-left-most (smallest
 // x + y; the first on ties). Out: (x0, y0, x1, y1), (x2, y2, x3, y3), the four side indices
-// in chain order from the lowest, (summed score, sense, 0, 0).
+// in chain order from the lowest (an open chain of three: from its first, the fourth -1, its
+// fourth side the line from the third's end to the first's start), (summed score, sense, 0, 0).
 uniform isampler2D u_base;  // the list's HistoPyramid base: one or two bits per pixel
 uniform isampler2D u_cw;
 uniform isampler2D u_ccw;
@@ -36,9 +37,12 @@ void main() {
   int i = p.y * u_outWidth + p.x;
   ivec4 ch = sense == 0 ? texelFetch(u_cw, p, 0) : texelFetch(u_ccw, p, 0);
   int ids[4] = int[4](i, ch.x, ch.y, ch.z);
+  vec4 lines[4];
+  for (int k = 0; k < 3; k++) lines[k] = segmentEnds(ids[k]);
+  lines[3] = ch.z < 0 ? vec4(lines[2].zw, lines[0].xy) : segmentEnds(ch.z);
   vec2 c[4];
   for (int k = 0; k < 4; k++) {
-    c[k] = intersectLines(segmentEnds(ids[k]), segmentEnds(ids[(k + 1) % 4]));
+    c[k] = intersectLines(lines[k], lines[(k + 1) % 4]);
   }
   if (sense == 1) {  // a counter-clockwise chain: walk it backwards
     vec2 tmp = c[1];
@@ -56,7 +60,7 @@ void main() {
   o_c01 = vec4(c[first], c[(first + 1) % 4]);
   o_c23 = vec4(c[(first + 2) % 4], c[(first + 3) % 4]);
   o_ids = ivec4(ids[0], ids[1], ids[2], ids[3]);
-  float total = ((segmentShape(ids[0]).w + segmentShape(ids[1]).w) + segmentShape(ids[2]).w) +
-                segmentShape(ids[3]).w;
+  float total = (segmentShape(ids[0]).w + segmentShape(ids[1]).w) + segmentShape(ids[2]).w;
+  if (ch.z >= 0) total += segmentShape(ids[3]).w;
   o_info = vec4(total, float(sense), 0.0, 0.0);
 }
