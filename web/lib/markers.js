@@ -117,8 +117,12 @@ export async function fetchDictionary(name) {
   return dictionaryCache.get(name);
 }
 
+/** Code cells per side of the shipped dictionaries: one decode program each (MARKER_SIZE). */
+export const MARKER_SIZES = Object.freeze([4, 5, 6]);
+
 export const MARKER_PASSES = [
-  { name: 'markers.decode', file: '6-primitives/markers/markers_decode.frag' },
+  ...MARKER_SIZES.map((n) => ({ name: `markers.decode.${n}`,
+    file: '6-primitives/markers/markers_decode.frag', defines: { MARKER_SIZE: n } })),
   { name: 'markers.out', file: '6-primitives/markers/markers_out.frag' },
   { name: 'markers.pyramid', file: 'common/histopyramid/pyramid.frag' },
   { name: 'markers.pyramid.base', file: 'common/histopyramid/pyramid.frag',
@@ -197,17 +201,22 @@ export async function createMarkerStage(gl) {
   }
 
   let listed = null; // per quad-list shape
-  function ensureListed(width, rows) {
-    const key = `${width}/${rows}`;
+  function ensureListed(width, rows, capacity) {
+    const key = `${width}/${rows}/${capacity}`;
     if (listed && listed.key === key) return;
     releaseListed();
+    // markers.decode's own layout (decodeIndex in markers.glsl): 2 × 2 blocks of four
+    // consecutive quads, up to 16 row pairs, as many column pairs as the capacity needs.
+    const pairs = Math.min(16, Math.ceil(capacity / 4));
+    const decode = { width: 2 * Math.ceil(capacity / (4 * pairs)), rows: 2 * pairs };
+    const d = (name, format) => createTexture(gl, name, decode.width, decode.rows, format);
     const t = (name, format) => createTexture(gl, name, width, rows, format);
-    const pyramid = { ...createPyramid(gl, 'markers.pyramid', width, rows),
-      base: t('markers.pyramid.base', 'r32i') };
-    const code = t('markers.code', 'rgba32i');
+    const pyramid = { ...createPyramid(gl, 'markers.pyramid', decode.width, decode.rows),
+      base: d('markers.pyramid.base', 'r32i') };
+    const code = d('markers.code', 'rgba32i');
     const out = [t('markers.c01', 'rgba32f'), t('markers.c23', 'rgba32f'),
       t('markers.list', 'rgba32i')];
-    listed = { key, width, rows, pyramid, code, out,
+    listed = { key, width, rows, decodeRows: decode.rows, pyramid, code, out,
       decodeTarget: createTarget(gl, 'markers.decode', [pyramid.base, code]),
       outTarget: createTarget(gl, 'markers.out', out) };
   }
@@ -228,13 +237,14 @@ export async function createMarkerStage(gl) {
    */
   function run(quads, frame, opts) {
     const d = table(opts.dictionary);
-    ensureListed(quads.width, quads.rows);
+    ensureListed(quads.width, quads.rows, quads.capacity);
     const maxHamming = opts.maxHamming >= 0 ? opts.maxHamming : Math.floor(d.maxCorrection * 0.6);
     const borderErrors = Math.floor(4 * (d.size + 1) * opts.borderErrorRate);
-    passes['markers.decode'].run(listed.decodeTarget, {
+    passes[`markers.decode.${d.size}`].run(listed.decodeTarget, {
       u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids, u_frame: frame,
       u_dictionary: d.texture,
-    }, { u_outWidth: quads.width, u_markerSize: d.size, u_dictionarySize: d.count,
+    }, { u_outWidth: quads.width, u_decodeRows: listed.decodeRows, u_capacity: quads.capacity,
+      u_dictionarySize: d.count,
       u_maxHamming: maxHamming, u_borderErrors: borderErrors,
       u_maxUncertain: Math.floor(d.size * d.size * opts.uncertainRate),
       u_minContrast: opts.minContrast, u_maxAspect: opts.maxAspect });
@@ -244,7 +254,8 @@ export async function createMarkerStage(gl) {
     passes['markers.out'].run(listed.outTarget, {
       u_base: p.base, u_pyramid: p.tex, u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids,
       u_code: listed.code,
-    }, { u_outWidth: quads.width, u_levels: p.levels, u_maxMarkers: quads.capacity });
+    }, { u_outWidth: quads.width, u_decodeRows: listed.decodeRows, u_levels: p.levels,
+      u_maxMarkers: quads.capacity });
     last = { opts, capacity: quads.capacity, maxHamming };
   }
 

@@ -5,6 +5,24 @@ uniform sampler2D u_c01;
 uniform sampler2D u_c23;
 uniform isampler2D u_ids;
 uniform int u_outWidth;
+uniform int u_decodeRows;  // rows of markers.decode's target (even)
+
+// markers.decode runs in its own layout, not the quad list's: quad k sits at texel
+// (2 (g / P) + (k & 1), 2 (g % P) + (k >> 1 & 1)) for its group g = k / 4 of four, P = u_decodeRows
+// / 2 row pairs. A software rasteriser shades 2 × 2 texels together and deals row pairs out
+// to its threads: four consecutive quads fill one such block (in the quad list's rows, the
+// half of each block in the empty row below idled), and consecutive blocks go to different
+// threads (in the quad list, a frame's few dozen quads all lie in row 0). The quad-list
+// index of decode texel p:
+int decodeIndex(ivec2 p) {
+  int pairs = u_decodeRows >> 1;
+  return (((p.x >> 1) * pairs + (p.y >> 1)) << 2) + ((p.y & 1) << 1) + (p.x & 1);
+}
+
+// The quad list's texel of quad-list index k.
+ivec2 quadTexel(int k) {
+  return ivec2(k % u_outWidth, k / u_outWidth);
+}
 
 // The homography that takes the unit square's (0,0), (1,0), (1,1), (0,1) to corners c[0..3]
 // (Heckbert's square-to-quad closed form; affine quads give g = h = 0). Applied by warp().

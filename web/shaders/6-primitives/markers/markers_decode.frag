@@ -1,6 +1,7 @@
 // @include 1-luminance/luma.glsl
 // @include 6-primitives/markers/markers.glsl
-// Pass "markers.decode": one thread per quad of the quad list reads it as a marker. Through
+// Pass "markers.decode": one thread per quad of the quad list reads it as a marker (in the
+// layout of decodeIndex, markers.glsl). Through
 // the quad's homography, each cell of the (n + 2)² grid (the black border and the n × n code)
 // is sampled at 3 × 3 points over its middle half, bilinearly on the frame's integer luma
 // (pixel centres at integers). The quad's own contrast sets the threshold: black is the mean
@@ -12,16 +13,21 @@
 // middle half between black and white (a marker's cells are black or white; text and texture
 // give grays), and its code lies within u_maxHamming bits of a dictionary code in one of its
 // four rotations (nearest first; ties: the lower id, then the lower rotation).
-// Out: the HistoPyramid base (1: a marker) and (id, rotation, hamming, 0).
+// Out: the HistoPyramid base (1: a marker) and (id, rotation, hamming, 0), in decodeIndex's
+// layout.
 uniform sampler2D u_frame;
 uniform usampler2D u_dictionary;  // texel (m, 0): rotations 0, 1 as (lo, hi) words; (m, 1): 2, 3
-uniform int u_markerSize;         // n: code cells per side
+// MARKER_SIZE (a loader define, one program per dictionary size: 4, 5 or 6): n, the code
+// cells per side. A constant n gives the loops constant bounds and the cell arrays their
+// exact sizes, so a compiler can unroll the loops and keep the arrays in registers (a
+// software rasteriser otherwise indexes them in memory, lane by lane).
 uniform int u_dictionarySize;     // M codes
 uniform int u_maxHamming;
 uniform int u_borderErrors;
 uniform int u_maxUncertain;
 uniform float u_minContrast;
 uniform float u_maxAspect;
+uniform int u_capacity;           // entries of the quad list
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_code;
 
@@ -62,9 +68,11 @@ float cellMean(mat3 H, float col, float row, float cells, ivec2 size) {
 }
 
 void main() {
-  ivec2 t = ivec2(gl_FragCoord.xy);
+  int index = decodeIndex(ivec2(gl_FragCoord.xy));
   o_mask = ivec4(0);
   o_code = ivec4(-1, 0, 0, 0);
+  if (index >= u_capacity) return;
+  ivec2 t = quadTexel(index);
   if (texelFetch(u_ids, t, 0).x < 0) return;  // past the quad list's end
   vec2 c[4];
   quadCorners(t, c);
@@ -73,15 +81,15 @@ void main() {
   if (max(a, b) > u_maxAspect * min(a, b)) return;
   mat3 H = squareToQuad(c);
   ivec2 size = textureSize(u_frame, 0);
-  int n = u_markerSize;
-  int cells = n + 2;
-  float fc = float(cells);
+  const int n = MARKER_SIZE;
+  const int cells = n + 2;
+  const float fc = float(cells);
   // black: the border cells; white: the ring half a cell outside the quad, or the code's
   // brightest cell (a neighbour touching the border darkens the ring).
-  float border[28];  // 4 (n + 1) cells, n ≤ 6
+  float border[4 * (n + 1)];
   float black = 0.0;
   float ring = 0.0;
-  float last = fc - 1.0;
+  const float last = fc - 1.0;
   for (int k = 0; k < cells - 1; k++) {
     float fk = float(k);
     border[4 * k] = cellMean(H, fk, 0.0, fc, size);
@@ -94,13 +102,13 @@ void main() {
              lumaBilinear(warp(H, vec2(1.0 - (fk + 0.5) / fc, 1.0 + 0.5 / fc)), size)) +
             lumaBilinear(warp(H, vec2(-0.5 / fc, 1.0 - (fk + 0.5) / fc)), size);
   }
-  int borderCells = 4 * (cells - 1);
+  const int borderCells = 4 * (cells - 1);
   black /= float(borderCells);
   ring /= float(borderCells);
   // A border no darker than its surround is no marker: most false quads stop here, before
   // their code cells are sampled (white ≥ ring, so the test below would reject them too).
   if (ring - black < u_minContrast) return;
-  float code[64];
+  float code[n * n];
   float brightest = 0.0;
   for (int r = 0; r < n; r++) {
     for (int k = 0; k < n; k++) {
@@ -124,7 +132,7 @@ void main() {
   // The code, row-major from the quad's first corner, first cell the most significant bit:
   // bits 0..31 in lo, the rest in hi.
   uvec2 bits = uvec2(0u);
-  int total = n * n;
+  const int total = n * n;
   for (int k = 0; k < total; k++) {
     int b = total - 1 - k;
     uint one = uint(code[k] > threshold);

@@ -1,7 +1,8 @@
 // @include common/histopyramid/histopyramid.glsl
 // @include 6-primitives/markers/markers.glsl
 // Pass "markers.out": the compact marker list, one fragment per marker, found by a
-// HistoPyramid traversal of markers.decode's mask (in quad-list order). A code read with
+// HistoPyramid traversal of markers.decode's mask (in its layout's order: markers.js sorts
+// the list back into quad order). A code read with
 // rotation r (the grid turned r quarter turns counter-clockwise, as OpenCV's bytesList holds
 // it) has the marker's own top-left at the quad's corner (4 − r) mod 4: the corners are
 // turned so the first is the marker's top-left, clockwise on screen (OpenCV's order).
@@ -22,10 +23,11 @@ void main() {
   int rest;
   ivec2 p = pyramidFind(k, rest);
   ivec4 code = texelFetch(u_code, p, 0);
+  int index = decodeIndex(p);
   vec2 c[4];
-  quadCorners(p, c);
+  quadCorners(quadTexel(index), c);
   int first = (4 - code.y) & 3;
   o_c01 = vec4(c[first], c[(first + 1) & 3]);
   o_c23 = vec4(c[(first + 2) & 3], c[(first + 3) & 3]);
-  o_marker = ivec4(code.x, code.z, p.y * u_outWidth + p.x, code.y);
+  o_marker = ivec4(code.x, code.z, index, code.y);
 }
