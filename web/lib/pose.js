@@ -63,28 +63,34 @@ const cross = (a, b) => [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
   a[0] * b[1] - a[1] * b[0]];
 const norm = (a) => Math.hypot(a[0], a[1], a[2]);
 
-function transpose(m) {
-  return [0, 1, 2].map((i) => [0, 1, 2].map((j) => m[j][i]));
-}
-
-function inverse3(m) {
-  const [a, b, c] = m;
-  const r0 = cross(b, c);
-  const r1 = cross(c, a);
-  const r2 = cross(a, b);
-  const det = a[0] * r0[0] + a[1] * r0[1] + a[2] * r0[2];
-  // inverse = [r0 r1 r2] (as columns) / det
-  return [0, 1, 2].map((i) => [r0[i] / det, r1[i] / det, r2[i] / det]);
-}
-
 /** The nearest rotation to m (polar decomposition by Newton's iteration R ← (R + R⁻ᵀ) / 2). */
 export function nearestRotation(m) {
-  let r = m.map((row) => [...row]);
+  // R⁻ᵀ = [b × c, c × a, a × b] / det (as rows) for R's rows a, b, c: inverse3 transposed,
+  // written out on nine numbers (no arrays per iteration; the same operations).
+  const r = Float64Array.of(...m[0], ...m[1], ...m[2]);
   for (let k = 0; k < 20; k++) {
-    const it = transpose(inverse3(r));
-    r = r.map((row, i) => row.map((v, j) => 0.5 * (v + it[i][j])));
+    const [a0, a1, a2, b0, b1, b2, c0, c1, c2] = r;
+    const x0 = b1 * c2 - b2 * c1; // b × c
+    const x1 = b2 * c0 - b0 * c2;
+    const x2 = b0 * c1 - b1 * c0;
+    const y0 = c1 * a2 - c2 * a1; // c × a
+    const y1 = c2 * a0 - c0 * a2;
+    const y2 = c0 * a1 - c1 * a0;
+    const z0 = a1 * b2 - a2 * b1; // a × b
+    const z1 = a2 * b0 - a0 * b2;
+    const z2 = a0 * b1 - a1 * b0;
+    const det = a0 * x0 + a1 * x1 + a2 * x2;
+    r[0] = 0.5 * (a0 + x0 / det);
+    r[1] = 0.5 * (a1 + x1 / det);
+    r[2] = 0.5 * (a2 + x2 / det);
+    r[3] = 0.5 * (b0 + y0 / det);
+    r[4] = 0.5 * (b1 + y1 / det);
+    r[5] = 0.5 * (b2 + y2 / det);
+    r[6] = 0.5 * (c0 + z0 / det);
+    r[7] = 0.5 * (c1 + z1 / det);
+    r[8] = 0.5 * (c2 + z2 / det);
   }
-  return r;
+  return [[r[0], r[1], r[2]], [r[3], r[4], r[5]], [r[6], r[7], r[8]]];
 }
 
 /** Rodrigues: the rotation matrix of rotation vector w (angle |w| about w / |w|). */
@@ -109,27 +115,78 @@ function mul3(a, b) {
     a[i][2] * b[2][j]));
 }
 
-function apply3(m, v) {
-  return [0, 1, 2].map((i) => m[i][0] * v[0] + m[i][1] * v[1] + m[i][2] * v[2]);
-}
-
-/** Pixel residuals (8) of pose (R, t) for corners `image` of object points `object`. */
-function residuals(R, t, object, image, cam) {
-  const out = [];
+/** Pixel residuals (8, into `out`) of pose (R, t) for corners `image` of object points `object`. */
+function residuals(R, t, object, image, cam, out = new Float64Array(8)) {
   for (let i = 0; i < 4; i++) {
-    const p = apply3(R, object[i]);
-    const X = p[0] + t[0];
-    const Y = p[1] + t[1];
-    const Z = p[2] + t[2];
-    out.push(cam.fx * X / Z + cam.cx - image[i][0], cam.fy * Y / Z + cam.cy - image[i][1]);
+    const o = object[i];
+    const X = (R[0][0] * o[0] + R[0][1] * o[1] + R[0][2] * o[2]) + t[0];
+    const Y = (R[1][0] * o[0] + R[1][1] * o[1] + R[1][2] * o[2]) + t[1];
+    const Z = (R[2][0] * o[0] + R[2][1] * o[1] + R[2][2] * o[2]) + t[2];
+    out[2 * i] = cam.fx * X / Z + cam.cx - image[i][0];
+    out[2 * i + 1] = cam.fy * Y / Z + cam.cy - image[i][1];
   }
   return out;
 }
 
 function rms(r) {
   let s = 0;
-  for (const v of r) s += v * v;
+  for (let i = 0; i < r.length; i++) s += r[i] * r[i];
   return Math.sqrt(s / (r.length / 2));
+}
+
+/**
+ * Adds one residual's row of the Jacobian J = (p × d, d) to JᵀJ (6×6, row-major) and Jᵀr:
+ * the normal equations of refine(), accumulated in place (no arrays per row).
+ */
+function accumulate(JtJ, Jtr, J, p0, p1, p2, d0, d1, d2, residual) {
+  J[0] = p1 * d2 - p2 * d1;
+  J[1] = p2 * d0 - p0 * d2;
+  J[2] = p0 * d1 - p1 * d0;
+  J[3] = d0;
+  J[4] = d1;
+  J[5] = d2;
+  for (let a = 0; a < 6; a++) {
+    Jtr[a] += J[a] * residual;
+    for (let b = 0; b < 6; b++) JtJ[a * 6 + b] += J[a] * J[b];
+  }
+}
+
+/**
+ * Solves the 6×6 system A x = b in place (A row-major, 36; b, 6; x into `x`): solveLinear's
+ * Gaussian elimination with partial pivoting, the same operations in the same order (so the
+ * same bits), on typed arrays. Returns false when a pivot is 0.
+ */
+function solve6(A, b, x, M, rows) {
+  const n = 6;
+  const w = n + 1;
+  for (let i = 0; i < n; i++) {
+    for (let k = 0; k < n; k++) M[i * w + k] = A[i * n + k];
+    M[i * w + n] = b[i];
+    rows[i] = i * w; // row i of the (swapped) matrix starts at M[rows[i]]
+  }
+  for (let c = 0; c < n; c++) {
+    let p = c;
+    for (let r = c + 1; r < n; r++) {
+      if (Math.abs(M[rows[r] + c]) > Math.abs(M[rows[p] + c])) p = r;
+    }
+    if (M[rows[p] + c] === 0) return false;
+    const swap = rows[c];
+    rows[c] = rows[p];
+    rows[p] = swap;
+    const pc = rows[c];
+    for (let r = c + 1; r < n; r++) {
+      const rr = rows[r];
+      const f = M[rr + c] / M[pc + c];
+      for (let k = c; k <= n; k++) M[rr + k] -= f * M[pc + k];
+    }
+  }
+  for (let r = n - 1; r >= 0; r--) {
+    const rr = rows[r];
+    let s = M[rr + n];
+    for (let k = r + 1; k < n; k++) s -= M[rr + k] * x[k];
+    x[r] = s / M[rr + r];
+  }
+  return true;
 }
 
 /** The initial pose from the homography: R, t with the marker in front of the camera. */
@@ -154,34 +211,34 @@ function homographyPose(object, image, cam) {
  * pixel reprojection error: R ← exp([δ]×) R, t ← t + δt.
  */
 function refine(R, t, object, corners, cam, iterations) {
+  // Scratch arrays, allocated once per call: the loop below allocates only R2 and t2.
   let r = residuals(R, t, object, corners, cam);
+  let r2 = new Float64Array(8);
+  const JtJ = new Float64Array(36);
+  const Jtr = new Float64Array(6);
+  const J = new Float64Array(6);
+  const b = new Float64Array(6);
+  const step = new Float64Array(6);
+  const M = new Float64Array(42);
+  const rows = new Int32Array(6);
+  const normal = new Float64Array(36); // JᵀJ of the current pose, kept while it stays
   let damping = 1e-3;
+  let stale = true; // R, t moved: the normal equations are computed anew
   for (let it = 0; it < iterations; it++) {
-    // J = ∂(projection)/∂(δ, t): ∂X/∂δ = −[R P]×, so a row d · (−[p]×) is p × d.
-    const JtJ = Array.from({ length: 6 }, () => new Array(6).fill(0));
-    const Jtr = new Array(6).fill(0);
-    for (let i = 0; i < 4; i++) {
-      const p = apply3(R, object[i]);
-      const X = p[0] + t[0];
-      const Y = p[1] + t[1];
-      const Z = p[2] + t[2];
-      const du = [cam.fx / Z, 0, -cam.fx * X / (Z * Z)];
-      const dv = [0, cam.fy / Z, -cam.fy * Y / (Z * Z)];
-      for (const [row, d] of [[2 * i, du], [2 * i + 1, dv]]) {
-        const rot = cross(p, d);
-        const J = [rot[0], rot[1], rot[2], d[0], d[1], d[2]];
-        for (let a = 0; a < 6; a++) {
-          Jtr[a] += J[a] * r[row];
-          for (let b = 0; b < 6; b++) JtJ[a][b] += J[a] * J[b];
-        }
-      }
+    // J = ∂(projection)/∂(δ, t): ∂X/∂δ = −[R P]×, so a row d · (−[p]×) is p × d. A step
+    // that was refused left R, t and r as they were: so are JᵀJ and Jᵀr, only the damping
+    // differs (the same numbers as computing them again).
+    if (stale) normalEquations(R, t, object, r, cam, normal, Jtr, J);
+    stale = false;
+    JtJ.set(normal);
+    for (let i = 0; i < 6; i++) {
+      JtJ[i * 7] *= 1 + damping; // the diagonal, damped
+      b[i] = -Jtr[i];
     }
-    const A = JtJ.map((row, i) => row.map((v, j) => (i === j ? v * (1 + damping) : v)));
-    const step = solveLinear(A, Jtr.map((v) => -v));
-    if (!step) break;
-    const R2 = mul3(rodrigues(step.slice(0, 3)), R);
+    if (!solve6(JtJ, b, step, M, rows)) break;
+    const R2 = mul3(rodrigues([step[0], step[1], step[2]]), R);
     const t2 = [t[0] + step[3], t[1] + step[4], t[2] + step[5]];
-    const r2 = residuals(R2, t2, object, corners, cam);
+    residuals(R2, t2, object, corners, cam, r2);
     if (!(rms(r2) < rms(r))) { // no better: damp the step and try again
       damping *= 10;
       if (damping > 1e8) break;
@@ -190,10 +247,28 @@ function refine(R, t, object, corners, cam, iterations) {
     damping = Math.max(damping / 10, 1e-9);
     R = R2;
     t = t2;
-    r = r2;
-    if (Math.hypot(...step) < 1e-12) break;
+    [r, r2] = [r2, r];
+    stale = true;
+    if (Math.hypot(step[0], step[1], step[2], step[3], step[4], step[5]) < 1e-12) break;
   }
   return { R, t, error: rms(r) };
+}
+
+/** JᵀJ (into `JtJ`, 36) and Jᵀr (into `Jtr`, 6) of pose (R, t) with residuals `r`. */
+function normalEquations(R, t, object, r, cam, JtJ, Jtr, J) {
+    JtJ.fill(0);
+    Jtr.fill(0);
+    for (let i = 0; i < 4; i++) {
+      const o = object[i];
+      const p0 = R[0][0] * o[0] + R[0][1] * o[1] + R[0][2] * o[2];
+      const p1 = R[1][0] * o[0] + R[1][1] * o[1] + R[1][2] * o[2];
+      const p2 = R[2][0] * o[0] + R[2][1] * o[1] + R[2][2] * o[2];
+      const X = p0 + t[0];
+      const Y = p1 + t[1];
+      const Z = p2 + t[2];
+      accumulate(JtJ, Jtr, J, p0, p1, p2, cam.fx / Z, 0, -cam.fx * X / (Z * Z), r[2 * i]);
+      accumulate(JtJ, Jtr, J, p0, p1, p2, 0, cam.fy / Z, -cam.fy * Y / (Z * Z), r[2 * i + 1]);
+    }
 }
 
 /** The shortest rotation taking unit vector a to unit vector b. */
