@@ -1,19 +1,18 @@
 // Markers from the quadrilaterals: each quad of the quad list is read as a square fiducial
 // marker on the GPU (one thread per quad: markers.decode samples its cell grid through the
 // quad's homography, thresholds it by the quad's own border contrast and matches the code in
-// all four rotations against a dictionary within a Hamming bound), the decoded ones are
-// compacted by a HistoPyramid (markers.out), and only that list is read back. On the CPU,
-// the same marker found twice is reported once and, with a camera, each marker's pose is
-// solved (pose.js). harness/markers_decode.py applies the same rules in NumPy.
+// all four rotations against a dictionary within a Hamming bound, and writes the marker's
+// corners from its own top-left). The quad list is compact and its count is on the CPU
+// already (the quads are read back first), so only the decode's texels of those quads are
+// read back: no compaction pass and no count to wait for. On the CPU, the same marker found
+// twice is reported once and, with a camera, each marker's pose is solved (pose.js).
+// harness/markers_decode.py applies the same rules in NumPy.
 //
-//   quads.out (corners, ids) + frame → markers.decode → pyramid → markers.out → read back
+//   quads.out (corners, ids) + frame → markers.decode → read back (the quads' texels)
 
 import {
   createPass, createTarget, createTexture, deleteTarget, deleteTexture, fetchShader,
 } from './gl.js';
-import {
-  createPyramid, deletePyramid, PYRAMID_DEFINES, readTotal, reducePyramid,
-} from './histopyramid.js';
 import { defaultsOf, validateGroup } from './options.js';
 import { markerPose } from './pose.js';
 
@@ -123,11 +122,6 @@ export const MARKER_SIZES = Object.freeze([4, 5, 6]);
 export const MARKER_PASSES = [
   ...MARKER_SIZES.map((n) => ({ name: `markers.decode.${n}`,
     file: '6-primitives/markers/markers_decode.frag', defines: { MARKER_SIZE: n } })),
-  { name: 'markers.out', file: '6-primitives/markers/markers_out.frag' },
-  { name: 'markers.pyramid', file: 'common/histopyramid/pyramid.frag' },
-  { name: 'markers.pyramid.base', file: 'common/histopyramid/pyramid.frag',
-    defines: { PYRAMID_BASE: 1 } },
-  { name: 'markers.pyramid.top', file: 'common/histopyramid/pyramid_top.frag' },
 ];
 
 /**
@@ -173,8 +167,7 @@ export async function createMarkerStage(gl) {
   const passes = {};
   try {
     MARKER_PASSES.forEach((pass, i) => {
-      passes[pass.name] = createPass(gl, { ...pass, ...sources[i],
-        defines: { ...PYRAMID_DEFINES, ...pass.defines } });
+      passes[pass.name] = createPass(gl, { ...pass, ...sources[i] });
     });
   } catch (error) {
     Object.values(passes).forEach((p) => p.dispose());
@@ -200,33 +193,33 @@ export async function createMarkerStage(gl) {
     return entry;
   }
 
-  let listed = null; // per quad-list shape
-  function ensureListed(width, rows, capacity) {
-    const key = `${width}/${rows}/${capacity}`;
-    if (listed && listed.key === key) return;
+  let listed = null; // per quad-list capacity
+  function ensureListed(capacity) {
+    if (listed && listed.capacity === capacity) return;
     releaseListed();
     // markers.decode's own layout (decodeIndex in markers.glsl): 2 × 2 blocks of four
     // consecutive quads, up to 16 row pairs, as many column pairs as the capacity needs.
     const pairs = Math.min(16, Math.ceil(capacity / 4));
-    const decode = { width: 2 * Math.ceil(capacity / (4 * pairs)), rows: 2 * pairs };
-    const d = (name, format) => createTexture(gl, name, decode.width, decode.rows, format);
+    const width = 2 * Math.ceil(capacity / (4 * pairs));
+    const rows = 2 * pairs;
     const t = (name, format) => createTexture(gl, name, width, rows, format);
-    const pyramid = { ...createPyramid(gl, 'markers.pyramid', decode.width, decode.rows),
-      base: d('markers.pyramid.base', 'r32i') };
-    const code = d('markers.code', 'rgba32i');
     const out = [t('markers.c01', 'rgba32f'), t('markers.c23', 'rgba32f'),
-      t('markers.list', 'rgba32i')];
-    listed = { key, width, rows, decodeRows: decode.rows, pyramid, code, out,
-      decodeTarget: createTarget(gl, 'markers.decode', [pyramid.base, code]),
-      outTarget: createTarget(gl, 'markers.out', out) };
+      t('markers.code', 'rgba32i')];
+    listed = { capacity, width, rows, out,
+      target: createTarget(gl, 'markers.decode', out) };
   }
   function releaseListed() {
     if (!listed) return;
-    deleteTarget(gl, listed.decodeTarget);
-    deleteTarget(gl, listed.outTarget);
-    [listed.code, ...listed.out, listed.pyramid.base].forEach((t) => deleteTexture(gl, t));
-    deletePyramid(gl, listed.pyramid);
+    deleteTarget(gl, listed.target);
+    listed.out.forEach((t) => deleteTexture(gl, t));
     listed = null;
+  }
+
+  /** The decode texel of quad-list index k (markers.glsl's decodeIndex, inverted). */
+  function decodeTexel(k) {
+    const pairs = listed.rows >> 1;
+    const g = k >> 2;
+    return [2 * Math.floor(g / pairs) + (k & 1), 2 * (g % pairs) + ((k >> 1) & 1)];
   }
 
   let last = null; // {opts, capacity} of the last run
@@ -237,36 +230,27 @@ export async function createMarkerStage(gl) {
    */
   function run(quads, frame, opts) {
     const d = table(opts.dictionary);
-    ensureListed(quads.width, quads.rows, quads.capacity);
+    ensureListed(quads.capacity);
     const maxHamming = opts.maxHamming >= 0 ? opts.maxHamming : Math.floor(d.maxCorrection * 0.6);
     const borderErrors = Math.floor(4 * (d.size + 1) * opts.borderErrorRate);
-    passes[`markers.decode.${d.size}`].run(listed.decodeTarget, {
+    passes[`markers.decode.${d.size}`].run(listed.target, {
       u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids, u_frame: frame,
       u_dictionary: d.texture,
-    }, { u_outWidth: quads.width, u_decodeRows: listed.decodeRows, u_capacity: quads.capacity,
+    }, { u_outWidth: quads.width, u_decodeRows: listed.rows, u_capacity: quads.capacity,
       u_dictionarySize: d.count,
       u_maxHamming: maxHamming, u_borderErrors: borderErrors,
       u_maxUncertain: Math.floor(d.size * d.size * opts.uncertainRate),
       u_minContrast: opts.minContrast, u_maxAspect: opts.maxAspect });
-    const p = listed.pyramid;
-    reducePyramid(gl, p, { base: passes['markers.pyramid.base'],
-      level: passes['markers.pyramid'], top: passes['markers.pyramid.top'] }, p.base);
-    passes['markers.out'].run(listed.outTarget, {
-      u_base: p.base, u_pyramid: p.tex, u_c01: quads.c01, u_c23: quads.c23, u_ids: quads.ids,
-      u_code: listed.code,
-    }, { u_outWidth: quads.width, u_decodeRows: listed.decodeRows, u_levels: p.levels,
-      u_maxMarkers: quads.capacity });
     last = { opts, capacity: quads.capacity, maxHamming };
   }
 
-  const pixel = new Int32Array(4);
-  function readRows(attachment, rows, integer) {
-    const w = listed.width;
-    const out = integer ? new Int32Array(w * rows * 4) : new Float32Array(w * rows * 4);
-    if (rows === 0) return out;
-    gl.bindFramebuffer(gl.FRAMEBUFFER, listed.outTarget.framebuffer);
+  /** Attachment `attachment` of the decode target's w × h lower-left texels. */
+  function readBlock(attachment, w, h, integer) {
+    const out = integer ? new Int32Array(w * h * 4) : new Float32Array(w * h * 4);
+    if (w * h === 0) return out;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, listed.target.framebuffer);
     gl.readBuffer(gl.COLOR_ATTACHMENT0 + attachment);
-    gl.readPixels(0, 0, w, rows, integer ? gl.RGBA_INTEGER : gl.RGBA, integer ? gl.INT : gl.FLOAT,
+    gl.readPixels(0, 0, w, h, integer ? gl.RGBA_INTEGER : gl.RGBA, integer ? gl.INT : gl.FLOAT,
       out);
     gl.readBuffer(gl.COLOR_ATTACHMENT0);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
@@ -278,25 +262,41 @@ export async function createMarkerStage(gl) {
    * (8 floats each, the marker's own top-left first, clockwise on screen), hamming, quads (the
    * quad-list index of each), and with a camera rotation (9 each, row-major), translation (3
    * each), reprojection (RMS px)}. `quadRank` maps quad-list indices to the order the quads
-   * are reported in.
+   * are reported in (-1 past the quad list's end: the quad list is compact, so its quads are
+   * the indices below the first -1); without it, every entry of the capacity is read.
    */
   function read(quadRank = null) {
-    const total = readTotal(gl, listed.pyramid, pixel);
-    const n = Math.min(total, last.capacity);
-    const rows = Math.ceil(n / listed.width);
-    const [c01, c23, info] = [0, 1, 2].map((a) => readRows(a, rows, a === 2));
+    let quadCount = last.capacity;
+    if (quadRank) {
+      quadCount = 0;
+      while (quadCount < quadRank.length && quadRank[quadCount] >= 0) quadCount += 1;
+    }
+    // the block of decode texels that holds quads 0 … quadCount - 1: whole row pairs
+    // (column pair by column pair) once a column pair is full, else the first rows of one
+    const groups = Math.ceil(quadCount / 4);
+    const pairs = listed.rows >> 1;
+    const w = 2 * Math.ceil(groups / pairs);
+    const h = 2 * Math.min(groups, pairs);
+    const [c01, c23, info] = [0, 1, 2].map((a) => readBlock(a, w, h, a === 2));
+    const found = [];
+    for (let k = 0; k < quadCount; k++) {
+      const [x, y] = decodeTexel(k);
+      const texel = y * w + x;
+      if (info[texel * 4] >= 0) found.push(texel);
+    }
+    const n = found.length;
     const corners = new Float32Array(n * 8);
     const ids = new Int32Array(n);
     const hamming = new Int32Array(n);
     const quad = new Int32Array(n);
-    for (let k = 0; k < n; k++) {
-      corners.set(c01.subarray(k * 4, k * 4 + 4), k * 8);
-      corners.set(c23.subarray(k * 4, k * 4 + 4), k * 8 + 4);
-      ids[k] = info[k * 4];
-      hamming[k] = info[k * 4 + 1];
-      quad[k] = quadRank ? quadRank[info[k * 4 + 2]] : info[k * 4 + 2];
-    }
-    // the quad list's order is the GPU's pyramid order: report in (quad rank) order instead
+    found.forEach((texel, k) => {
+      corners.set(c01.subarray(texel * 4, texel * 4 + 4), k * 8);
+      corners.set(c23.subarray(texel * 4, texel * 4 + 4), k * 8 + 4);
+      ids[k] = info[texel * 4];
+      hamming[k] = info[texel * 4 + 1];
+      quad[k] = quadRank ? quadRank[info[texel * 4 + 2]] : info[texel * 4 + 2];
+    });
+    // found is in quad-list order; report in the order the quads are reported in
     const order = [...Array(n).keys()].sort((a, b) => quad[a] - quad[b]);
     const sorted = { corners: new Float32Array(n * 8), ids: new Int32Array(n),
       hamming: new Int32Array(n), quads: new Int32Array(n) };
@@ -343,7 +343,7 @@ export async function createMarkerStage(gl) {
     run,
     read,
     get textures() {
-      return listed ? { code: listed.code, list: listed.out, pyramid: listed.pyramid.tex } : {};
+      return listed ? { code: listed.out[2], corners: listed.out.slice(0, 2) } : {};
     },
     dispose() {
       releaseListed();

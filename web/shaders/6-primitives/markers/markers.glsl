@@ -1,4 +1,4 @@
-// Shared by the marker passes: the quad
+// Included by the marker pass: the quad
 // list of quads.out (u_c01, u_c23: corners clockwise on screen from the top-left-most; u_ids:
 // its four sides, -1 past the list's end), u_outWidth wide, and the homography of a quad.
 uniform sampler2D u_c01;
