@@ -466,9 +466,6 @@ def run_detect(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if marker_options is not None:
         kinds.append("markers")
-    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
-        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
-        return EXIT_USAGE
     if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
         print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
         return EXIT_USAGE
@@ -478,7 +475,7 @@ def run_detect(args: argparse.Namespace) -> int:
         except ImportError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-        return distributed.run_cli(args, paths, options, kinds, primitive_options)
+        return distributed.run_cli(args, paths, options, kinds, primitive_options, marker_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()

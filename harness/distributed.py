@@ -200,6 +200,7 @@ class BrowserPlugin(WorkerPlugin):
         kinds: list[str] | None,
         primitive_options: dict[str, Any] | None,
         overlay: str | None,
+        marker_options: dict[str, Any] | None = None,
     ) -> Detection | Failure:
         from .cli import backend_header
 
@@ -217,11 +218,16 @@ class BrowserPlugin(WorkerPlugin):
                 # again (on another worker, if one is free), instead of recording an error.
                 harness = self._open()
                 try:
-                    detection = (
-                        harness.detect(image, options, kinds, primitive_options)
-                        if kinds
-                        else harness.detect(image, options)
-                    )
+                    # The single-machine CLI's calls (cli._one_record): markers with their
+                    # options, other kinds with theirs.
+                    if marker_options is not None:
+                        detection = harness.detect(
+                            image, options, kinds, primitive_options, marker_options
+                        )
+                    elif kinds:
+                        detection = harness.detect(image, options, kinds, primitive_options)
+                    else:
+                        detection = harness.detect(image, options)
                 except Exception as error:
                     # A crash, a lost context, a time-out or an error in the page: this
                     # browser may be unusable, so it is closed and the image retried once in a
@@ -280,8 +286,11 @@ def _detect_task(
     kinds: list[str] | None,
     primitive_options: dict[str, Any] | None,
     overlay: str | None,
+    marker_options: dict[str, Any] | None = None,
 ) -> Detection | Failure:
-    return _plugin(plugin).detect(name, location, options, kinds, primitive_options, overlay)
+    return _plugin(plugin).detect(
+        name, location, options, kinds, primitive_options, overlay, marker_options
+    )
 
 
 def _header_task(plugin: str) -> dict[str, Any]:
@@ -351,8 +360,12 @@ def stream(
     ordered: bool = False,
     overlays: Sequence[str | None] | None = None,
     window: int | None = None,
+    marker_options: dict[str, Any] | None = None,
 ) -> Iterator[tuple[int, Detection | Failure]]:
     """``(index, result)`` for each of ``names`` (in input order if ``ordered``).
+
+    ``marker_options`` (validated, as :func:`harness.markers_decode.validate_marker_options`
+    gives them) decodes markers too: ``"markers"`` must then be among ``primitives``.
 
     ``plugin`` is the name :func:`register` returned. At most ``window`` images are in flight
     (default: four per worker thread, so none waits for its next image); in ordered mode
@@ -384,6 +397,7 @@ def stream(
             kinds,
             primitive_options,
             overlays[i],
+            marker_options,
             key=key,
             retries=2,
         )
@@ -456,6 +470,7 @@ def detect_many(
     as_completed: bool = False,
     backend: str = "webgl",
     harness_options: dict[str, Any] | None = None,
+    marker_options: dict[str, Any] | None = None,
 ) -> list[Detection | Failure] | Iterator[tuple[int, Detection | Failure]]:
     """Detects line segments in many images on a Dask cluster.
 
@@ -464,7 +479,9 @@ def detect_many(
     (default: the current one, ``distributed.get_client()``). ``options`` and ``primitives``
     (``["quads", "parallel"]``) and ``primitive_options`` are the detector's, as for
     :meth:`harness.Harness.detect`; ``harness_options`` are :class:`~harness.Harness`'s keyword
-    arguments for the workers' browsers.
+    arguments for the workers' browsers. ``marker_options`` (``{"dictionary": "4X4_50",
+    "size": 0.05, "camera": {...}}``) decodes markers, as ``primitives=["markers"]`` with
+    :meth:`harness.Harness.detect`'s ``marker_options``: each result's ``markers``.
 
     Returns one result per input, in input order: a :class:`~harness.result.Detection`, or a
     :class:`Failure` naming why that input has none. With ``as_completed=True``, an iterator of
@@ -476,11 +493,18 @@ def detect_many(
     names = [str(p) for p in paths_or_urls]
     options = validate_options(options or {})
     kinds = list(primitives) if primitives else None
+    if marker_options is not None:
+        from .markers_decode import validate_marker_options
+
+        marker_options = validate_marker_options(marker_options)
+        kinds = [*(k for k in kinds or [] if k != "markers"), "markers"]
     if kinds:
         primitive_options = validate_primitive_options(primitive_options or {})
     client = client if client is not None else distributed.get_client()
     plugin = register(client, backend, harness_options)
-    results = stream(names, client, plugin, options, kinds, primitive_options)
+    results = stream(
+        names, client, plugin, options, kinds, primitive_options, marker_options=marker_options
+    )
     if as_completed:
         return results
     out: list[Detection | Failure | None] = [None] * len(names)
@@ -589,7 +613,7 @@ def read_output(path: Path, repair: bool = True) -> Resumed:
 
 
 def _same_job(old: dict[str, Any], new: dict[str, Any]) -> list[str]:
-    keys = ("options", "primitives", "primitiveOptions")
+    keys = ("options", "primitives", "primitiveOptions", "markerOptions")
     return [k for k in keys if old.get(k) != new.get(k)]
 
 
@@ -599,6 +623,7 @@ def run_cli(
     options: dict[str, Any],
     kinds: list[str],
     primitive_options: dict[str, Any],
+    marker_options: dict[str, Any] | None = None,
 ) -> int:
     """``detect --scheduler ADDRESS | --workers N``: the single-machine CLI's output, on Dask."""
     from .cli import error_record, harness_options, overlay_paths, result_record
@@ -641,6 +666,8 @@ def run_cli(
     if kinds:
         job["primitives"] = kinds
         job["primitiveOptions"] = primitive_options
+    if marker_options is not None:
+        job["markerOptions"] = marker_options
     if resumed.header is not None and (differs := _same_job(resumed.header, job)):
         # Checked before any cluster starts: mixing two jobs' records in one file is never meant.
         print(
@@ -702,6 +729,7 @@ def run_cli(
             primitive_options,
             ordered=True,
             overlays=overlays,
+            marker_options=marker_options,
         ):
             i = todo[k]
             if isinstance(result, Failure):

@@ -471,3 +471,38 @@ def test_resume_refuses_a_file_written_with_other_options(folder: Path, tmp_path
     assert proc.returncode == 2
     assert f"{out} was written with other options" in proc.stderr
     assert out.read_text() == text, "the file is left as it was"
+
+
+@pytest.mark.browser
+@pytest.mark.slow
+def test_markers_on_dask_give_the_single_machine_records(tmp_path: Path) -> None:
+    """``detect --markers … --workers 1``: each record's markers (ids, corners, pose) as the
+    single-machine CLI writes them, and the header names the marker options."""
+    from harness.markers_scenes import marker_scene
+
+    folder = tmp_path / "markers"
+    folder.mkdir()
+    truth = []
+    for k in range(3):
+        scene = marker_scene(
+            np.random.default_rng([7, k]), "4X4_50", count=3, sides=(60.0, 140.0),
+            tilts=(0.0, 40.0), clutter=3, blur=0.5, noise=2.0,
+        )  # fmt: skip
+        Image.fromarray(scene.image).save(folder / f"m{k}.png")
+        truth.append(sorted(m.id for m in scene.markers))
+    cam = scene.camera
+    flags = ["--markers", "4X4_50", "--marker-size", "0.05",
+             "--camera", f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}"]  # fmt: skip
+    single = run_cli("detect", "--jsonl", *flags, str(folder))
+    assert single.returncode == 0, single.stderr
+    cluster = run_cli("detect", "--workers", "1", "--jsonl", *flags, str(folder))
+    assert cluster.returncode == 0, cluster.stderr
+    lines = cluster.stdout.splitlines()
+    assert [comparable(x) for x in lines] == [comparable(x) for x in single.stdout.splitlines()]
+    header = json.loads(lines[0])["header"]
+    assert header["markerOptions"]["dictionary"] == "4X4_50"
+    assert "markers" in header["primitives"]
+    records = [json.loads(x) for x in lines[1:]]
+    # the markers are there (not an empty list on both sides): the scenes' ids, with a pose
+    assert [sorted(m["id"] for m in r["markers"]) for r in records] == truth
+    assert all(len(m["translation"]) == 3 for r in records for m in r["markers"])
