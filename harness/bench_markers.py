@@ -16,7 +16,16 @@ of the marker's side of the true centre; every other detection is a false id. Co
 mean distance of the four corners in each detector's own order (ours and OpenCV's start at the
 marker's top-left); rotation error: the angle between the poses' rotations. Speed: paired in
 one page, frame by frame: lines only, lines + the marker search's quads, lines + markers, and
-js-aruco2. Writes ``docs/MARKERS.md`` and its plot ``docs/img/markers-recall.png``.
+js-aruco2.
+
+Set (b), real photos: the ArUco tutorial's photos from Debian's ``opencv-doc``
+(``tests/data/markers/``, 6X6_250: six loose markers, a GridBoard, a ChArUco board), with the
+ids OpenCV's ``ArucoDetector`` reports on them as the reference
+(``tests/data/markers/opencv_ids.json``; rerun here when OpenCV is installed, and any change
+is printed). Per photo: how many of the reference ids each detector reports, and the ids it
+reports beyond them. js-aruco2 reads them with its ``ARUCO_6X6_1000`` table (OpenCV's
+6X6_1000, whose first 250 codes are 6X6_250). Writes ``docs/MARKERS.md`` and its plot
+``docs/img/markers-recall.png``.
 """
 
 from __future__ import annotations
@@ -39,6 +48,8 @@ ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "MARKERS.md"
 IMG = ROOT / "docs" / "img"
 JS_ARUCO = ROOT / "node_modules" / "js-aruco2" / "src"
+PHOTO_DIR = ROOT / "tests" / "data" / "markers"
+JS_DICTIONARIES = {"6X6_250": ("ARUCO_6X6_1000", "aruco_6x6_1000.js")}  # ours → js-aruco2's
 DICTIONARY = "ARUCO_MIP_36h12"  # the one all three detectors ship
 CV_DICT = "DICT_ARUCO_MIP_36h12"
 TILT_BINS = [(0, 15), (15, 30), (30, 45), (45, 60), (60, 70), (70, 76)]
@@ -60,6 +71,7 @@ PAGE_HTML = """<!doctype html>
   <canvas id="gl" width="1" height="1"></canvas>
   <script src="js-aruco2/cv.js"></script>
   <script src="js-aruco2/aruco.js"></script>
+  <script src="js-aruco2/aruco_6x6_1000.js"></script>
   <script type="module" src="markers-bench.js"></script>
 </body>
 </html>
@@ -119,6 +131,15 @@ async function start() {
       : null;
     return { ours: plain(ours.markers), theirs, ms };
   };
+  // A photo of set (b): each detector's ids (js-aruco2 with its table `jsDictionary`).
+  page.photo = async (key, width, height, markerOptions, jsDictionary) => {
+    const data = await fetchBytes(key);
+    const ours = detector.detect({ data, width, height }, { primitives: ['markers'],
+      markerOptions });
+    const js = new window.AR.Detector({ dictionaryName: jsDictionary });
+    const theirs = js.detect({ data: new Uint8ClampedArray(data.buffer), width, height });
+    return { ours: Array.from(ours.markers.ids), theirs: theirs.map((m) => m.id) };
+  };
   // Warm up: SwiftShader compiles each pipeline on its first draw.
   const warm = { data: new Uint8Array(64 * 64 * 4).fill(128), width: 64, height: 64 };
   detector.detect(warm, { primitives: ['markers', 'quads', 'parallel'] });
@@ -153,6 +174,8 @@ def web_root_with_jsaruco() -> Iterator[Path]:
         (root / "js-aruco2").mkdir()
         for name in ("cv.js", "aruco.js"):
             shutil.copyfile(JS_ARUCO / name, root / "js-aruco2" / name)
+        for _, script in JS_DICTIONARIES.values():
+            shutil.copyfile(JS_ARUCO / "dictionaries" / script, root / "js-aruco2" / script)
         (root / "markers-bench.html").write_text(PAGE_HTML)
         (root / "markers-bench.js").write_text(PAGE_SCRIPT)
         yield root
@@ -204,6 +227,26 @@ def match(scene: MarkerScene, ids: list[int], corners: np.ndarray) -> tuple[list
     return found, len(ids) - len(used)
 
 
+def photo_set() -> list[tuple[Path, str, list[int]]]:
+    """Set (b): (photo, dictionary, OpenCV's ids on it) for each committed marker photo."""
+    import json
+
+    table = json.loads((PHOTO_DIR / "opencv_ids.json").read_text())["photos"]
+    return [(PHOTO_DIR / name, e["dictionary"], e["ids"]) for name, e in table.items()]
+
+
+def opencv_ids(image: np.ndarray, dictionary: str) -> list[int]:
+    """The ids OpenCV's ArucoDetector (default parameters) reports on an RGB or gray image."""
+    import cv2
+
+    from .markers_scenes import OPENCV_DICTS
+
+    gray = image if image.ndim == 2 else cv2.cvtColor(image, cv2.COLOR_RGB2GRAY)
+    d = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, OPENCV_DICTS[dictionary]))
+    _, ids, _ = cv2.aruco.ArucoDetector(d, cv2.aruco.DetectorParameters()).detectMarkers(gray)
+    return [] if ids is None else sorted(int(i) for i in ids.ravel())
+
+
 def opencv_detect(image: np.ndarray, camera: dict[str, float]) -> dict[str, Any]:
     import cv2
 
@@ -225,6 +268,7 @@ def opencv_detect(image: np.ndarray, camera: dict[str, float]) -> dict[str, Any]
 
 def run(args: argparse.Namespace) -> dict[str, Any]:
     from .browser import Harness, to_rgba
+    from .images import load_image
 
     frames = scenes(args.count, args.empty, args.seed)
     rows: list[dict[str, Any]] = []  # one per (true marker, detector)
@@ -274,8 +318,20 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
                     rows.append(row)
             if n % 10 == 0:
                 print(f"  {n + 1}/{len(frames)} frames", flush=True)
+        photos = []
+        for path, dictionary, reference in photo_set():
+            image = load_image(path)
+            now = opencv_ids(image, dictionary)
+            if now != reference:
+                print(f"  note: OpenCV now reports {now} on {path.name}, the table {reference}")
+            js_name, _ = JS_DICTIONARIES[dictionary]
+            got = h.call("photo", h._async._blob(to_rgba(image)), image.shape[1],
+                         image.shape[0], {"dictionary": dictionary}, js_name)  # fmt: skip
+            photos.append({"name": path.name, "size": image.shape[1::-1],
+                           "reference": reference, "ours": got["ours"],
+                           "js-aruco2": got["theirs"], "opencv": now})  # fmt: skip
     return {"rows": rows, "false": false_ids, "speed": speed, "cv_ms": cv_ms,
-            "renderer": renderer, "frames": frames}  # fmt: skip
+            "renderer": renderer, "frames": frames, "photos": photos}  # fmt: skip
 
 
 def _table(rows: list[dict[str, Any]], key: str, bins: list[tuple[float, float]]) -> list[str]:
@@ -355,6 +411,27 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
         "`solvePnP(SOLVEPNP_IPPE_SQUARE)` on its corners. js-aruco2 reports no pose here.",
         "",
     ]
+    if res.get("photos"):
+        out += [
+            "## Real photos (set b)",
+            "",
+            "The ArUco tutorial's photos from Debian's `opencv-doc` (tests/data/markers/, "
+            "dictionary 6X6_250), OpenCV's ids as the reference: reference ids found, and ids "
+            "reported beyond them (js-aruco2 through its ARUCO_6X6_1000 table).",
+            "",
+            "| photo | size | reference ids | ours | ours, other ids | js-aruco2 | "
+            "js-aruco2, other ids |",
+            "|---|---|---|---|---|---|---|",
+        ]
+        for p in res["photos"]:
+            ref = set(p["reference"])
+            cells = [p["name"], f"{p['size'][0]}×{p['size'][1]}", str(len(ref))]
+            for name in ("ours", "js-aruco2"):
+                got = p[name]
+                other = sorted(set(got) - ref)
+                cells += [f"{len(ref & set(got))}", ", ".join(map(str, other)) or "–"]
+            out.append("| " + " | ".join(cells) + " |")
+        out.append("")
     sp = res["speed"]
     if sp:
         med = {k: float(np.median([s[k] for s in sp])) for k in sp[0]}

@@ -297,6 +297,41 @@ def test_no_marker_on_marker_free_photos(harness) -> None:
             assert len(got) == 0, f"{name} {dictionary}: false ids {got.ids.tolist()}"
 
 
+# Set (b) of bench-markers: OpenCV's ArUco tutorial photos (tests/data/markers/, see NOTICE)
+# and the ids OpenCV's ArucoDetector reports on them. Ours on each: how many of those ids at
+# least (the photos as they decode today: 98 in singlemarkersoriginal.jpg is a marker seen
+# edge-on whose border the line detector does not close), and no id beyond them, nor twice.
+PHOTO_IDS = json.loads((ROOT / "tests" / "data" / "markers" / "opencv_ids.json").read_text())
+PHOTO_FLOORS = {"singlemarkersoriginal.jpg": 5, "board.jpg": 35, "charucoboard.jpg": 17}
+
+
+@browser
+@pytest.mark.parametrize("name", sorted(PHOTO_FLOORS))
+def test_real_photos_give_opencvs_ids(harness, name: str) -> None:
+    from harness.images import load_image
+
+    entry = PHOTO_IDS["photos"][name]
+    image = load_image(ROOT / "tests" / "data" / "markers" / name)
+    got = harness.detect(
+        image, primitives=["markers"], marker_options={"dictionary": entry["dictionary"]}
+    ).markers
+    ids = got.ids.tolist()
+    reference = set(entry["ids"])
+    assert len(ids) == len(set(ids)), f"an id reported twice: {sorted(ids)}"
+    assert set(ids) <= reference, f"ids OpenCV does not see: {sorted(set(ids) - reference)}"
+    assert len(set(ids) & reference) >= PHOTO_FLOORS[name], f"{sorted(ids)} of {sorted(reference)}"
+
+
+def test_photo_reference_ids_are_opencvs() -> None:
+    """The committed reference is what OpenCV's ArucoDetector reports (with the bench extra)."""
+    from harness.bench_markers import opencv_ids, photo_set
+    from harness.images import load_image
+
+    _cv2()
+    for path, dictionary, reference in photo_set():
+        assert opencv_ids(load_image(path), dictionary) == reference, path.name
+
+
 @browser
 def test_bad_marker_options_are_named_by_the_page(harness) -> None:
     image = _scene(1).image
