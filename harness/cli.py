@@ -192,6 +192,12 @@ BENCH_COMMANDS = [
         "marker figures beside OpenCV and js-aruco2; writes docs/MARKERS.md",
         "Benchmark marker decoding against OpenCV ArucoDetector and js-aruco2.",
     ),
+    (
+        "bench-paired",
+        ".bench_paired",
+        "the speed of a change: web/ at --base against this checkout's, alternating, per engine",
+        "Time web/ at a base commit against this checkout's web/ in one run, rounds alternating.",
+    ),
 ]
 
 
@@ -464,9 +470,6 @@ def run_detect(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if marker_options is not None:
         kinds.append("markers")
-    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
-        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
-        return EXIT_USAGE
     if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
         print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
         return EXIT_USAGE
@@ -476,7 +479,7 @@ def run_detect(args: argparse.Namespace) -> int:
         except ImportError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-        return distributed.run_cli(args, paths, options, kinds, primitive_options)
+        return distributed.run_cli(args, paths, options, kinds, primitive_options, marker_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
@@ -580,6 +583,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             from . import bench_markers
 
             return bench_markers.main(args)
+        if args.command == "bench-paired":
+            from . import bench_paired
+
+            return bench_paired.main(args)
         if args.command == "soak":
             from . import soak
 
