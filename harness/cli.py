@@ -71,7 +71,11 @@ class ReferenceBackend:
             found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
         if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
             quads = primitives.find_quads(
-                segments, w, h, markers_decode.quad_options(marker_options, primitive_options)
+                segments,
+                w,
+                h,
+                markers_decode.quad_options(marker_options, primitive_options),
+                luma=luminance(image),
             )
             found["markers"] = markers_decode.find_markers(
                 luminance(image), quads.corners, marker_options
@@ -466,9 +470,6 @@ def run_detect(args: argparse.Namespace) -> int:
         return EXIT_USAGE
     if marker_options is not None:
         kinds.append("markers")
-    if marker_options is not None and (args.scheduler or args.workers is not None or args.resume):
-        print("error: --markers does not run on Dask yet (drop --scheduler)", file=sys.stderr)
-        return EXIT_USAGE
     if args.overlay is not None and args.overlay.exists() and not args.overlay.is_dir():
         print(f"error: --overlay {args.overlay}: not a folder", file=sys.stderr)
         return EXIT_USAGE
@@ -478,7 +479,7 @@ def run_detect(args: argparse.Namespace) -> int:
         except ImportError as error:
             print(f"error: {error}", file=sys.stderr)
             return EXIT_USAGE
-        return distributed.run_cli(args, paths, options, kinds, primitive_options)
+        return distributed.run_cli(args, paths, options, kinds, primitive_options, marker_options)
     harness: Any
     if args.backend == "reference":
         harness = ReferenceBackend()
