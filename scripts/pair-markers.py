@@ -151,6 +151,10 @@ def main() -> int:
                           for k, v in out["outputs"].items()}  # fmt: skip
                 if digest["old"] != digest["new"]:
                     mismatches.append(s.name)
+                    o, n = out["outputs"]["old"], out["outputs"]["new"]
+                    keys = [k for k in sorted(set(o) | set(n)) if o.get(k) != n.get(k)]
+                    print(f"  {s.name} differs in {', '.join(keys)}:",
+                          {k: (o.get(k), n.get(k)) for k in keys[:2]})  # fmt: skip
                 same = "==" if digest["old"] == digest["new"] else "!="
                 print(f"  {s.name}: {out['outputs']['new']['count']} markers, "
                       f"sha256 {digest['new'][:12]} {same} {digest['old'][:12]}")  # fmt: skip

@@ -1,10 +1,11 @@
 // Markers from the quadrilaterals: each quad of the quad list is read as a square fiducial
 // marker on the GPU (one thread per quad: markers.decode samples its cell grid through the
 // quad's homography, thresholds it by the quad's own border contrast and matches the code in
-// all four rotations against a dictionary within a Hamming bound, and writes the marker's
-// corners from its own top-left). The quad list is compact and its count is on the CPU
-// already (the quads are read back first), so only the decode's texels of those quads are
-// read back: no compaction pass and no count to wait for. On the CPU, the same marker found
+// all four rotations against a dictionary within a Hamming bound). The quad list is compact
+// and it is on the CPU already (the quads are read back first: their count and corners), so
+// only the decode's texels of those quads are read back, one integer texel each: no
+// compaction pass, no count to wait for, no corners read twice. On the CPU, each marker's
+// corners are its quad's turned to start at the marker's own top-left, the same marker found
 // twice is reported once and, with a camera, each marker's pose is solved (pose.js).
 // harness/markers_decode.py applies the same rules in NumPy.
 //
@@ -203,8 +204,7 @@ export async function createMarkerStage(gl) {
     const width = 2 * Math.ceil(capacity / (4 * pairs));
     const rows = 2 * pairs;
     const t = (name, format) => createTexture(gl, name, width, rows, format);
-    const out = [t('markers.c01', 'rgba32f'), t('markers.c23', 'rgba32f'),
-      t('markers.code', 'rgba32i')];
+    const out = [t('markers.code', 'rgba32i')];
     listed = { capacity, width, rows, out,
       target: createTarget(gl, 'markers.decode', out) };
   }
@@ -261,23 +261,18 @@ export async function createMarkerStage(gl) {
    * Reads the last run's markers back (synchronously): {count, dictionary, ids, corners
    * (8 floats each, the marker's own top-left first, clockwise on screen), hamming, quads (the
    * quad-list index of each), and with a camera rotation (9 each, row-major), translation (3
-   * each), reprojection (RMS px)}. `quadRank` maps quad-list indices to the order the quads
-   * are reported in (-1 past the quad list's end: the quad list is compact, so its quads are
-   * the indices below the first -1); without it, every entry of the capacity is read.
+   * each), reprojection (RMS px)}. `quads` is the quad list as read back: {count, c01, c23
+   * (4 floats a quad each, in quad-list order: corners clockwise on screen), rank (the order
+   * each quad-list entry is reported in)}.
    */
-  function read(quadRank = null) {
-    let quadCount = last.capacity;
-    if (quadRank) {
-      quadCount = 0;
-      while (quadCount < quadRank.length && quadRank[quadCount] >= 0) quadCount += 1;
-    }
+  function read({ count: quadCount, c01, c23, rank: quadRank }) {
     // the block of decode texels that holds quads 0 … quadCount - 1: whole row pairs
     // (column pair by column pair) once a column pair is full, else the first rows of one
     const groups = Math.ceil(quadCount / 4);
     const pairs = listed.rows >> 1;
     const w = 2 * Math.ceil(groups / pairs);
     const h = 2 * Math.min(groups, pairs);
-    const [c01, c23, info] = [0, 1, 2].map((a) => readBlock(a, w, h, a === 2));
+    const info = readBlock(0, w, h, true);
     const found = [];
     for (let k = 0; k < quadCount; k++) {
       const [x, y] = decodeTexel(k);
@@ -290,11 +285,21 @@ export async function createMarkerStage(gl) {
     const hamming = new Int32Array(n);
     const quad = new Int32Array(n);
     found.forEach((texel, k) => {
-      corners.set(c01.subarray(texel * 4, texel * 4 + 4), k * 8);
-      corners.set(c23.subarray(texel * 4, texel * 4 + 4), k * 8 + 4);
+      const q = info[texel * 4 + 2];
+      // A code read with rotation r (the grid turned r quarter turns counter-clockwise, as
+      // OpenCV's bytesList holds it) has the marker's own top-left at the quad's corner
+      // (4 − r) mod 4: the corners are turned so the first is the marker's top-left,
+      // clockwise on screen (OpenCV's order).
+      const first = (4 - info[texel * 4 + 3]) & 3;
+      for (let j = 0; j < 4; j++) {
+        const m = (first + j) & 3;
+        const from = m < 2 ? c01 : c23;
+        corners[k * 8 + 2 * j] = from[q * 4 + (m & 1) * 2];
+        corners[k * 8 + 2 * j + 1] = from[q * 4 + (m & 1) * 2 + 1];
+      }
       ids[k] = info[texel * 4];
       hamming[k] = info[texel * 4 + 1];
-      quad[k] = quadRank ? quadRank[info[texel * 4 + 2]] : info[texel * 4 + 2];
+      quad[k] = quadRank[q];
     });
     // found is in quad-list order; report in the order the quads are reported in
     const order = [...Array(n).keys()].sort((a, b) => quad[a] - quad[b]);
@@ -343,7 +348,7 @@ export async function createMarkerStage(gl) {
     run,
     read,
     get textures() {
-      return listed ? { code: listed.out[2], corners: listed.out.slice(0, 2) } : {};
+      return listed ? { code: listed.out[0] } : {};
     },
     dispose() {
       releaseListed();

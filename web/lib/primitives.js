@@ -316,7 +316,7 @@ export async function createPrimitiveStage(gl) {
       if (lastKinds.includes('markers')) { // quad-list position → reported quad index
         const quadRank = new Int32Array(opts.maxQuads).fill(-1);
         order.forEach((q, k) => { quadRank[q] = k; });
-        out.markers = markerStage.read(quadRank);
+        out.markers = markerStage.read({ count: n, c01, c23, rank: quadRank });
       }
     }
     if (lastKinds.includes('parallel')) {

@@ -13,13 +13,9 @@
 // middle half between black and white (a marker's cells are black or white; text and texture
 // give grays), and its code lies within u_maxHamming bits of a dictionary code in one of its
 // four rotations (nearest first; ties: the lower id, then the lower rotation).
-// A code read with rotation r (the grid turned r quarter turns counter-clockwise, as
-// OpenCV's bytesList holds it) has the marker's own top-left at the quad's corner
-// (4 − r) mod 4: the corners are turned so the first is the marker's top-left, clockwise on
-// screen (OpenCV's order).
-// Out, in decodeIndex's layout (markers.js reads back the texels of the frame's quads):
-// corners (x0, y0, x1, y1), (x2, y2, x3, y3) and (id, hamming, quad index, rotation);
-// id -1 where the quad is no marker.
+// Out, in decodeIndex's layout (markers.js reads back the texels of the frame's quads and
+// takes their corners from the quad list it read already): (id, hamming, quad index,
+// rotation), id -1 where the quad is no marker.
 uniform sampler2D u_frame;
 uniform usampler2D u_dictionary;  // texel (m, 0): rotations 0, 1 as (lo, hi) words; (m, 1): 2, 3
 // MARKER_SIZE (a loader define, one program per dictionary size: 4, 5 or 6): n, the code
@@ -33,9 +29,7 @@ uniform int u_maxUncertain;
 uniform float u_minContrast;
 uniform float u_maxAspect;
 uniform int u_capacity;           // entries of the quad list
-layout(location = 0) out vec4 o_c01;
-layout(location = 1) out vec4 o_c23;
-layout(location = 2) out ivec4 o_marker;
+layout(location = 0) out ivec4 o_marker;
 
 // Luma at a point, bilinear between the four pixels around it, the point clamped to the
 // image (harness/reference/line_list.py's sample_bilinear, in its operation order).
@@ -75,7 +69,6 @@ float cellMean(mat3 H, float col, float row, float cells, ivec2 size) {
 
 void main() {
   int index = decodeIndex(ivec2(gl_FragCoord.xy));
-  o_c01 = o_c23 = vec4(0.0);
   o_marker = ivec4(-1);
   if (index >= u_capacity) return;
   ivec2 t = quadTexel(index);
@@ -162,8 +155,5 @@ void main() {
     }
   }
   if (bestId < 0 || best > u_maxHamming) return;
-  int first = (4 - bestRotation) & 3;
-  o_c01 = vec4(c[first], c[(first + 1) & 3]);
-  o_c23 = vec4(c[(first + 2) & 3], c[(first + 3) & 3]);
   o_marker = ivec4(bestId, best, index, bestRotation);
 }
