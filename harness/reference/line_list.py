@@ -340,23 +340,24 @@ def keep_scored(seg: np.ndarray, min_score: float) -> np.ndarray:
 # statistic is LSD's, not the atoms': the atoms of a run are aligned by construction, and the
 # 7×7 gradient correlates neighbouring directions, so counting atoms measured a weaker test
 # (docs/HISTORY.md). Along the segment, one sample per pixel of length (m = ⌊length⌋, at the
-# centres of m equal steps) on three lines: the segment's own and one 0.5 px either side. Each
-# sample takes the 2×2 block of pixels nearest it, LSD's gradient of the luma there (com1 =
-# d - a, com2 = b - c, gx = com1 + com2, gy = com1 - com2, integer), and is aligned when |g|
-# is above LSD's quantisation bound (‖g‖/2 ≥ 2 / sin 22.5°, i.e. gx² + gy² ≥ 110) and its
-# edge direction (-gy, gx) lies within one bin either side of the segment's direction p1 → p2
-# (polarity kept: the layer's tolerance, p = 2 / bins of all directions). Two rectangles are
-# tried, as LSD tries widths: the outer lines (n = 2m: an edge spread over two pixels by blur)
-# and the centre line (n = m: a sharp edge, which only one row of blocks sees). k aligned of
-# n; under the a-contrario model (independent, uniformly distributed directions) P[≥ k of n]
-# = B(n, k, p), bounded by Chernoff's relative-entropy bound B ≤ exp(-n·KL(k/n ‖ p)) for
-# k > np (exact at k = n; a closed form, so float32 on the GPU needs no log-gamma nor a sum
-# over the tail). NFA = N_tests · B with N_tests = W·H·bins·2: one candidate per start pixel
-# and layer (the run from a start is fixed by the line segment map, so, unlike LSD's
-# (W·H)^{5/2} rectangles, the candidates are not every pair of endpoints and every width),
-# times the two widths. The better rectangle counts; kept when log10 NFA ≤ logEpsilon.
-NFA_OFFSETS = (-0.5, 0.0, 0.5)  # px across the line: the sample lines (see nfa_counts)
-NFA_WIDTHS = 2  # the rectangles tried per segment: the two outer lines, or the centre line
+# centres of m equal steps) on two lines 0.5 px either side of it. Each sample takes the 2×2
+# block of pixels nearest it, LSD's gradient of the luma there (com1 = d - a, com2 = b - c,
+# gx = com1 + com2, gy = com1 - com2, integer), and is aligned when |g| is above LSD's
+# quantisation bound (‖g‖/2 ≥ 2 / sin 22.5°, i.e. gx² + gy² ≥ 110) and its edge direction
+# (-gy, gx) lies within one bin either side of the segment's direction p1 → p2 (polarity
+# kept: the layer's tolerance, p = 2 / bins of all directions). Three rectangles are tried,
+# as LSD tries widths: both lines (n = 2m: an edge that blur spreads over two pixels) and
+# either line alone (n = m: a sharp edge, which only the one row of blocks straddling it
+# sees; the two lines' blocks lie a pixel apart, so one of them is that row). k aligned of n;
+# under the a-contrario model (independent, uniformly distributed directions) P[≥ k of n] =
+# B(n, k, p), bounded by Chernoff's relative-entropy bound B ≤ exp(-n·KL(k/n ‖ p)) for k > np
+# (exact at k = n; a closed form, so float32 on the GPU needs no log-gamma nor a sum over the
+# tail). NFA = N_tests · B with N_tests = W·H·bins·3: one candidate per start pixel and layer
+# (the run from a start is fixed by the line segment map, so, unlike LSD's (W·H)^{5/2}
+# rectangles, the candidates are not every pair of endpoints and every width), times the
+# three rectangles. The best rectangle counts; kept when log10 NFA ≤ logEpsilon.
+NFA_OFFSETS = (-0.5, 0.5)  # px across the line: the two sample lines (see nfa_counts)
+NFA_WIDTHS = 3  # the rectangles tried per segment: both lines, or either one
 NFA_MIN_GRADIENT2 = 110  # gx² + gy² ≥ 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2 grey levels
 INV_LN10 = 0.4342944819  # 1 / ln 10, as the shader's constant
 
@@ -375,8 +376,9 @@ def nfa_log_tests(width: int, height: int, bins: int) -> np.float32:
 def nfa_counts(
     seg: np.ndarray, luma: np.ndarray, bins: int
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(k on the two outer lines, k on the centre line, m) per segment: aligned samples of m =
-    ⌊length⌋ per line (see above), in the shader's float32 operation order."""
+    """(k on the line at offset -0.5 px, k on the line at +0.5 px, m) per segment, the offsets
+    along the normal (-v.y, v.x) of p1 → p2: aligned samples of m = ⌊length⌋ per line (see
+    above), in the shader's float32 operation order (nfa.frag's minus, plus)."""
     f32 = np.float32
     h, w = luma.shape
     count = len(seg)
@@ -395,7 +397,7 @@ def nfa_counts(
     qx = seg[owner, 0] + e[owner, 0] * fr
     qy = seg[owner, 1] + e[owner, 1] * fr
     lum = luma.astype(np.int32)
-    outer, centre = zeros.copy(), zeros.copy()
+    minus, plus = zeros.copy(), zeros.copy()
     for j in NFA_OFFSETS:
         x = np.floor(qx - v[owner, 1] * f32(j)).astype(np.int64)
         y = np.floor(qy + v[owner, 0] * f32(j)).astype(np.int64)
@@ -410,11 +412,11 @@ def nfa_counts(
         aligned = inside & (mag2 >= NFA_MIN_GRADIENT2) & (dot > 0)
         aligned &= dot * dot >= cos2 * mag2.astype(f32)
         hits = np.bincount(owner[aligned], minlength=count)
-        if j == 0.0:
-            centre += hits
+        if j < 0:
+            minus += hits
         else:
-            outer += hits
-    return outer, centre, m
+            plus += hits
+    return minus, plus, m
 
 
 def log10_nfa(k: np.ndarray, n: np.ndarray, p: np.float32, log_tests: np.float32) -> np.ndarray:
@@ -431,13 +433,15 @@ def log10_nfa(k: np.ndarray, n: np.ndarray, p: np.float32, log_tests: np.float32
 
 
 def segment_log10_nfa(seg: np.ndarray, luma: np.ndarray, bins: int) -> np.ndarray:
-    """Per segment, the better (lower) log10 NFA of its two rectangles: the outer lines (2m
-    samples, an edge spread over two pixels) and the centre line (m samples, a sharp edge)."""
+    """Per segment, the best (lowest) log10 NFA of its three rectangles: both lines (2m
+    samples: an edge that blur spreads over two pixels), or either line alone (m samples: a
+    sharp edge, whose gradient only the one row of blocks straddling it sees)."""
     h, w = luma.shape
-    outer, centre, m = nfa_counts(seg, luma, bins)
+    minus, plus, m = nfa_counts(seg, luma, bins)
     p, _ = nfa_tolerance(bins)
-    log_tests = nfa_log_tests(w, h, bins)
-    return np.minimum(log10_nfa(outer, 2 * m, p, log_tests), log10_nfa(centre, m, p, log_tests))
+    t = nfa_log_tests(w, h, bins)
+    both = log10_nfa(minus + plus, 2 * m, p, t)
+    return np.minimum(both, np.minimum(log10_nfa(minus, m, p, t), log10_nfa(plus, m, p, t)))
 
 
 def keep_valid(seg: np.ndarray, luma: np.ndarray, bins: int, log_epsilon: float) -> np.ndarray:

@@ -13,7 +13,7 @@ import { uniformValue } from '../options.js';
 import { MergeStep } from './merge.js';
 
 /** The rectangles pass nfa tries per segment (nfa.frag; NFA_WIDTHS in the twin). */
-const NFA_WIDTHS = 2;
+const NFA_WIDTHS = 3;
 
 export class LineListStage {
   constructor(gl) {
@@ -105,8 +105,8 @@ export class LineListStage {
 
   /**
    * Pass nfa: the a-contrario test over the merged list (the fitted one without the merge),
-   * into the final list. N_tests = W·H·bins·2 (a candidate per start pixel and layer, two
-   * rectangle widths); p and cos² τ for one bin either side (the twin's nfa_tolerance and
+   * into the final list. N_tests = W·H·bins·3 (a candidate per start pixel and layer, three
+   * rectangles); p and cos² τ for one bin either side (the twin's nfa_tolerance and
    * nfa_log_tests compute the same float64 values, rounded to float32).
    */
   validate(passes, { frame, width, height, opts }, timer) {

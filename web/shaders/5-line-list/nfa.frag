@@ -3,18 +3,19 @@
 // Pass "nfa": the a-contrario validation of the final line list (after merge.out, or after
 // linelist when the merge is off), one fragment per entry: LSD's number of false alarms (von
 // Gioi et al., IPOL 2012). Along the segment, one sample per pixel of length (m = ⌊length⌋
-// samples, at the centres of m equal steps) on each of three lines: the segment's own and one
-// 0.5 px either side. Each sample takes the 2×2 block of pixels nearest it and LSD's gradient
-// of the luma there (integer), and is aligned when gx² + gy² ≥ NFA_MIN_GRADIENT2 (LSD's
-// quantisation bound) and its edge direction (-gy, gx) lies within one bin of the segment's
-// direction p1 → p2 (a cos² test, polarity kept). Two rectangles are tried, as LSD tries
-// widths: the two outer lines (n = 2m: an edge spread over two pixels) and the centre line
-// (n = m: a sharp edge, whose gradient only one row of blocks sees). For each, k aligned of
-// n; under the a-contrario model each sample is aligned with probability p = 2 / bins, and
+// samples, at the centres of m equal steps) on each of two lines 0.5 px either side of it.
+// Each sample takes the 2×2 block of pixels nearest it and LSD's gradient of the luma there
+// (integer), and is aligned when gx² + gy² ≥ NFA_MIN_GRADIENT2 (LSD's quantisation bound)
+// and its edge direction (-gy, gx) lies within one bin of the segment's direction p1 → p2 (a
+// cos² test, polarity kept). Three rectangles are tried, as LSD tries widths: both lines
+// (n = 2m: an edge that blur spreads over two pixels) and either line alone (n = m: a sharp
+// edge, whose gradient only the one row of blocks straddling it sees; the two lines' blocks
+// lie one pixel apart, so one of them is that row). For each, k aligned of n; under the
+// a-contrario model each sample is aligned with probability p = 2 / bins, and
 // the binomial tail is bounded by Chernoff's B(n, k, p) ≤ exp(-n·KL(k/n ‖ p)) (exact at
 // k = n; a closed form, robust in float32: no log-gamma, no sum over the tail). log10 NFA =
-// log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·2 (one candidate per start pixel and
-// layer, two widths); the better rectangle counts. The entry is kept when log10 NFA ≤
+// log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·3 (one candidate per start pixel and
+// layer, three rectangles); the best rectangle counts. The entry is kept when log10 NFA ≤
 // u_logEpsilon, else written as zeros (length 0: dropped on read-back, like a merged-away
 // piece). harness/reference/line_list.py (nfa_counts, log10_nfa) computes the same in the
 // same float32 order.
@@ -25,7 +26,7 @@ uniform sampler2D u_frame;  // its luma
 uniform int u_maxSegments;
 uniform float u_p;          // 2 / bins: the share of directions within one bin either side
 uniform float u_cos2;       // cos²(360° / bins)
-uniform float u_logTests;   // log10(W·H·bins·2)
+uniform float u_logTests;   // log10(W·H·bins·3)
 uniform float u_logEpsilon;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
@@ -74,14 +75,14 @@ void main() {
   float inv = 0.5 / float(m);
   vec2 across = vec2(-v.y, v.x) * 0.5;
   ivec2 size = textureSize(u_frame, 0);
-  int outer = 0, centre = 0;
+  int minus = 0, plus = 0;  // aligned samples on the lines q - across and q + across
   for (int j = 0; j < m; j++) {
     float fr = float(2 * j + 1) * inv;
     vec2 q = vec2(ends.x + e.x * fr, ends.y + e.y * fr);
-    outer += int(aligned(q - across, v, size)) + int(aligned(q + across, v, size));
-    centre += int(aligned(q, v, size));
+    minus += int(aligned(q - across, v, size));
+    plus += int(aligned(q + across, v, size));
   }
-  float logNfa = min(log10Nfa(outer, 2 * m), log10Nfa(centre, m));
+  float logNfa = min(log10Nfa(minus + plus, 2 * m), min(log10Nfa(minus, m), log10Nfa(plus, m)));
   if (logNfa > u_logEpsilon) return;
   o_ends = ends;
   o_shape = shape;
