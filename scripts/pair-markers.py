@@ -1,10 +1,11 @@
 #!/usr/bin/env python3
 """Pairs the marker stage of an older ``web/`` against this tree's, in one page, alternating.
 
-Usage: ``.venv/bin/python scripts/pair-markers.py [--old REF] [--renderer swiftshader|llvmpipe]
-[--frames N] [--rounds R] [--dictionary NAME]``.
+Usage: ``.venv/bin/python scripts/pair-markers.py [--old REF] [--new REF] [--renderer
+swiftshader|llvmpipe] [--frames N] [--rounds R] [--dictionary NAME]``.
 
-Both ``web/`` trees (``git archive REF web`` and the working tree's) are served side by side
+Both ``web/`` trees (``git archive REF web``; the new one the working tree's unless ``--new``
+names a commit) are served side by side
 and one page loads both detectors (one WebGL2 context each). On each of bench-markers' synthetic
 640×480 frames (seed 0: every condition and marker-free clutter), each round times
 ``detect(frame)`` (lines only), ``detect(frame, {primitives: ['quads']})`` with the marker
@@ -114,6 +115,7 @@ def old_web(ref: str, dest: Path) -> None:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--old", default="main", help="git ref of the old web/ (main)")
+    ap.add_argument("--new", help="git ref of the new web/ (default: the working tree)")
     ap.add_argument("--renderer", default="swiftshader", choices=["swiftshader", "llvmpipe"])
     ap.add_argument("--frames", type=int, default=14, help="frames (spread over the set; 14)")
     ap.add_argument("--rounds", type=int, default=4, help="timed rounds per frame (4)")
@@ -132,7 +134,11 @@ def main() -> int:
         root.rename(tmp / "old")
         root.mkdir()
         (tmp / "old").rename(root / "old")
-        shutil.copytree(ROOT / "web", root / "new")
+        if args.new:
+            old_web(args.new, tmp / "n")
+            (tmp / "n" / "web").rename(root / "new")
+        else:
+            shutil.copytree(ROOT / "web", root / "new")
         (root / "pair.html").write_text(PAGE_HTML)
         (root / "pair.js").write_text(PAGE_SCRIPT)
         times: dict[str, list[float]] = {}
@@ -163,7 +169,7 @@ def main() -> int:
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     med = {k: float(np.median(v)) for k, v in times.items()}
-    print(f"\nRenderer: {renderer}; old = {args.old}, new = working tree; "
+    print(f"\nRenderer: {renderer}; old = {args.old}, new = {args.new or 'working tree'}; "
           f"{len(frames)} frames × {args.rounds} rounds, dictionary {args.dictionary}")  # fmt: skip
     print("| variant | old ms | new ms | new ÷ old |")
     print("|---|---|---|---|")

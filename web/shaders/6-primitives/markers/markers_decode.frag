@@ -48,11 +48,17 @@ float lumaBilinear(vec2 p, ivec2 size) {
   return top + (bottom - top) * w.y;
 }
 
-// Set bits of v (GLSL ES 3.00 has no bitCount): the SWAR sum of bit pairs, nibbles, bytes.
-int popCount(uint v) {
-  v = v - ((v >> 1) & 0x55555555u);
-  v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
-  return int((((v + (v >> 4)) & 0x0f0f0f0fu) * 0x01010101u) >> 24);
+// Set bits of the 64-bit word (lo, hi) (GLSL ES 3.00 has no bitCount): the SWAR sums of bit
+// pairs and nibbles of each half, then the two halves' nibble sums added (each at most
+// 4 + 4 = 8, so a nibble still holds it) and summed over bytes once — the same count as two
+// 32-bit counts added, in fewer operations.
+int popCount64(uint lo, uint hi) {
+  lo = lo - ((lo >> 1) & 0x55555555u);
+  hi = hi - ((hi >> 1) & 0x55555555u);
+  lo = (lo & 0x33333333u) + ((lo >> 2) & 0x33333333u);
+  hi = (hi & 0x33333333u) + ((hi >> 2) & 0x33333333u);
+  uint v = lo + hi;
+  return int((((v & 0x0f0f0f0fu) + ((v >> 4) & 0x0f0f0f0fu)) * 0x01010101u) >> 24);
 }
 
 // Mean luma of grid cell (col, row) of `cells` per side: 3 × 3 samples at ±1/4 cell.
@@ -143,15 +149,17 @@ void main() {
   for (int m = 0; m < u_dictionarySize; m++) {
     uvec4 r01 = texelFetch(u_dictionary, ivec2(m, 0), 0);
     uvec4 r23 = texelFetch(u_dictionary, ivec2(m, 1), 0);
-    int d0 = popCount(bits.x ^ r01.x) + popCount(bits.y ^ r01.y);
-    int d1 = popCount(bits.x ^ r01.z) + popCount(bits.y ^ r01.w);
-    int d2 = popCount(bits.x ^ r23.x) + popCount(bits.y ^ r23.y);
-    int d3 = popCount(bits.x ^ r23.z) + popCount(bits.y ^ r23.w);
+    int d0 = popCount64(bits.x ^ r01.x, bits.y ^ r01.y);
+    int d1 = popCount64(bits.x ^ r01.z, bits.y ^ r01.w);
+    int d2 = popCount64(bits.x ^ r23.x, bits.y ^ r23.y);
+    int d3 = popCount64(bits.x ^ r23.z, bits.y ^ r23.w);
     int d = min(min(d0, d1), min(d2, d3));
     if (d < best) {
       best = d;
       bestId = m;
       bestRotation = d0 == d ? 0 : (d1 == d ? 1 : (d2 == d ? 2 : 3));
+      // No later code can be nearer than an exact match (and ties keep the lower id).
+      if (d == 0) break;
     }
   }
   if (bestId < 0 || best > u_maxHamming) return;
