@@ -467,7 +467,10 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
         "  them (a side that runs on past the corner closes no quad of four).",
         "- js-aruco2's default for ARUCO_MIP_36h12 accepts codes up to 11 bits away, hence its",
         "  false ids on clutter; ours and OpenCV's bound (⌊0.6 · maxCorrectionBits⌋) give none.",
-        "- Speed: on a loaded machine the milliseconds are upper bounds (see the load above).",
+        "- Speed: on a loaded machine the milliseconds are upper bounds (see the load above),",
+        "  and markers − quads is a difference of two medians of ~100 ms each: a few ms either",
+        "  way is noise. `scripts/pair-markers.py` pairs the marker stage of two commits in one",
+        "  page, frame by frame and round by round (docs/HISTORY.md, the decode's speed).",
         "",
     ]
     return "\n".join(out) + "\n"

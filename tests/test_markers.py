@@ -298,11 +298,11 @@ def test_no_marker_on_marker_free_photos(harness) -> None:
 
 
 # Set (b) of bench-markers: OpenCV's ArUco tutorial photos (tests/data/markers/, see NOTICE)
-# and the ids OpenCV's ArucoDetector reports on them. Ours on each: how many of those ids at
-# least (the photos as they decode today: 98 in singlemarkersoriginal.jpg is a marker seen
-# edge-on whose border the line detector does not close), and no id beyond them, nor twice.
+# and the ids OpenCV's ArucoDetector reports on them. Ours on each: all of those ids (98 in
+# singlemarkersoriginal.jpg, a marker seen at a steep tilt, came with the three-sided quads
+# of dc1928b), and no id beyond them, nor twice.
 PHOTO_IDS = json.loads((ROOT / "tests" / "data" / "markers" / "opencv_ids.json").read_text())
-PHOTO_FLOORS = {"singlemarkersoriginal.jpg": 5, "board.jpg": 35, "charucoboard.jpg": 17}
+PHOTO_FLOORS = {"singlemarkersoriginal.jpg": 6, "board.jpg": 35, "charucoboard.jpg": 17}
 
 
 @browser
