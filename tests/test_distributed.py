@@ -506,3 +506,26 @@ def test_markers_on_dask_give_the_single_machine_records(tmp_path: Path) -> None
     # the markers are there (not an empty list on both sides): the scenes' ids, with a pose
     assert [sorted(m["id"] for m in r["markers"]) for r in records] == truth
     assert all(len(m["translation"]) == 3 for r in records for m in r["markers"])
+
+
+def test_resume_refuses_a_file_written_with_other_marker_options(
+    folder: Path, tmp_path: Path
+) -> None:
+    from harness import options as schema
+    from harness.markers_decode import validate_marker_options
+
+    out = tmp_path / "out.jsonl"
+    job = {
+        "options": schema.validate_options({}),
+        "primitives": ["markers"],
+        "primitiveOptions": schema.validate_primitive_options({}),
+        "markerOptions": validate_marker_options({"dictionary": "5X5_100"}),
+    }
+    header = {"header": {"renderer": "x", **job}}
+    text = json.dumps(header) + "\n" + json.dumps({"image": "a.png", "count": 0}) + "\n"
+    out.write_text(text)
+    args = ["detect", "--jsonl", "--resume", "--output", str(out), str(folder)]
+    proc = run_cli(*args, "--markers", "4X4_50")
+    assert proc.returncode == 2, proc.stderr
+    assert f"{out} was written with other markerOptions;" in proc.stderr
+    assert out.read_text() == text, "the file is left as it was"
