@@ -1,8 +1,9 @@
 #!/usr/bin/env python3
 """Pairs the marker stage of an older ``web/`` against this tree's, in one page, alternating.
 
-Usage: ``.venv/bin/python scripts/pair-markers.py [--old REF] [--new REF] [--renderer
-swiftshader|llvmpipe] [--frames N] [--rounds R] [--dictionary NAME]``.
+Usage: ``.venv/bin/python scripts/pair-markers.py [--old REF] [--new REF] [--browser
+chromium|firefox|webkit] [--renderer swiftshader|llvmpipe] [--frames N] [--rounds R]
+[--dictionary NAME]``.
 
 Both ``web/`` trees (``git archive REF web``; the new one the working tree's unless ``--new``
 names a commit) are served side by side
@@ -116,7 +117,9 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--old", default="main", help="git ref of the old web/ (main)")
     ap.add_argument("--new", help="git ref of the new web/ (default: the working tree)")
-    ap.add_argument("--renderer", default="swiftshader", choices=["swiftshader", "llvmpipe"])
+    ap.add_argument("--browser", default="chromium", choices=["chromium", "firefox", "webkit"])
+    ap.add_argument("--renderer", choices=["swiftshader", "llvmpipe"],
+                    help="Chromium: swiftshader (default) or llvmpipe")  # fmt: skip
     ap.add_argument("--frames", type=int, default=14, help="frames (spread over the set; 14)")
     ap.add_argument("--rounds", type=int, default=4, help="timed rounds per frame (4)")
     ap.add_argument("--dictionary", default="ARUCO_MIP_36h12")
@@ -143,7 +146,9 @@ def main() -> int:
         (root / "pair.js").write_text(PAGE_SCRIPT)
         times: dict[str, list[float]] = {}
         mismatches = []
-        harness = Harness(root=root, page="pair.html", renderer=args.renderer, ready_timeout=120.0)
+        renderer = args.renderer or ("swiftshader" if args.browser == "chromium" else None)
+        harness = Harness(root=root, page="pair.html", browser=args.browser, renderer=renderer,
+                          ready_timeout=120.0)  # fmt: skip
         with harness as h:
             renderer = h.info.renderer_string
             for _cond, s in frames:
