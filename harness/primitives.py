@@ -183,10 +183,6 @@ def _angle(vx: np.ndarray, vy: np.ndarray) -> np.ndarray:
     return np.where((vy == 0) & (vx < 0), F32(180.0), a).astype(F32)
 
 
-CLOSE_SAMPLES = 16  # along an open chain's closing side
-CLOSE_REACH = 1.5  # px either side of it, as the line list's contrast
-
-
 def closing_side(
     seg: np.ndarray,
     luma: np.ndarray,
@@ -198,9 +194,8 @@ def closing_side(
 ) -> np.ndarray:
     """Whether the side from k's end to i's start closes the open chain i → j → k: at least
     ``minSide`` long, turning from k and into i by ``minAngle``…``maxAngle`` in the chain's
-    sense (so the four sides are convex), and an edge along it in the luma: its mean contrast
-    across (``CLOSE_SAMPLES`` samples ``CLOSE_REACH`` px either side, bright on the left of
-    its direction as for every segment) at least half the mean of the three sides' own."""
+    sense (so the four sides are convex), and an edge along it in the luma: its strength (see
+    :func:`fit_closing_side`) at least half the mean contrast of the three sides."""
     c = _columns(seg)
     px, py = c["x2"][k], c["y2"][k]
     vx, vy = c["x1"][i] - px, c["y1"][i] - py
@@ -211,18 +206,65 @@ def closing_side(
     t2 = sign * _wrap180(c["angle"][i] - angle)
     lo, hi = F32(opts["minAngle"]), F32(opts["maxAngle"])
     ok = (length >= F32(opts["minSide"])) & (t1 >= lo) & (t1 <= hi) & (t2 >= lo) & (t2 <= hi)
-    safe = np.maximum(length, F32(1e-6))
-    ax, ay = vy / safe * F32(CLOSE_REACH), -(vx / safe) * F32(CLOSE_REACH)
-    total = np.zeros(len(px), F32)
-    for s in range(CLOSE_SAMPLES):  # the shader's sum order
-        f = (F32(s) + F32(0.5)) / F32(CLOSE_SAMPLES)
-        qx, qy = px + vx * f, py + vy * f
-        total = total + (
-            sample_bilinear(luma, qx + ax, qy + ay) - sample_bilinear(luma, qx - ax, qy - ay)
-        )
-    contrast = total / F32(CLOSE_SAMPLES)
+    _, strength = fit_closing_side(luma, np.stack([px, py, c["x1"][i], c["y1"][i]], axis=1))
     theirs = ((c["contrast"][i] + c["contrast"][j]) + c["contrast"][k]) / F32(3.0)
-    return ok & (contrast >= F32(0.5) * theirs)
+    return ok & (strength >= F32(0.5) * theirs)
+
+
+FIT_SAMPLES = 16  # profiles across an open chain's closing side
+FIT_REACH = 3.0  # px either side of it
+FIT_STEP = 0.5  # px between a profile's luma samples
+
+
+def fit_closing_side(luma: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The closing side (Q, 4) x1 y1 x2 y2 of open chains, moved onto the edge the luma shows,
+    and the edge's strength (Q,): the mean over the profiles of their summed rises.
+
+    k's and i's refined ends stop short of a blurred corner, so the line through them lies off
+    the true side by up to a pixel or so. Across it, at ``FIT_SAMPLES`` points, a profile of the
+    luma every ``FIT_STEP`` px over ±``FIT_REACH`` px: the edge is the centroid of the profile's
+    rising differences (dark to bright toward the side's left, where every segment has its
+    bright side; the falling ones are the quiet zone's and the code's edges). A weighted
+    straight-line fit of those offsets against the position along the side gives the line."""
+    ends = np.asarray(ends, F32)
+    px, py = ends[:, 0], ends[:, 1]
+    vx, vy = ends[:, 2] - px, ends[:, 3] - py
+    length = np.maximum(np.sqrt(vx * vx + vy * vy), F32(1e-6))
+    nx, ny = vy / length, -(vx / length)
+    steps = round(2 * FIT_REACH / FIT_STEP)  # FIT_STEPS in closing.glsl
+    sw = np.zeros(len(px), F32)
+    st = np.zeros(len(px), F32)
+    so = np.zeros(len(px), F32)
+    stt = np.zeros(len(px), F32)
+    sto = np.zeros(len(px), F32)
+    for s in range(FIT_SAMPLES):  # the shader's loop and sum order
+        f = (F32(s) + F32(0.5)) / F32(FIT_SAMPLES)
+        qx, qy = px + vx * f, py + vy * f
+        prev = None
+        w = np.zeros(len(px), F32)
+        wo = np.zeros(len(px), F32)
+        for m in range(steps + 1):
+            o = F32(-FIT_REACH) + F32(FIT_STEP) * F32(m)
+            value = sample_bilinear(luma, qx + nx * o, qy + ny * o)
+            if prev is not None:
+                rise = np.maximum(value - prev, F32(0.0))
+                w = w + rise
+                wo = wo + rise * (o - F32(FIT_STEP * 0.5))
+            prev = value
+        offset = wo / np.maximum(w, F32(1e-6))
+        sw = sw + w
+        st = st + w * f
+        so = so + w * offset
+        stt = stt + w * (f * f)
+        sto = sto + w * (f * offset)
+    det = sw * stt - st * st
+    ok = (det > F32(1e-6) * sw * sw) & (sw > F32(0.0))
+    safe = np.where(ok, det, F32(1.0))
+    b = np.where(ok, (sw * sto - st * so) / safe, F32(0.0))
+    a = np.where(ok, (so - b * st) / np.maximum(sw, F32(1e-6)), F32(0.0))
+    e = a + b
+    line = np.stack([px + nx * a, py + ny * a, px + vx + nx * e, py + vy + ny * e], axis=1)
+    return line, sw / F32(FIT_SAMPLES)
 
 
 def find_quads(
@@ -309,9 +351,10 @@ def find_quads(
     lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[np.maximum(chain, 0)]
     open_ = chain[:, 3] < 0
     if open_.any():  # the closing side of an open chain: k's end → i's start
-        lines[open_, 3] = np.stack(
+        ends = np.stack(
             [lines[open_, 2, 2], lines[open_, 2, 3], lines[open_, 0, 0], lines[open_, 0, 1]], 1
         )
+        lines[open_, 3] = fit_closing_side(luma, ends)[0]
     corners = _intersect(lines, np.roll(lines, -1, axis=1))  # c_m = side m ∩ side m+1
     return Quads(
         corners=canonical_corners(corners, sense_arr),

@@ -251,6 +251,7 @@ export async function createPrimitiveStage(gl) {
       const p = listed.quadPyramid;
       passes['quads.out'].run(listed.targets.quads, {
         ...inputs, u_base: p.base, u_pyramid: p.tex, u_cw: tex.cw, u_ccw: tex.ccw,
+        u_frame: list.frame,
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
       if (markers) {
         markerStage.run({ c01: tex.quads[0], c23: tex.quads[1], ids: tex.quads[2],

@@ -1,4 +1,4 @@
-// @include 1-luminance/luma.glsl
+// @include 6-primitives/closing.glsl
 // @include 6-primitives/primitives.glsl
 // Pass "quads.close": one thread per segment i follows its successors (quads.next) for three
 // steps, 2³ chains per turning sense, and keeps those that come back to i. Only the chain's
@@ -7,11 +7,10 @@
 // With u_threeSides (the marker search), a segment through which no chain of four closes at
 // all in a sense reports its best open chain i → j → k instead (ties: the first in (a, b)
 // order), closed by the side from k's end to i's start when that side is at least u_minSide
-// long, turns from k and into i by u_minAngle…u_maxAngle, and the luma shows an edge along it:
-// its mean contrast across (16 samples, 1.5 px either side, bright on the left as for every
-// segment) is at least half the mean of the three sides' own. That is a border side the line
-// list lacks (crossed by an occluder, or lost by the detector) while its edge is there; the
-// decode rejects the chains that are no marker.
+// long, turns from k and into i by u_minAngle…u_maxAngle, and the luma shows an edge along it
+// (closing.glsl) at least half as strong as the three sides' mean contrast. That is a border
+// side the line list lacks (crossed by an occluder, running into a T-junction, or lost by the
+// detector) while its edge is there; the decode rejects the chains that are no marker.
 // Out: the HistoPyramid base (bit 0: a clockwise quad, bit 1: a counter-clockwise one) and
 // per sense the chain's other three segments (j, k, l, 0), -1 = none (l = -1: open).
 uniform isampler2D u_next;
@@ -19,26 +18,7 @@ uniform int u_threeSides;
 uniform float u_minSide;
 uniform float u_minAngle;
 uniform float u_maxAngle;
-uniform sampler2D u_frame;  // the frame, for the closing side's contrast
 uniform sampler2D u_extra;  // the line list's (contrast, polarity, atoms, rms)
-
-const int CLOSE_SAMPLES = 16;
-const float CLOSE_REACH = 1.5;  // px either side, as the line list's contrast
-
-// Luma at a point, bilinear, clamped to the image (harness/reference sample_bilinear).
-float closeLuma(vec2 s, ivec2 hi) {
-  s = clamp(s, vec2(0.0), vec2(hi));
-  ivec2 i0 = ivec2(floor(s));
-  vec2 f = s - vec2(i0);
-  ivec2 i1 = min(i0 + 1, hi);
-  float a = float(lumaAt(u_frame, i0));
-  float b = float(lumaAt(u_frame, ivec2(i1.x, i0.y)));
-  float c = float(lumaAt(u_frame, ivec2(i0.x, i1.y)));
-  float d = float(lumaAt(u_frame, i1));
-  float top = a + (b - a) * f.x;
-  float bottom = c + (d - c) * f.x;
-  return top + (bottom - top) * f.y;
-}
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_cw;
 layout(location = 2) out ivec4 o_ccw;
@@ -71,18 +51,10 @@ bool closes(int i, int j, int k, int sense) {
   float t2 = sign_ * wrap180(segmentShape(i).y - angle);
   if (!(length_ >= u_minSide && t1 >= u_minAngle && t1 <= u_maxAngle && t2 >= u_minAngle &&
         t2 <= u_maxAngle)) return false;
-  vec2 u = v / length_;
-  vec2 across = vec2(u.y, -u.x) * CLOSE_REACH;
-  ivec2 hi = textureSize(u_frame, 0) - 1;
-  float sum = 0.0;
-  for (int s = 0; s < CLOSE_SAMPLES; s++) {
-    float f = (float(s) + 0.5) / float(CLOSE_SAMPLES);
-    vec2 q = vec2(p.x + v.x * f, p.y + v.y * f);
-    sum += closeLuma(q + across, hi) - closeLuma(q - across, hi);
-  }
-  float contrast = sum / float(CLOSE_SAMPLES);
+  float strength;
+  fitClosingSide(p, v, strength);
   float theirs = ((contrastOf(i) + contrastOf(j)) + contrastOf(k)) / 3.0;
-  return contrast >= 0.5 * theirs;
+  return strength >= 0.5 * theirs;
 }
 
 void main() {

@@ -1,11 +1,12 @@
 // @include common/histopyramid/histopyramid.glsl
 // @include 6-primitives/primitives.glsl
+// @include 6-primitives/closing.glsl
 // Pass "quads.out": the compact quadrilateral list, one fragment per quad, found by a
 // HistoPyramid traversal of quads.close's mask. Corners are the intersections of consecutive
 // fitted lines (side m ∩ side m+1), clockwise on screen from the top-left-most (smallest
 // x + y; the first on ties). Out: (x0, y0, x1, y1), (x2, y2, x3, y3), the four side indices
 // in chain order from the lowest (an open chain of three: from its first, the fourth -1, its
-// fourth side the line from the third's end to the first's start), (summed score, sense, 0, 0).
+// fourth side the line from the third's end to the first's start, fitted: closing.glsl), (summed score, sense, 0, 0).
 uniform isampler2D u_base;  // the list's HistoPyramid base: one or two bits per pixel
 uniform isampler2D u_cw;
 uniform isampler2D u_ccw;
@@ -39,7 +40,12 @@ void main() {
   int ids[4] = int[4](i, ch.x, ch.y, ch.z);
   vec4 lines[4];
   for (int k = 0; k < 3; k++) lines[k] = segmentEnds(ids[k]);
-  lines[3] = ch.z < 0 ? vec4(lines[2].zw, lines[0].xy) : segmentEnds(ch.z);
+  if (ch.z < 0) {  // an open chain: its closing side, fitted to the luma's edge
+    float strength;
+    lines[3] = fitClosingSide(lines[2].zw, lines[0].xy - lines[2].zw, strength);
+  } else {
+    lines[3] = segmentEnds(ch.z);
+  }
   vec2 c[4];
   for (int k = 0; k < 4; k++) {
     c[k] = intersectLines(lines[k], lines[(k + 1) % 4]);
