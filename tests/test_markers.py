@@ -256,6 +256,25 @@ def test_gpu_decodes_every_dictionary_with_accurate_corners(harness, dictionary:
 
 
 @browser
+def test_detect_async_gives_the_markers_detect_gives(harness) -> None:
+    """The fenced read-back (detectAsync) reports the same markers as detect(), also right
+    after a busier frame (the decode's read-back covers only this frame's quads)."""
+    busy = marker_scene(np.random.default_rng([9, 1]), "4X4_50", count=5, clutter=20)
+    scene = _scene(3, sides=(60.0, 160.0), count=4)
+    request = {"primitives": ["markers"], "marker_options": {"dictionary": "4X4_50",
+               "camera": scene.camera.as_dict(), "size": 0.05}}  # fmt: skip
+    want = harness.detect_raw(scene.image, **request)["markers"]
+    assert len(want) >= 3
+    for method in ("detectAsync", "detect"):
+        harness.detect_raw(busy.image, method=method, **request)
+        got = harness.detect_raw(scene.image, method=method, **request)["markers"]
+        np.testing.assert_array_equal(got.ids, want.ids)
+        np.testing.assert_array_equal(got.corners, want.corners)
+        np.testing.assert_array_equal(got.hamming, want.hamming)
+        np.testing.assert_array_equal(got.rotation, want.rotation)
+
+
+@browser
 def test_gpu_pose_is_accurate_for_large_markers(harness) -> None:
     scene = _scene(2, sides=(80.0, 250.0), count=4)
     cam = scene.camera.as_dict()
