@@ -211,17 +211,11 @@ function homographyPose(object, image, cam) {
  * pixel reprojection error: R ← exp([δ]×) R, t ← t + δt.
  */
 function refine(R, t, object, corners, cam, iterations) {
-  // Scratch arrays, allocated once per call: the loop below allocates only R2 and t2.
-  let r = residuals(R, t, object, corners, cam);
-  let r2 = new Float64Array(8);
-  const JtJ = new Float64Array(36);
-  const Jtr = new Float64Array(6);
-  const J = new Float64Array(6);
-  const b = new Float64Array(6);
-  const step = new Float64Array(6);
-  const M = new Float64Array(42);
-  const rows = new Int32Array(6);
-  const normal = new Float64Array(36); // JᵀJ of the current pose, kept while it stays
+  // The module's scratch arrays (pose is synchronous: one refinement at a time); the loop
+  // allocates only the candidate pose R2, t2.
+  const { JtJ, Jtr, J, b, step, M, rows, normal } = scratch;
+  let r = residuals(R, t, object, corners, cam, scratch.r);
+  let r2 = scratch.r2;
   let damping = 1e-3;
   let stale = true; // R, t moved: the normal equations are computed anew
   for (let it = 0; it < iterations; it++) {
@@ -236,7 +230,7 @@ function refine(R, t, object, corners, cam, iterations) {
       b[i] = -Jtr[i];
     }
     if (!solve6(JtJ, b, step, M, rows)) break;
-    const R2 = mul3(rodrigues([step[0], step[1], step[2]]), R);
+    const R2 = rotated(step[0], step[1], step[2], R);
     const t2 = [t[0] + step[3], t[1] + step[4], t[2] + step[5]];
     residuals(R2, t2, object, corners, cam, r2);
     if (!(rms(r2) < rms(r))) { // no better: damp the step and try again
@@ -247,11 +241,52 @@ function refine(R, t, object, corners, cam, iterations) {
     damping = Math.max(damping / 10, 1e-9);
     R = R2;
     t = t2;
-    [r, r2] = [r2, r];
+    const kept = r;
+    r = r2;
+    r2 = kept;
     stale = true;
     if (Math.hypot(step[0], step[1], step[2], step[3], step[4], step[5]) < 1e-12) break;
   }
   return { R, t, error: rms(r) };
+}
+
+/** Scratch arrays of refine(); normal: JᵀJ of the current pose, kept while it stays. */
+const scratch = {
+  r: new Float64Array(8), r2: new Float64Array(8), JtJ: new Float64Array(36),
+  Jtr: new Float64Array(6), J: new Float64Array(6), b: new Float64Array(6),
+  step: new Float64Array(6), M: new Float64Array(42), rows: new Int32Array(6),
+  normal: new Float64Array(36),
+};
+
+/**
+ * mul3(rodrigues([w0, w1, w2]), R) written out on scalars: the same operations in the same
+ * order (so the same bits), without the intermediate arrays.
+ */
+function rotated(w0, w1, w2, R) {
+  const theta = Math.hypot(w0, w1, w2);
+  let k00 = 1; let k01 = -w2; let k02 = w1;
+  let k10 = w2; let k11 = 1; let k12 = -w0;
+  let k20 = -w1; let k21 = w0; let k22 = 1;
+  if (!(theta < 1e-12)) {
+    const x = w0 / theta;
+    const y = w1 / theta;
+    const z = w2 / theta;
+    const c = Math.cos(theta);
+    const s = Math.sin(theta);
+    const C = 1 - c;
+    k00 = c + x * x * C; k01 = x * y * C - z * s; k02 = x * z * C + y * s;
+    k10 = y * x * C + z * s; k11 = c + y * y * C; k12 = y * z * C - x * s;
+    k20 = z * x * C - y * s; k21 = z * y * C + x * s; k22 = c + z * z * C;
+  }
+  const [a, b, d] = R; // (K R)[i][j] = K[i][0] R[0][j] + K[i][1] R[1][j] + K[i][2] R[2][j]
+  return [
+    [k00 * a[0] + k01 * b[0] + k02 * d[0], k00 * a[1] + k01 * b[1] + k02 * d[1],
+      k00 * a[2] + k01 * b[2] + k02 * d[2]],
+    [k10 * a[0] + k11 * b[0] + k12 * d[0], k10 * a[1] + k11 * b[1] + k12 * d[1],
+      k10 * a[2] + k11 * b[2] + k12 * d[2]],
+    [k20 * a[0] + k21 * b[0] + k22 * d[0], k20 * a[1] + k21 * b[1] + k22 * d[1],
+      k20 * a[2] + k21 * b[2] + k22 * d[2]],
+  ];
 }
 
 /** JᵀJ (into `JtJ`, 36) and Jᵀr (into `Jtr`, 6) of pose (R, t) with residuals `r`. */
