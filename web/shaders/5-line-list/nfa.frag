@@ -34,6 +34,7 @@ layout(location = 2) out vec4 o_extra;
 
 const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
 const float INV_LN10 = 0.4342944819;
+const int EARLY_CHECK = 16;  // steps between checks for an early decision (a power of 2)
 
 // Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v.
 bool aligned(vec2 s, vec2 v, ivec2 size) {
@@ -76,14 +77,25 @@ void main() {
   vec2 across = vec2(-v.y, v.x) * 0.5;
   ivec2 size = textureSize(u_frame, 0);
   int minus = 0, plus = 0;  // aligned samples on the lines q - across and q + across
+  bool kept = false;
   for (int j = 0; j < m; j++) {
     float fr = float(2 * j + 1) * inv;
     vec2 q = vec2(ends.x + e.x * fr, ends.y + e.y * fr);
     minus += int(aligned(q - across, v, size));
     plus += int(aligned(q + across, v, size));
+    // Every EARLY_CHECK steps: if the samples so far already make the segment significant
+    // with every remaining sample counted unaligned, it is kept whatever they hold (the bound
+    // only falls as k grows at fixed n), so the rest is not sampled. The decision is the full
+    // count's (the twin counts them all); a long segment stops after a fraction of its length.
+    if ((j & (EARLY_CHECK - 1)) == EARLY_CHECK - 1 &&
+        min(log10Nfa(minus + plus, 2 * m), min(log10Nfa(minus, m), log10Nfa(plus, m))) <=
+            u_logEpsilon) {
+      kept = true;
+      break;
+    }
   }
   float logNfa = min(log10Nfa(minus + plus, 2 * m), min(log10Nfa(minus, m), log10Nfa(plus, m)));
-  if (logNfa > u_logEpsilon) return;
+  if (!kept && logNfa > u_logEpsilon) return;
   o_ends = ends;
   o_shape = shape;
   o_extra = texelFetch(u_extra, t, 0);
