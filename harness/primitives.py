@@ -212,26 +212,31 @@ def closing_side(
 
 
 FIT_SAMPLES = 16  # profiles across an open chain's closing side
-FIT_REACH = 3.0  # px either side of it
-FIT_STEP = 0.5  # px between a profile's luma samples
+# (reach px either side, step px between a profile's luma samples) per fit: the first about
+# the line from the ends (its strength is the closing evidence), the second, narrower, about
+# the first's line, where the neighbouring edges weigh less
+FIT_PASSES = ((3.0, 0.5), (2.0, 0.25))
 
 
-def fit_closing_side(luma: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+def fit_closing_side(
+    luma: np.ndarray, ends: np.ndarray, reach: float = 3.0, step: float = 0.5
+) -> tuple[np.ndarray, np.ndarray]:
     """The closing side (Q, 4) x1 y1 x2 y2 of open chains, moved onto the edge the luma shows,
     and the edge's strength (Q,): the mean over the profiles of their summed rises.
 
     k's and i's refined ends stop short of a blurred corner, so the line through them lies off
     the true side by up to a pixel or so. Across it, at ``FIT_SAMPLES`` points, a profile of the
-    luma every ``FIT_STEP`` px over ±``FIT_REACH`` px: the edge is the centroid of the profile's
+    luma every ``step`` px over ±``reach`` px: the edge is the centroid of the profile's
     rising differences (dark to bright toward the side's left, where every segment has its
     bright side; the falling ones are the quiet zone's and the code's edges). A weighted
-    straight-line fit of those offsets against the position along the side gives the line."""
+    straight-line fit of those offsets against the position along the side gives the line.
+    The quads take the fits of ``FIT_PASSES``, each about the last one's line."""
     ends = np.asarray(ends, F32)
     px, py = ends[:, 0], ends[:, 1]
     vx, vy = ends[:, 2] - px, ends[:, 3] - py
     length = np.maximum(np.sqrt(vx * vx + vy * vy), F32(1e-6))
     nx, ny = vy / length, -(vx / length)
-    steps = round(2 * FIT_REACH / FIT_STEP)  # FIT_STEPS in closing.glsl
+    steps = round(2 * reach / step)
     sw = np.zeros(len(px), F32)
     st = np.zeros(len(px), F32)
     so = np.zeros(len(px), F32)
@@ -244,12 +249,12 @@ def fit_closing_side(luma: np.ndarray, ends: np.ndarray) -> tuple[np.ndarray, np
         w = np.zeros(len(px), F32)
         wo = np.zeros(len(px), F32)
         for m in range(steps + 1):
-            o = F32(-FIT_REACH) + F32(FIT_STEP) * F32(m)
+            o = F32(-reach) + F32(step) * F32(m)
             value = sample_bilinear(luma, qx + nx * o, qy + ny * o)
             if prev is not None:
                 rise = np.maximum(value - prev, F32(0.0))
                 w = w + rise
-                wo = wo + rise * (o - F32(FIT_STEP * 0.5))
+                wo = wo + rise * (o - F32(step * 0.5))
             prev = value
         offset = wo / np.maximum(w, F32(1e-6))
         sw = sw + w
@@ -354,7 +359,9 @@ def find_quads(
         ends = np.stack(
             [lines[open_, 2, 2], lines[open_, 2, 3], lines[open_, 0, 0], lines[open_, 0, 1]], 1
         )
-        lines[open_, 3] = fit_closing_side(luma, ends)[0]
+        for reach, step in FIT_PASSES:
+            ends = fit_closing_side(luma, ends, reach, step)[0]
+        lines[open_, 3] = ends
     corners = _intersect(lines, np.roll(lines, -1, axis=1))  # c_m = side m ∩ side m+1
     return Quads(
         corners=canonical_corners(corners, sense_arr),

@@ -3,17 +3,17 @@
 // the edge the frame's luma shows (harness/primitives.py's fit_closing_side, in its operation
 // order). The chain's two outer sides stop short of a blurred corner, so the line from one's
 // end to the other's start lies off the true side by up to a pixel or so. Across it, at
-// FIT_SAMPLES points, a profile of the luma every FIT_STEP px over ±FIT_REACH px: the edge is
+// FIT_SAMPLES points, a profile of the luma every `step` px over ±`reach` px: the edge is
 // the centroid of the profile's rising differences (dark to bright toward the side's left,
 // where every segment has its bright side; the falling ones are a marker's quiet zone's and
 // code's edges). A weighted straight-line fit of those offsets against the position along the
-// side gives the line; the mean of the profiles' summed rises is the edge's strength.
+// side gives the line; the mean of the profiles' summed rises is the edge's strength. The first
+// fit (±3 px every ½ px, about the line from the ends) gives the strength; quads.out fits a
+// second time, ±2 px every ¼ px about the first fit's line, where the neighbouring edges
+// weigh less.
 uniform sampler2D u_frame;
 
 const int FIT_SAMPLES = 16;
-const float FIT_REACH = 3.0;
-const float FIT_STEP = 0.5;
-const int FIT_STEPS = 12;  // 2 · FIT_REACH / FIT_STEP
 
 // Luma at a point, bilinear, clamped to the image (harness/reference sample_bilinear).
 float closingLuma(vec2 s, ivec2 hi) {
@@ -32,7 +32,7 @@ float closingLuma(vec2 s, ivec2 hi) {
 
 // The closing side from p to p + v moved onto the luma's edge (x1, y1, x2, y2); `strength`
 // gets the edge's strength.
-vec4 fitClosingSide(vec2 p, vec2 v, out float strength) {
+vec4 fitClosingSide(vec2 p, vec2 v, float reach, float step, out float strength) {
   float length_ = max(sqrt(v.x * v.x + v.y * v.y), 1e-6);
   vec2 n = vec2(v.y / length_, -(v.x / length_));
   ivec2 hi = textureSize(u_frame, 0) - 1;
@@ -42,13 +42,14 @@ vec4 fitClosingSide(vec2 p, vec2 v, out float strength) {
     vec2 q = vec2(p.x + v.x * f, p.y + v.y * f);
     float prev = 0.0;
     float w = 0.0, wo = 0.0;
-    for (int m = 0; m <= FIT_STEPS; m++) {
-      float o = -FIT_REACH + FIT_STEP * float(m);
+    int steps = int(round(2.0 * reach / step));
+    for (int m = 0; m <= steps; m++) {
+      float o = -reach + step * float(m);
       float value = closingLuma(vec2(q.x + n.x * o, q.y + n.y * o), hi);
       if (m > 0) {
         float rise = max(value - prev, 0.0);
         w = w + rise;
-        wo = wo + rise * (o - FIT_STEP * 0.5);
+        wo = wo + rise * (o - step * 0.5);
       }
       prev = value;
     }

@@ -52,7 +52,7 @@ bool closes(int i, int j, int k, int sense) {
   if (!(length_ >= u_minSide && t1 >= u_minAngle && t1 <= u_maxAngle && t2 >= u_minAngle &&
         t2 <= u_maxAngle)) return false;
   float strength;
-  fitClosingSide(p, v, strength);
+  fitClosingSide(p, v, 3.0, 0.5, strength);
   float theirs = ((contrastOf(i) + contrastOf(j)) + contrastOf(k)) / 3.0;
   return strength >= 0.5 * theirs;
 }

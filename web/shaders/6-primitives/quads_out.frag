@@ -42,7 +42,10 @@ void main() {
   for (int k = 0; k < 3; k++) lines[k] = segmentEnds(ids[k]);
   if (ch.z < 0) {  // an open chain: its closing side, fitted to the luma's edge
     float strength;
-    lines[3] = fitClosingSide(lines[2].zw, lines[0].xy - lines[2].zw, strength);
+    vec4 side = vec4(lines[2].zw, lines[0].xy);
+    side = fitClosingSide(side.xy, side.zw - side.xy, 3.0, 0.5, strength);  // FIT_PASSES
+    side = fitClosingSide(side.xy, side.zw - side.xy, 2.0, 0.25, strength);
+    lines[3] = side;
   } else {
     lines[3] = segmentEnds(ch.z);
   }
