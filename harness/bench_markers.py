@@ -129,7 +129,7 @@ async function start() {
     }
     const ms = frames ? Object.fromEntries(Object.entries(times).map(([k, v]) => [k, median(v)]))
       : null;
-    return { ours: plain(ours.markers), theirs, ms };
+    return { ours: plain(ours.markers), theirs, ms, times };
   };
   // A photo of set (b): each detector's ids (js-aruco2 with its table `jsDictionary`).
   page.photo = async (key, width, height, markerOptions, jsDictionary) => {
@@ -158,7 +158,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=12, help="frames per condition (12)")
     parser.add_argument("--empty", type=int, default=12, help="marker-free frames (12)")
     parser.add_argument("--speed-frames", type=int, default=5, help="timed runs per frame (5)")
-    parser.add_argument("--speed-scenes", type=int, default=6, help="frames timed (6)")
+    parser.add_argument("--speed-scenes", type=int, default=12, help="frames timed (12)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the Markdown file")
     parser.add_argument("--no-write", action="store_true", help="print the figures, write nothing")
@@ -274,6 +274,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []  # one per (true marker, detector)
     false_ids: dict[str, dict[str, int]] = {}
     speed: list[dict[str, float]] = []
+    paired: list[float] = []
     cv_ms: list[float] = []
     with web_root_with_jsaruco() as root, Harness(root=root, ready_timeout=120.0) as h:
         h.open("markers-bench.html")
@@ -289,6 +290,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             )  # fmt: skip
             if out["ms"]:
                 speed.append(out["ms"])
+                # the decode paired run by run: the same frame, the two variants adjacent
+                t = out["times"]
+                paired.extend(m - q for m, q in zip(t["markers"], t["quads"], strict=True))
             cv = opencv_detect(s.image, cam)
             cv_ms.append(cv["ms"])
             results = {
@@ -330,7 +334,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             photos.append({"name": path.name, "size": image.shape[1::-1],
                            "reference": reference, "ours": got["ours"],
                            "js-aruco2": got["theirs"], "opencv": now})  # fmt: skip
-    return {"rows": rows, "false": false_ids, "speed": speed, "cv_ms": cv_ms,
+    return {"rows": rows, "false": false_ids, "speed": speed, "cv_ms": cv_ms, "paired": paired,
             "renderer": renderer, "frames": frames, "photos": photos}  # fmt: skip
 
 
@@ -446,8 +450,9 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
             f"{med['jsaruco']:.1f} | {cv_med:.1f} |",
             "",
             "Marker decoding itself (markers − quads): "
-            f"{med['markers'] - med['quads']:.1f} ms; the whole marker request over lines "
-            f"alone: {med['markers'] - med['lines']:.1f} ms. "
+            f"{med['markers'] - med['quads']:.1f} ms (paired run by run on the same frame: "
+            f"median {np.median(res['paired']):.1f} ms over {len(res['paired'])} pairs); the "
+            f"whole marker request over lines alone: {med['markers'] - med['lines']:.1f} ms. "
             f"Whole detection ÷ js-aruco2: {med['markers'] / med['jsaruco']:.1f}× on this "
             "software rasteriser (SwiftShader), where the GPU pipeline costs more than "
             "js-aruco2's CPU code.",
