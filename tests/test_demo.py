@@ -607,6 +607,37 @@ def test_embed_example_finds_lines(demo: Demo) -> None:
     assert len(body.splitlines()) <= 30
 
 
+def test_embed_example_says_when_a_frame_fails_and_goes_on(demo: Demo) -> None:
+    """A frame that cannot be taken (here: createImageBitmap rejects twice) shows a message
+    naming the error, and the next frames are detected again: the page does not stall."""
+
+    async def run() -> tuple[str, str]:
+        page = await demo.h.context.new_page()
+        try:
+            await page.add_init_script(
+                """(() => {
+                    const real = window.createImageBitmap.bind(window);
+                    let failures = 2;
+                    window.createImageBitmap = (...args) => failures-- > 0
+                        ? Promise.reject(new Error('test: no frame')) : real(...args);
+                })()"""
+            )
+            await page.goto(demo.h.base_url + "examples/embed.html")
+            status = "document.getElementById('count').textContent"
+            await page.wait_for_function(f"() => {status}.startsWith('Detection failed')")
+            failed = await page.text_content("#count")
+            await page.wait_for_function(
+                f"() => /^[1-9]\\d* segments/.test({status})", timeout=60000
+            )
+            return failed, await page.text_content("#count")
+        finally:
+            await page.close()
+
+    failed, recovered = demo.run(run())
+    assert failed == "Detection failed: test: no frame"
+    assert recovered.endswith(" segments")
+
+
 @pytest.mark.skipif(shutil.which("npm") is None, reason="npm is not installed")
 def test_npm_pack_contains_the_library_and_its_shaders() -> None:
     out = subprocess.run(
