@@ -100,11 +100,24 @@ from .line_list import (
 )
 from .luminance import luminance
 from .scan import ScanState, scan_init, scan_step
-from .segment_map import first_offset, link, predecessor
+from .segment_map import (
+    CORNER_AGREE,
+    CORNER_LOOKAHEADS,
+    CORNER_STEPS,
+    CORNER_TAN,
+    cut_corners,
+    first_offset,
+    link,
+    predecessor,
+)
 
 __all__ = [
     "CONTRAST_REACH",
     "CONTRAST_SAMPLES",
+    "CORNER_AGREE",
+    "CORNER_LOOKAHEADS",
+    "CORNER_STEPS",
+    "CORNER_TAN",
     "DEFAULT_OPTIONS",
     "END_EXTENSION",
     "END_SEARCH_STEP",
@@ -134,6 +147,7 @@ __all__ = [
     "angle_bins",
     "atoms",
     "bin_centres",
+    "cut_corners",
     "detect",
     "first_offset",
     "fitted_direction",
@@ -203,15 +217,18 @@ def from_atoms(
     """Stages segment-map, scan and line-list (with the merge) from given line atoms."""
     bins, gap = opts["angleBins"], opts["gap"]
     h, w = at.bin.shape
-    succ = link(at, bins, gap)
+    succ = cut_corners(at, link(at, bins, gap), bins, gap)
     pred = predecessor(at, succ, bins, gap)
     state = scan_init(at, succ, pred, bins, gap)
     for jumps in scan_schedule(w, h):
         state = scan_step(state, w, jumps)
     start = start_flags(at, pred, state, bins, opts["minLength"])
-    listed = line_list(luma, at, state, start, bins, opts["maxSegments"])
-    starts_xy = start_pixels(start, opts["maxSegments"])
-    segments = keep_scored(merge_segments(listed, opts["mergeGap"], starts_xy), opts["minScore"])
+    merging = opts["mergeGap"] >= 0
+    listed, near, steps = line_list(
+        luma, at, state, start, bins, opts["maxSegments"], extend=not merging, details=True
+    )
+    merged = merge_segments(listed, opts["mergeGap"], near=near, steps=steps)
+    segments = keep_scored(merged, opts["minScore"])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

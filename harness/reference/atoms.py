@@ -51,6 +51,13 @@ class Atoms:
     bin: np.ndarray  # int32 HxW
     offset: np.ndarray  # float32 HxWx2, sub-pixel edge position relative to the pixel centre
     magnitude: np.ndarray  # float32 HxW, |g|
+    # int32 HxWx2, the window-summed gradient the bin comes from, shifted right until both
+    # components fit in [-128, 127] (``reduced_direction``); the corner test compares these.
+    # None (atoms made by hand): no corner is ever cut.
+    direction: np.ndarray | None = None
+    # bool HxW, |g|² ≥ 9 × threshold² (an edge of 3× the threshold; exact, |g|² // 9): only
+    # there is a corner cut (segment_map.cut_corners). None: no corner is ever cut.
+    strong: np.ndarray | None = None
 
 
 def nms_direction(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -119,6 +126,21 @@ def orientation_gradient(gx: np.ndarray, gy: np.ndarray) -> tuple[np.ndarray, np
     return np.where(zero, gx, sx).astype(np.int32), np.where(zero, gy, sy).astype(np.int32)
 
 
+DIRECTION_BITS = 7  # the reduced direction's components lie in [-2^7, 2^7)
+
+
+def reduced_direction(ox: np.ndarray, oy: np.ndarray) -> np.ndarray:
+    """HxWx2 int32: (ox, oy) shifted right (arithmetically, both by the same amount) until the
+    larger magnitude is below 2^7. Its direction is the vector's to within half a degree at
+    that size, and the corner test's cross and dot products of two such vectors (< 2^15) times
+    a fixed-point tangent stay inside int32 (gather.frag packs it into the node's w)."""
+    big = np.maximum(np.abs(ox), np.abs(oy)).astype(np.int64)  # < 2^15
+    s = np.zeros_like(big)
+    for _ in range(8):
+        s += (big >> s) >= (1 << DIRECTION_BITS)
+    return np.stack([ox.astype(np.int64) >> s, oy.astype(np.int64) >> s], axis=2).astype(np.int32)
+
+
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
     (from the window-summed gradient, see ``orientation_gradient``)."""
@@ -144,4 +166,12 @@ def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     ox, oy = orientation_gradient(gx, gy)
     b = np.where(is_atom, angle_bins(ox, oy, bins), -1).astype(np.int32)
     offset[~is_atom] = 0.0
-    return Atoms(bin=b, offset=offset, magnitude=np.where(is_atom, m0, 0).astype(np.float32))
+    direction = np.where(is_atom[..., None], reduced_direction(ox, oy), 0).astype(np.int32)
+    strong = is_atom & (mag2 // 9 >= t2)
+    return Atoms(
+        bin=b,
+        offset=offset,
+        magnitude=np.where(is_atom, m0, 0).astype(np.float32),
+        direction=direction,
+        strong=strong,
+    )

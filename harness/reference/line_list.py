@@ -101,6 +101,11 @@ CONTRAST_SAMPLES = 16
 END_SEARCH_STEP = 0.25  # px along the line
 END_SEARCH_STEPS = 17  # from 1 px inside the end atom to 3 px beyond it, in quarter pixels
 CONTRAST_REACH = 1.5  # px either side of the line, where the two regions are
+# The extension to a tip (extend_steps): the contrast 0.5 px either side of the line, followed
+# outwards in quarter pixels up to 6 px past the refined end while it keeps half its mean.
+FINE_REACH = 0.5
+EXTEND_STEPS = 24
+EXTEND_FRACTION = 0.5
 
 
 def line_list(
@@ -110,8 +115,16 @@ def line_list(
     start: np.ndarray,
     bins: int,
     max_segments: int,
-) -> np.ndarray:
-    """(N, len(FIELDS)) float32: one record per start, in HistoPyramid order."""
+    extend: bool = True,
+    details: bool = False,
+) -> np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(N, len(FIELDS)) float32: one record per start, in HistoPyramid order.
+
+    ``extend``: the ends are walked on to a tip here (``extend_steps``), as linelist does when
+    the merge is off; otherwise the merge applies the steps to its chains' ends. With
+    ``details``, also the merge's start test per record (``merge_segments``' ``near``: the
+    start pixel within MERGE_SLACK of p1 before any extension) and the (N, 2) extension steps
+    at p1 and p2 (linelist's o_start.w, k1 + 32·k2)."""
     w = at.bin.shape[1]
     ys, xs, slots = np.nonzero(start)
     order = np.lexsort((slots, morton_order(xs, ys)))
@@ -144,24 +157,40 @@ def line_list(
     # Mean contrast across the line: the bright side is on the left of the direction.
     nx, ny = v[:, 1:2] * f32(CONTRAST_REACH), -v[:, 0:1] * f32(CONTRAST_REACH)
 
-    def contrast_at(t: np.ndarray) -> np.ndarray:
+    fx, fy = v[:, 1:2] * f32(FINE_REACH), -v[:, 0:1] * f32(FINE_REACH)
+
+    def contrast_at(t: np.ndarray, ax: np.ndarray = nx, ay: np.ndarray = ny) -> np.ndarray:
         qx, qy = cx[:, None] + v[:, 0:1] * t, cy[:, None] + v[:, 1:2] * t
-        return sample_bilinear(luma, qx + nx, qy + ny) - sample_bilinear(luma, qx - nx, qy - ny)
+        return sample_bilinear(luma, qx + ax, qy + ay) - sample_bilinear(luma, qx - ax, qy - ay)
+
+    def fine_at(t: np.ndarray) -> np.ndarray:
+        return contrast_at(t, fx, fy)
 
     k = (np.arange(CONTRAST_SAMPLES, dtype=f32) + f32(0.5)) / f32(CONTRAST_SAMPLES)
-    contrast = np.mean(contrast_at(t1[:, None] + (t2 - t1)[:, None] * k[None, :]), axis=1)
-    contrast = contrast.astype(f32)
+    along = t1[:, None] + (t2 - t1)[:, None] * k[None, :]
+    contrast = np.mean(contrast_at(along), axis=1).astype(f32)
+    fine = np.mean(fine_at(along), axis=1).astype(f32)
     t1 = refine_end(contrast_at, contrast, a1, f32(-1.0), t1)
     t2 = refine_end(contrast_at, contrast, a2, f32(1.0), t2)
+    gx_, gy_ = cx + v[:, 0] * t1 - px, cy + v[:, 1] * t1 - py
+    near = gx_ * gx_ + gy_ * gy_ <= f32(MERGE_SLACK * MERGE_SLACK)
+    ok = contrast > 0
+    k1 = np.where(ok, extend_steps(fine_at, fine, t1, f32(-1.0)), 0)
+    k2 = np.where(ok, extend_steps(fine_at, fine, t2, f32(1.0)), 0)
+    # The score is the refined segment's: the extension is not evidence of an edge.
+    score = ((t2 - t1) * np.maximum(contrast, 0) / f32(255.0)).astype(f32)
+    if extend:
+        t1 = (t1 - extension_length(k1)).astype(f32)
+        t2 = (t2 + extension_length(k2)).astype(f32)
     x1, y1 = cx + v[:, 0] * t1, cy + v[:, 1] * t1
     x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
     length = t2 - t1
-    score = (length * np.maximum(contrast, 0) / f32(255.0)).astype(f32)
     polarity = np.where(angle < 180.0, 1.0, -1.0).astype(f32)
-    return np.stack(
+    records = np.stack(
         [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms],
         axis=1,
     ).astype(f32)
+    return (records, near, np.stack([k1, k2], axis=1)) if details else records
 
 
 def refine_end(
@@ -184,6 +213,28 @@ def refine_end(
     return np.where(found, end, fallback).astype(f32)
 
 
+def extend_steps(fine_at: Any, fine: np.ndarray, end: np.ndarray, sign: np.float32) -> np.ndarray:
+    """How far the refined end walks on to a tip, in quarter pixels (0 … EXTEND_STEPS): the
+    steps outwards before the first where the contrast FINE_REACH px either side of the line
+    (``fine_at``) falls below EXTEND_FRACTION of its mean over the segment (``fine``). At an
+    acute tip the other side's edge comes within 1.5 px of this one's line d·sin(tip) px before
+    the tip (8.6 px at 10°), and the 1.5 px contrast of ``refine_end`` falls there; 0.5 px
+    either side keeps it to a third of that. Where the edge simply ends, or turns at a right or
+    obtuse corner, both fall at the same place and nothing moves."""
+    f32 = np.float32
+    steps = (np.arange(1, EXTEND_STEPS + 1, dtype=f32)) * f32(END_SEARCH_STEP)
+    ts = end[:, None] + sign * steps[None, :]
+    keep = fine_at(ts) >= (fine * f32(EXTEND_FRACTION))[:, None]
+    keep &= (fine > 0)[:, None]
+    return np.cumprod(keep, axis=1).sum(axis=1).astype(np.int32)
+
+
+def extension_length(steps: np.ndarray) -> np.ndarray:
+    """px an end moves for ``steps`` kept quarter pixels: to half a step past the last one."""
+    f32 = np.float32
+    return np.where(steps > 0, (steps.astype(f32) + f32(0.5)) * f32(END_SEARCH_STEP), f32(0))
+
+
 # --- merge (merge.*) -----------------------------------------------------------------------------
 
 
@@ -203,7 +254,13 @@ def start_pixels(start: np.ndarray, max_segments: int) -> np.ndarray:
     return np.stack([xs[order], ys[order]], axis=1)[:max_segments]
 
 
-def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = None) -> np.ndarray:
+def merge_segments(
+    seg: np.ndarray,
+    bridge: float,
+    starts: np.ndarray | None = None,
+    near: np.ndarray | None = None,
+    steps: np.ndarray | None = None,
+) -> np.ndarray:
     """Joins collinear pieces of one line into one segment: one thread per segment on the GPU.
 
     Segment j follows segment i when it points the same way (within 3°), starts no more than
@@ -217,7 +274,9 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     ``MERGE_SLACK`` px from its p1 neither absorbs, precedes nor follows another, as on the GPU.
     Pointer jumping over the list then gives every chain head its tail; heads are reported from
     their start to the tail's end with summed score and atoms, length-weighted contrast and the
-    largest rms. ``bridge < 0`` turns merging off.
+    largest rms. ``near`` (from ``line_list``'s details) gives that start test per record
+    directly; ``steps`` (likewise) walks each chain's ends on to a tip along its chord, its
+    head's p1 and its tail's p2 (merge.out). ``bridge < 0`` turns merging off.
     """
     f32 = np.float32
     n = len(seg)
@@ -228,7 +287,9 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     norm = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
     v = (d / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
     length0 = seg[:, FIELDS.index("length")]
-    if starts is None:
+    if near is not None:
+        near = np.asarray(near, bool)
+    elif starts is None:
         near = np.ones(n, bool)
     else:
         gap = p1 - starts.astype(f32)
@@ -314,6 +375,16 @@ def merge_segments(seg: np.ndarray, bridge: float, starts: np.ndarray | None = N
     out = seg.copy()
     out[:, 2:4] = seg[last, 2:4]
     e = out[:, 2:4] - out[:, 0:2]
+    if steps is not None:
+        # Each chain's ends walked on to a tip (extend_steps): its head's p1, its tail's p2,
+        # along the chain's chord.
+        norm = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
+        u = (e / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
+        s1 = extension_length(steps[:, 0])[:, None]
+        s2 = extension_length(steps[last, 1])[:, None]
+        out[:, 0:2] = out[:, 0:2] - u * s1
+        out[:, 2:4] = out[:, 2:4] + u * s2
+        e = out[:, 2:4] - out[:, 0:2]
     out[:, fields["length"]] = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
     angle = (np.degrees(np.arctan2(e[:, 1], e[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
     angle = np.where((e[:, 1] == 0) & (e[:, 0] < 0), f32(180.0), angle)

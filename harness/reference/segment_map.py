@@ -51,6 +51,73 @@ def link(at: Atoms, bins: int, gap: int) -> np.ndarray:
     )
 
 
+# Corners (cut_corners): a run is cut where its atoms' direction turns by more than
+# atan(CORNER_TAN / 1024) = 15° from an atom to each of the atoms CORNER_STEPS, 2·CORNER_STEPS
+# … CORNER_LOOKAHEADS·CORNER_STEPS links ahead, those agreeing with each other within
+# atan(CORNER_AGREE / 1024) = 5°, on edges of at least 3× the threshold.
+CORNER_STEPS = 4
+CORNER_LOOKAHEADS = 3
+CORNER_TAN = 274  # round(1024 · tan 15°)
+CORNER_AGREE = 90  # round(1024 · tan 5°)
+
+
+def _turn(d1: np.ndarray, d2: np.ndarray, tan: int) -> np.ndarray:
+    """Whether direction d2 has turned from d1 by more than atan(tan / 1024): exact integers,
+    dot ≤ 0 or |cross| · 1024 > dot · tan (components < 2^7: inside int32 on the GPU)."""
+    dot = d1[..., 0] * d2[..., 0] + d1[..., 1] * d2[..., 1]
+    cross = np.abs(d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0])
+    return (dot <= 0) | (cross * 1024 > dot * tan)
+
+
+def cut_corners(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
+    """``succ`` with the links of the atoms at a corner removed (GPU pass ``corner``).
+
+    Layer k holds bins k and k + 1 (45° at 16 bins), so a run would follow a turn of up to
+    about 45° and its fit would span two sides. Per atom and slot, the layer's raw links (none
+    cut yet, so no atom's result depends on another's) are followed CORNER_STEPS, 2 ·
+    CORNER_STEPS … CORNER_LOOKAHEADS · CORNER_STEPS links ahead. The link is removed — the run
+    ends at this atom and its successor starts the next — where the chain reaches that far, the
+    direction (``Atoms.direction``) at every look-ahead has turned from this atom's by more
+    than 15°, consecutive look-aheads agree within 5° (the far side is straight), and the edge
+    is strong (``Atoms.strong``). A look-ahead only sees forward, so at a corner rounded by the
+    kernel every atom whose look-aheads lie past the turn is cut: the few atoms of the rounded
+    corner fall out as runs too short to report, and the end refinement and extension
+    (line_list) walk the ends back to the corner. The last three conditions keep noise, which
+    makes an edge's direction wander by more than 15° where it is weak (a step under 3× the
+    threshold) or crowded by a parallel edge, from cutting straight edges: a wandering
+    direction is not straight for 12 atoms. Exact integer tests."""
+    if at.direction is None or at.strong is None:
+        return succ
+    offsets = layer_offsets(bins, gap)
+    h, w = at.bin.shape
+    yy, xx = np.mgrid[0:h, 0:w]
+    out = succ.copy()
+    d = at.direction.astype(np.int64)
+    reach = CORNER_STEPS * CORNER_LOOKAHEADS
+    for slot in (0, 1):
+        layer = slot_layer(at.bin, slot, bins)
+        x, y = xx.copy(), yy.copy()
+        code = succ[..., slot].copy()
+        alive = (at.bin >= 0) & (code > 0)  # the chain reaches this far
+        cut = alive & at.strong
+        previous = None
+        for i in range(1, reach + 1):
+            o = offsets[layer, np.maximum(code - 1, 0)]
+            x = np.where(alive, x + o[..., 0], x)
+            y = np.where(alive, y + o[..., 1], y)
+            if i % CORNER_STEPS == 0:
+                ahead = d[y, x]
+                cut &= _turn(d, ahead, CORNER_TAN)
+                if previous is not None:
+                    cut &= ~_turn(previous, ahead, CORNER_AGREE)
+                previous = ahead
+            if i < reach:
+                code = np.where(alive, succ[y, x, slot_in(at.bin[y, x], layer)], 0)
+                alive &= code > 0
+        out[..., slot] = np.where(cut & alive, 0, succ[..., slot])
+    return out
+
+
 def predecessor(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
     """One predecessor per atom: the first atom, in the layer's order of offsets, whose
     successor it is, so runs never branch or merge (predecessor.glsl's firstPredecessor, which

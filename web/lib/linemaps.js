@@ -19,7 +19,7 @@
 
 import { ContextLostError, getContext, readTexture, rendererInfo } from './gl.js';
 import { topCount } from './histopyramid.js';
-import { defaultsOf, limitsOf, validateGroup } from './options.js';
+import { defaultsOf, limitsOf, uniformValue, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 import { validateMarkerOptions } from './markers.js';
@@ -194,7 +194,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       history.largestFrame = width * height; // a larger frame than before: a node list of its size
       ensureNodes(segmentMap.readAtoms(pixel));
     }
-    segmentMap.run(passes, { gradient: atoms.gradient, tables, width }, timer);
+    segmentMap.run(passes, { gradient: atoms.gradient, tables, width,
+      threshold2: uniformValue('detector', 'threshold', opts.threshold) }, timer);
     const scanState = scan.run(passes, segmentMap,
       { tables, width, height, minLength: opts.minLength }, timer);
     lineList.run(passes, { segmentMap, scanState, startFlags: scan.startFlags,

@@ -55,6 +55,7 @@ export const PASSES = [
   { name: 'blocks', file: '3-segment-map/blocks.frag' },
   { name: 'rank', file: '3-segment-map/rank.frag' },
   { name: 'link', file: '3-segment-map/link.frag', counted: true },
+  { name: 'corner', file: '3-segment-map/corner.frag', counted: true },
   // 4 scan: two jumps a pass, or LEAP_JUMPS (jumpSchedule): scan_step.frag compiled twice.
   { name: 'scan.init', file: '4-scan/scan_init.frag', counted: true },
   { name: 'scan.step', file: '4-scan/scan_step.frag', counted: true, defines: { JUMPS: 2 } },

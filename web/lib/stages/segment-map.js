@@ -3,7 +3,8 @@
 // are first compacted into the dense node list, NODE_WIDTH nodes a row, in the order of their
 // HistoPyramid (Morton order of their pixels): after this stage every pass runs over atoms only.
 // Passes: pyramid (the HistoPyramid over the atom mask), gather (node list: each atom's pixel,
-// bin and sub-pixel geometry), blocks and rank (the index map: pixel → node), link (successors).
+// bin, direction and sub-pixel geometry), blocks and rank (the index map: pixel → node), link
+// (successors), corner (the links of nodes at a corner removed: a run ends there).
 
 import { countedRows, readTop, readTotal as readPyramidTotal, reducePyramid } from '../histopyramid.js';
 import { BLOCK_LEVEL, NODE_WIDTH, pyramidPasses } from '../passes.js';
@@ -16,8 +17,8 @@ export class SegmentMapStage {
     this.listed = new ResourceGroup(gl); // per node-list capacity: the node list, the links
     this.pyramid = this.index = this.indexTarget = null;
     this.rows = 0; // rows of the node list (NODE_WIDTH nodes each); 0: none yet
-    this.tex = null; // { nodes, geometry, links }
-    this.targets = null; // { gather, links }
+    this.tex = null; // { nodes, geometry, rawLinks, links }
+    this.targets = null; // { gather, rawLinks, links }
   }
 
   /** Allocates the atoms' HistoPyramid, its block prefixes and the index map for a frame size. */
@@ -50,9 +51,10 @@ export class SegmentMapStage {
     const g = this.listed;
     const t = (name, format) => g.texture(name, NODE_WIDTH, rows, format);
     this.tex = { nodes: t('nodes', 'rgba32i'), geometry: t('nodes.geometry', 'rgba32f'),
-      links: t('links', 'rgba32i') };
+      rawLinks: t('links.raw', 'rgba32i'), links: t('links', 'rgba32i') };
     this.targets = {
       gather: g.target('gather', [this.tex.nodes, this.tex.geometry]),
+      rawLinks: g.target('links.raw', [this.tex.rawLinks]),
       links: g.target('links', [this.tex.links]),
     };
     this.rows = rows;
@@ -90,16 +92,18 @@ export class SegmentMapStage {
   }
 
   /**
-   * The node list (gather), the index map (blocks, rank) and the successors (link).
-   * `gradient`: stage 2's gradient; `tables`: the bins' and layers' tables (tables.js).
+   * The node list (gather), the index map (blocks, rank) and the successors (link, then
+   * corner: what the scan reads is `tex.links`, the links with those at corners removed).
+   * `gradient`: stage 2's gradient; `tables`: the bins' and layers' tables (tables.js);
+   * `threshold2`: the atoms' u_threshold2 (gather marks the strong edges for corner).
    */
-  run(passes, { gradient, tables, width }, timer) {
+  run(passes, { gradient, tables, width, threshold2 }, timer) {
     const p = this.pyramid;
     const nt = this.targets;
     const pyramidInputs = { u_pyramid: p.tex };
     passes.gather.run(this.counted(nt.gather),
       { ...pyramidInputs, u_gradient: gradient, u_bins: tables.bins },
-      { u_levels: p.levels, u_width: width });
+      { u_levels: p.levels, u_width: width, u_threshold2: threshold2 });
     timer.done('gather', nt.gather);
     passes.blocks.run(p.blocks, pyramidInputs,
       { u_levels: p.levels, u_blockLevel: p.blockLevel });
@@ -109,10 +113,14 @@ export class SegmentMapStage {
     { u_levels: p.levels, u_capacity: this.capacity, u_blockLevel: p.blockLevel });
     timer.done('rank', this.indexTarget);
     // Fill-in and successors, one predecessor per node.
-    passes.link.run(this.counted(nt.links),
+    passes.link.run(this.counted(nt.rawLinks),
       { u_nodes: this.tex.nodes, u_index: this.index, u_offsets: tables.offsets },
       { u_offsetCount: tables.offsetCount });
-    timer.done('link', nt.links);
+    timer.done('link', nt.rawLinks);
+    // Runs end at corners: the links of nodes where their layer's run turns are removed.
+    passes.corner.run(this.counted(nt.links),
+      { u_nodes: this.tex.nodes, u_links: this.tex.rawLinks }, {});
+    timer.done('corner', nt.links);
   }
 
   release() {

@@ -9,14 +9,29 @@
 // pixels, binned by exact integer sector tests — and its sub-pixel offset across the edge (a
 // parabola through the three magnitudes of the non-maximum suppression). Every later pass of
 // the segmented scan runs over these nodes only, so pixels without an atom cost nothing there.
-// Out: (x, y, bin, 0) and (sub-pixel offset x, y, |g|, 0); x = -1 past the last node. The
+// Out: (x, y, bin, direction) and (sub-pixel offset x, y, |g|, 0); x = -1 past the last node;
+// direction: the summed gradient reduced to 8 bits a component, and bit 16 set where the edge
+// is strong (|g|² ≥ 9 × threshold²), for the corner test (corner.frag, packDirection). The
 // node list is drawn only as far as it is allocated: atoms beyond it are left out (see rank).
 uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
+uniform int u_threshold2;     // ceil((16·threshold)²), as atoms.frag
 layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
 
 ivec2 boundary(int j) {
   return ivec2(texelFetch(u_bins, ivec2(wrapBin(j), 0), 0).xy);
+}
+
+// The summed gradient shifted right (arithmetically, both components by the same amount) until
+// the larger magnitude is below 2^7, packed as (x + 128) | (y + 128) << 8: its direction to
+// within half a degree, small enough that corner.frag's exact products stay inside int32
+// (reduced_direction in harness/reference/atoms.py).
+int packDirection(ivec2 v) {
+  int big = max(abs(v.x), abs(v.y));  // < 2^15
+  int s = 0;
+  for (int i = 0; i < 8; i++) s += (big >> s) > 127 ? 1 : 0;
+  ivec2 r = v >> s;
+  return (r.x + 128) | ((r.y + 128) << 8);
 }
 
 int crossB(int j, ivec2 t) {
@@ -59,6 +74,7 @@ void main() {
     j += 1;
   }
   j = wrapBin(j);
-  o_node = ivec4(p, j, 0);
+  int strong = g.z / 9 >= u_threshold2 ? 1 << 16 : 0;  // |g|² ≥ 9·threshold², no overflow
+  o_node = ivec4(p, j, packDirection(sum) | strong);
   o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }

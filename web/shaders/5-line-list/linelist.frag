@@ -8,10 +8,13 @@
 // least-squares line, then refined to where the contrast across the line ends. Only this
 // compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms),
-// and its start pixel for the merge's spatial lookup (see merge.glsl).
+// and (start pixel x, y, flag, k1 + 32·k2): the start pixel for the merge's spatial lookup (see
+// merge.glsl), and the quarter pixels each end walks on to a tip (extendSteps), which merge.out
+// applies to the ends of its chains.
 uniform int u_maxSegments;
 uniform int u_outWidth;
 uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
+uniform int u_extendHere;  // 1 without the merge: the ends are extended here, else by merge.out
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_flags;  // per node code: 1 = starts a segment (scan.last, startMask)
@@ -22,7 +25,7 @@ uniform sampler2D u_frame;  // its luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
-layout(location = 3) out vec4 o_start;  // (start pixel x, y, 1 when it lies near p1, 0)
+layout(location = 3) out vec4 o_start;  // (start pixel x, y, 1 when it lies near p1, k1 + 32·k2)
 
 const float END_EXTENSION = 1.5;
 const float MERGE_SLACK2 = 64.0;  // (8 px)²: see MERGE_SLACK in merge.glsl
@@ -30,6 +33,12 @@ const int CONTRAST_SAMPLES = 16;
 const float CONTRAST_REACH = 1.5;
 const float END_SEARCH_STEP = 0.25;
 const int END_SEARCH_STEPS = 17;  // 1 px inside the end atom .. 3 px beyond it
+// The extension to a tip (extendEnd): the contrast FINE_REACH px either side of the line, up
+// to EXTEND_STEPS quarter pixels past the refined end, while it keeps EXTEND_FRACTION of its
+// mean over the segment.
+const float FINE_REACH = 0.5;
+const int EXTEND_STEPS = 24;
+const float EXTEND_FRACTION = 0.5;
 
 float luma(ivec2 p, ivec2 hi) {
   return float(lumaAt(u_frame, clamp(p, ivec2(0), hi)));
@@ -115,6 +124,28 @@ float refineEnd(vec2 c, vec2 v, vec2 across, float contrast, float atomT, float 
   return fallback;
 }
 
+// How far the refined end walks on to a tip, in quarter pixels (0 .. EXTEND_STEPS): the steps
+// outwards before the first where the contrast FINE_REACH px either side of the line falls
+// below EXTEND_FRACTION of its mean over the segment (`fine`). At an acute tip the other side's edge comes within
+// 1.5 px of this one's line d·sin(tip) px before the tip (8.6 px at 10°), and refineEnd's
+// 1.5 px contrast falls there; 0.5 px either side keeps it to a third of that. Where the edge
+// simply ends, or turns at a right or obtuse corner, both fall at the same place and the end
+// stays (extend_steps in harness/reference/line_list.py).
+int extendSteps(vec2 c, vec2 v, vec2 fineAcross, float limit, float end, float sign_, ivec2 hi) {
+  int kept = 0;
+  for (int i = 1; i <= EXTEND_STEPS; i++) {
+    float t = end + sign_ * (float(i) * END_SEARCH_STEP);
+    if (contrastAt(c, v, fineAcross, t, hi) < limit) break;
+    kept = i;
+  }
+  return kept;
+}
+
+// px an end moves for `steps` kept quarter pixels: half a step past the last one.
+float extensionLength(int steps) {
+  return steps > 0 ? (float(steps) + 0.5) * END_SEARCH_STEP : 0.0;
+}
+
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   int index = o.y * u_outWidth + o.x;
@@ -151,23 +182,41 @@ void main() {
 
   // Mean contrast across the line; the bright side is on the left of the direction.
   vec2 across = vec2(v.y, -v.x) * CONTRAST_REACH;
+  vec2 fineAcross = vec2(v.y, -v.x) * FINE_REACH;
   float sum = 0.0;
+  float fineSum = 0.0;
   for (int i = 0; i < CONTRAST_SAMPLES; i++) {
     float k = (float(i) + 0.5) / float(CONTRAST_SAMPLES);
     sum += contrastAt(c, v, across, t1 + (t2 - t1) * k, hi);
+    fineSum += contrastAt(c, v, fineAcross, t1 + (t2 - t1) * k, hi);
   }
   float contrast = sum / float(CONTRAST_SAMPLES);
+  float fine = fineSum / float(CONTRAST_SAMPLES);
   t1 = refineEnd(c, v, across, contrast, a1, -1.0, t1, hi);
   t2 = refineEnd(c, v, across, contrast, a2, 1.0, t2, hi);
+  // The merge's start test (merge.glsl's MERGE_SLACK) takes p1 as refined, before the
+  // extension moves it up to 6 px further from the start pixel.
+  vec2 gap = vec2(c.x + v.x * t1, c.y + v.y * t1) - vec2(p);
+  int k1 = 0, k2 = 0;
+  if (contrast > 0.0 && fine > 0.0) {
+    float limit = fine * EXTEND_FRACTION;
+    k1 = extendSteps(c, v, fineAcross, limit, t1, -1.0, hi);
+    k2 = extendSteps(c, v, fineAcross, limit, t2, 1.0, hi);
+  }
+  // The score is the refined segment's: the extension is not evidence of an edge.
+  float score = (t2 - t1) * max(contrast, 0.0) / 255.0;
+  if (u_extendHere == 1) {  // no merge: this is the final list
+    t1 = t1 - extensionLength(k1);
+    t2 = t2 + extensionLength(k2);
+  }
   vec2 p1 = vec2(c.x + v.x * t1, c.y + v.y * t1);
   vec2 p2 = vec2(c.x + v.x * t2, c.y + v.y * t2);
   float length_ = t2 - t1;
-  float score = length_ * max(contrast, 0.0) / 255.0;
 
   if (score < u_minScore) return;
   o_ends = vec4(p1, p2);
   o_shape = vec4(length_, angle, float(layer), score);
   o_extra = vec4(contrast, angle < 180.0 ? 1.0 : -1.0, n, rms);
-  vec2 gap = p1 - vec2(p);
-  o_start = vec4(vec2(p), gap.x * gap.x + gap.y * gap.y <= MERGE_SLACK2 ? 1.0 : 0.0, 0.0);
+  o_start = vec4(vec2(p), gap.x * gap.x + gap.y * gap.y <= MERGE_SLACK2 ? 1.0 : 0.0,
+                 float(k1 + 32 * k2));
 }

@@ -7,8 +7,17 @@
 // pass reads the state again). A chain head reports from its own start to its tail's end, with
 // summed score and atoms, length-weighted contrast and the largest rms; the other pieces of a
 // chain write zeros (length 0) and are dropped when the list is read back, as are chains whose
-// summed score is below u_minScore.
+// summed score is below u_minScore. The chain's ends are then walked on to a tip along its
+// chord, by the quarter pixels linelist found for its head's p1 and its tail's p2 (extendSteps
+// in linelist.frag, packed k1 + 32·k2 in u_starts.w).
 uniform float u_minScore;
+
+const float END_SEARCH_STEP = 0.25;  // linelist.frag's quarter pixels
+
+// px an end moves for `steps` kept quarter pixels (extensionLength in linelist.frag).
+float extensionLength(int steps) {
+  return steps > 0 ? (float(steps) + 0.5) * END_SEARCH_STEP : 0.0;
+}
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -24,9 +33,15 @@ void main() {
   jump(a, b);
   if (a.w == 0) return;
   if (b.x < u_minScore) return;
+  ivec2 tail = listTexel(a.y);
   vec2 p1 = texelFetch(u_ends, t, 0).xy;
-  vec2 p2 = texelFetch(u_ends, listTexel(a.y), 0).zw;
+  vec2 p2 = texelFetch(u_ends, tail, 0).zw;
   vec2 e = p2 - p1;
+  float norm = sqrt(e.x * e.x + e.y * e.y);
+  vec2 u = e / max(norm, 1e-6);
+  p1 = p1 - u * extensionLength(int(texelFetch(u_starts, t, 0).w) & 31);
+  p2 = p2 + u * extensionLength(int(texelFetch(u_starts, tail, 0).w) >> 5);
+  e = p2 - p1;
   float length_ = sqrt(e.x * e.x + e.y * e.y);
   float angle = mod(degrees(atan(e.y, e.x)) + 360.0, 360.0);
   if (e.y == 0.0 && e.x < 0.0) angle = 180.0;
