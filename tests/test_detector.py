@@ -524,3 +524,58 @@ def test_every_kind_of_source_gives_the_same_segments(harness: Harness) -> None:
     assert "got null" in errors["null"]
     assert "got number" in errors["number"]
     assert "expected 4×4×4 = 64" in errors["short"]
+
+
+def regular_polygon(sides: int, rotation: float, radius: float = 60.0, size: int = 200):
+    """A bright regular polygon (contrast 60) on a dark ground, and its sides as (K, 4)."""
+    ang = rotation + 2 * np.pi * np.arange(sides) / sides
+    poly = size / 2 + radius * np.column_stack([np.cos(ang), np.sin(ang)])
+    image = synthetic.render_polygons(size, size, 100.0, [(poly, 160.0)])
+    return image, np.hstack([poly, np.roll(poly, -1, axis=0)])
+
+
+def side_found(segments: np.ndarray, side: np.ndarray, tol: float) -> bool:
+    """Whether a segment has both ends within ``tol`` px of the side's, in either order."""
+    e = segments[:, :4].reshape(-1, 2, 2)
+    s = side.reshape(2, 2)
+    for ends in (s, s[::-1]):
+        d = np.hypot(e[:, :, 0] - ends[:, 0], e[:, :, 1] - ends[:, 1]).max(axis=1)
+        if (d < tol).any():
+            return True
+    return False
+
+
+@pytest.mark.parametrize("sides", [10, 12])
+def test_every_side_of_a_many_sided_polygon_is_its_own_segment(
+    harness: Harness, sides: int
+) -> None:
+    # Turns of 36° and 30°: a layer (two bins, 45°) holds both sides of each corner, so a run
+    # would go round it; the corner pass cuts it there. Every side is found to 3 px, and no
+    # segment spans two sides.
+    for rotation in (0.1, 0.37, 0.71):
+        image, truth = regular_polygon(sides, rotation)
+        got = harness.detect(image).segments
+        assert_same_segments(got, ref.detect(image), f"{sides}-gon at {rotation}")
+        side = np.hypot(truth[0, 2] - truth[0, 0], truth[0, 3] - truth[0, 1])
+        assert (got[:, 4] < 1.2 * side).all(), f"a segment spans two sides: {got[:, 4].max()}"
+        missed = [k for k, t in enumerate(truth) if not side_found(got, t, 3.0)]
+        assert not missed, f"{sides}-gon at {rotation}: sides {missed} not found"
+
+
+@pytest.mark.parametrize("tip", [10.0, 20.0])
+def test_a_segment_reaches_an_acute_tip(harness: Harness, tip: float) -> None:
+    # Near a tip the other edge comes within the 1.5 px contrast reach of this one's line, so
+    # the end refinement alone stops 3.5-6.5 px short (5.4-6.2 px at 10°, 3.6-3.7 px at 20°
+    # before the extension); walking on while the contrast 0.5 px either side holds gets closer.
+    reach = {10.0: 4.5, 20.0: 3.0}[tip]
+    for rotation in (0.2, 1.1, 2.3):
+        t = np.deg2rad(tip)
+        pts = np.array([[0.0, 0.0], [80.0, 0.0], [80 * np.cos(t), 80 * np.sin(t)]])
+        pts = pts @ synthetic._rotation(rotation).T
+        pts += 100.0 - pts.mean(axis=0)
+        image = synthetic.render_polygons(200, 200, 100.0, [(pts, 170.0)])
+        got = harness.detect(image).segments
+        assert_same_segments(got, ref.detect(image), f"{tip}° tip at {rotation}")
+        ends = np.concatenate([got[:, 0:2], got[:, 2:4]])
+        nearest = np.hypot(*(ends - pts[0]).T).min()
+        assert nearest < reach, f"{tip}° tip at {rotation}: nearest end {nearest:.2f} px away"

@@ -13,8 +13,9 @@ stage  module          twin functions                              GPU passes
 =====  ==============  ==========================================  =============================
 1      ``luminance``   ``luminance``                               luminance
 2      ``atoms``       ``gradient``, ``atoms``                     gradient.x, gradient.y, atoms
-3      ``segment_map`` ``link``, ``predecessor``                   pyramid, gather, blocks, rank,
-                                                                   link (+ predecessor.glsl)
+3      ``segment_map`` ``link``, ``cut_corners``,                  pyramid, gather, blocks, rank,
+                       ``predecessor``                             link, corner
+                                                                   (+ predecessor.glsl)
 4      ``scan``        ``scan_init``, ``scan_step``                scan.init, scan.step,
                                                                    scan.leap, scan.last
 5      ``line_list``   ``start_flags``, ``line_list``,             starts, pyramid, linelist,
@@ -93,6 +94,7 @@ from .line_list import (
     NFA_MIN_GRADIENT2,
     NFA_OFFSETS,
     NFA_WIDTHS,
+    extend_ends,
     keep_scored,
     keep_valid,
     line_list,
@@ -161,6 +163,7 @@ __all__ = [
     "bin_centres",
     "cut_corners",
     "detect",
+    "extend_ends",
     "first_offset",
     "fitted_direction",
     "from_atoms",
@@ -241,14 +244,17 @@ def from_atoms(
     for jumps in scan_schedule(w, h):
         state = scan_step(state, w, jumps)
     start = start_flags(at, pred, state, bins, opts["minLength"])
-    merging = opts["mergeGap"] >= 0
     listed, near, steps = line_list(
-        luma, at, state, start, bins, opts["maxSegments"], extend=not merging, details=True
+        luma, at, state, start, bins, opts["maxSegments"], extend=False, details=True
     )
-    merged = keep_scored(
-        merge_segments(listed, opts["mergeGap"], near=near, steps=steps), opts["minScore"]
-    )
-    segments = keep_valid(merged, luma, bins, opts["logEpsilon"])
+    merged, steps = merge_segments(listed, opts["mergeGap"], near=near, steps=steps)
+    # The score filter and the NFA test (keep_scored, keep_valid), then the extension of the
+    # ends to a tip (extend_ends): pass nfa validates the refined segment, then moves its ends.
+    f32 = np.float32
+    keep = merged[:, FIELDS.index("score")] >= f32(opts["minScore"])
+    merged, steps = merged[keep], steps[keep]
+    valid = segment_log10_nfa(merged, luma, bins) <= f32(opts["logEpsilon"])
+    segments = extend_ends(merged[valid], steps[valid])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

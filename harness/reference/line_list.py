@@ -121,11 +121,11 @@ def line_list(
 ) -> np.ndarray | tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(N, len(FIELDS)) float32: one record per start, in HistoPyramid order.
 
-    ``extend``: the ends are walked on to a tip here (``extend_steps``), as linelist does when
-    the merge is off; otherwise the merge applies the steps to its chains' ends. With
-    ``details``, also the merge's start test per record (``merge_segments``' ``near``: the
-    start pixel within MERGE_SLACK of p1 before any extension) and the (N, 2) extension steps
-    at p1 and p2 (linelist's o_start.w, k1 + 32·k2)."""
+    The ends are the refined ones; with ``details``, also the merge's start test per record
+    (``merge_segments``' ``near``) and the (N, 2) quarter pixels each end walks on to a tip
+    (``extend_steps``; on the GPU bits 6-10 and 11-15 of the bin field), which
+    ``extend_ends`` applies after the NFA test. ``extend``: apply them here (for callers of
+    the line list alone)."""
     w = at.bin.shape[1]
     ys, xs, slots = np.nonzero(start)
     order = np.lexsort((slots, morton_order(xs, ys)))
@@ -178,11 +178,7 @@ def line_list(
     ok = contrast > 0
     k1 = np.where(ok, extend_steps(fine_at, fine, t1, f32(-1.0)), 0)
     k2 = np.where(ok, extend_steps(fine_at, fine, t2, f32(1.0)), 0)
-    # The score is the refined segment's: the extension is not evidence of an edge.
     score = ((t2 - t1) * np.maximum(contrast, 0) / f32(255.0)).astype(f32)
-    if extend:
-        t1 = (t1 - extension_length(k1)).astype(f32)
-        t2 = (t2 + extension_length(k2)).astype(f32)
     x1, y1 = cx + v[:, 0] * t1, cy + v[:, 1] * t1
     x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
     length = t2 - t1
@@ -191,7 +187,10 @@ def line_list(
         [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms],
         axis=1,
     ).astype(f32)
-    return (records, near, np.stack([k1, k2], axis=1)) if details else records
+    steps = np.stack([k1, k2], axis=1).astype(np.int32)
+    if extend:
+        records = extend_ends(records, steps)
+    return (records, near, steps) if details else records
 
 
 def refine_end(
@@ -236,6 +235,24 @@ def extension_length(steps: np.ndarray) -> np.ndarray:
     return np.where(steps > 0, (steps.astype(f32) + f32(0.5)) * f32(END_SEARCH_STEP), f32(0))
 
 
+def extend_ends(seg: np.ndarray, steps: np.ndarray) -> np.ndarray:
+    """The segments' ends walked on to a tip along each segment, by ``steps`` (N, 2) quarter
+    pixels at p1 and p2 (``extend_steps``), and their lengths: pass nfa does this to the
+    segments it keeps, so the test judges the refined segment."""
+    f32 = np.float32
+    out = seg.astype(f32).copy()
+    if len(out) == 0:
+        return out
+    length = out[:, FIELDS.index("length")]
+    e = out[:, 2:4] - out[:, 0:2]
+    v = (e / np.maximum(length, f32(1e-6))[:, None]).astype(f32)
+    out[:, 0:2] = out[:, 0:2] - v * extension_length(steps[:, 0])[:, None]
+    out[:, 2:4] = out[:, 2:4] + v * extension_length(steps[:, 1])[:, None]
+    f = out[:, 2:4] - out[:, 0:2]
+    out[:, FIELDS.index("length")] = np.sqrt(f[:, 0] * f[:, 0] + f[:, 1] * f[:, 1])
+    return out
+
+
 # --- merge (merge.*) -----------------------------------------------------------------------------
 
 
@@ -276,13 +293,14 @@ def merge_segments(
     Pointer jumping over the list then gives every chain head its tail; heads are reported from
     their start to the tail's end with summed score and atoms, length-weighted contrast and the
     largest rms. ``near`` (from ``line_list``'s details) gives that start test per record
-    directly; ``steps`` (likewise) walks each chain's ends on to a tip along its chord, its
-    head's p1 and its tail's p2 (merge.out). ``bridge < 0`` turns merging off.
+    directly. With ``steps`` (likewise: each record's extension steps) the result is a pair,
+    the chains and their outer ends' steps (the head's at p1, the tail's at p2, as merge.out
+    keeps them). ``bridge < 0`` turns merging off.
     """
     f32 = np.float32
     n = len(seg)
     if bridge < 0 or n == 0:
-        return seg
+        return seg if steps is None else (seg, steps)
     p1, p2 = seg[:, 0:2], seg[:, 2:4]
     d = p2 - p1
     norm = np.sqrt(d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1])
@@ -376,16 +394,6 @@ def merge_segments(
     out = seg.copy()
     out[:, 2:4] = seg[last, 2:4]
     e = out[:, 2:4] - out[:, 0:2]
-    if steps is not None:
-        # Each chain's ends walked on to a tip (extend_steps): its head's p1, its tail's p2,
-        # along the chain's chord.
-        norm = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
-        u = (e / np.maximum(norm, f32(1e-6))[:, None]).astype(f32)
-        s1 = extension_length(steps[:, 0])[:, None]
-        s2 = extension_length(steps[last, 1])[:, None]
-        out[:, 0:2] = out[:, 0:2] - u * s1
-        out[:, 2:4] = out[:, 2:4] + u * s2
-        e = out[:, 2:4] - out[:, 0:2]
     out[:, fields["length"]] = np.sqrt(e[:, 0] * e[:, 0] + e[:, 1] * e[:, 1])
     angle = (np.degrees(np.arctan2(e[:, 1], e[:, 0])).astype(f32) + f32(360.0)) % f32(360.0)
     angle = np.where((e[:, 1] == 0) & (e[:, 0] < 0), f32(180.0), angle)
@@ -395,6 +403,9 @@ def merge_segments(
     out[:, fields["atoms"]] = atoms
     out[:, fields["rms"]] = rms
     out[:, fields["polarity"]] = np.where(angle < 180.0, 1.0, -1.0)
+    if steps is not None:
+        chain_steps = np.stack([steps[:, 0], steps[last, 1]], axis=1).astype(np.int32)
+        return out[head].astype(f32), chain_steps[head]
     return out[head].astype(f32)
 
 

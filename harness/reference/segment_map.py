@@ -1,12 +1,13 @@
 """Stage 3, segment-map: the line segment map, one layer per angle bin, each atom linked to its
 successor along the layer, with the fill-in bridging ``gap`` missing atoms (GPU passes
-``pyramid``, ``gather``, ``blocks``, ``rank``, ``link``).
+``pyramid``, ``gather``, ``blocks``, ``rank``, ``link``, ``corner``).
 
 The GPU first compacts the atoms into a node list (the HistoPyramid over the atom mask, then
 gather, blocks and rank build the pixel → node map) so that every later pass runs over atoms
 only; the twin works in image space, where that compaction is the identity. What both compute
-is ``link`` (the first forward offset of the layer that holds an atom of the layer) and the
-one-predecessor rule that keeps runs from branching (``predecessor``).
+is ``link`` (the first forward offset of the layer that holds an atom of the layer), the cut of
+the links at corners (``cut_corners``) and the one-predecessor rule that keeps runs from
+branching (``predecessor``).
 """
 
 from __future__ import annotations

@@ -93,8 +93,7 @@ export class LineListStage {
       u_a: scanState.textures[0], u_b: scanState.textures[1],
       u_bins: tables.bins, u_frame: frame,
     }, { u_levels: p.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore, // the merge filters its chains
-      u_extendHere: opts.mergeGap >= 0 ? 0 : 1 }); // and extends their ends
+      u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
     timer.done('linelist', this.target);
     if (opts.mergeGap >= 0) {
       this.merge.run(passes, this, { blockLevel: atomsPyramid.blockLevel, width, height,

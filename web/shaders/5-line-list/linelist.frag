@@ -8,13 +8,12 @@
 // least-squares line, then refined to where the contrast across the line ends. Only this
 // compact list is read back.
 // Out, per segment: (x1, y1, x2, y2), (length, angle°, bin, score), (contrast, polarity, n, rms),
-// and (start pixel x, y, flag, k1 + 32·k2): the start pixel for the merge's spatial lookup (see
-// merge.glsl), and the quarter pixels each end walks on to a tip (extendSteps), which merge.out
-// applies to the ends of its chains.
+// and its start pixel for the merge's spatial lookup (see merge.glsl). The bin field carries, in
+// its bits 6-10 and 11-15, the quarter pixels each end walks on to a tip (extendSteps): merge.out
+// keeps its chains' outer ones, and nfa moves the ends by them once a segment is validated.
 uniform int u_maxSegments;
 uniform int u_outWidth;
 uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
-uniform int u_extendHere;  // 1 without the merge: the ends are extended here, else by merge.out
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_flags;  // per node code: 1 = starts a segment (scan.last, startMask)
@@ -25,7 +24,7 @@ uniform sampler2D u_frame;  // its luma, for the contrast across the line
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
-layout(location = 3) out vec4 o_start;  // (start pixel x, y, 1 when it lies near p1, k1 + 32·k2)
+layout(location = 3) out vec4 o_start;  // (start pixel x, y, 1 when it lies near p1, 0)
 
 const float END_EXTENSION = 1.5;
 const float MERGE_SLACK2 = 64.0;  // (8 px)²: see MERGE_SLACK in merge.glsl
@@ -141,11 +140,6 @@ int extendSteps(vec2 c, vec2 v, vec2 fineAcross, float limit, float end, float s
   return kept;
 }
 
-// px an end moves for `steps` kept quarter pixels: half a step past the last one.
-float extensionLength(int steps) {
-  return steps > 0 ? (float(steps) + 0.5) * END_SEARCH_STEP : 0.0;
-}
-
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   int index = o.y * u_outWidth + o.x;
@@ -194,8 +188,6 @@ void main() {
   float fine = fineSum / float(CONTRAST_SAMPLES);
   t1 = refineEnd(c, v, across, contrast, a1, -1.0, t1, hi);
   t2 = refineEnd(c, v, across, contrast, a2, 1.0, t2, hi);
-  // The merge's start test (merge.glsl's MERGE_SLACK) takes p1 as refined, before the
-  // extension moves it up to 6 px further from the start pixel.
   vec2 gap = vec2(c.x + v.x * t1, c.y + v.y * t1) - vec2(p);
   int k1 = 0, k2 = 0;
   if (contrast > 0.0 && fine > 0.0) {
@@ -203,20 +195,14 @@ void main() {
     k1 = extendSteps(c, v, fineAcross, limit, t1, -1.0, hi);
     k2 = extendSteps(c, v, fineAcross, limit, t2, 1.0, hi);
   }
-  // The score is the refined segment's: the extension is not evidence of an edge.
   float score = (t2 - t1) * max(contrast, 0.0) / 255.0;
-  if (u_extendHere == 1) {  // no merge: this is the final list
-    t1 = t1 - extensionLength(k1);
-    t2 = t2 + extensionLength(k2);
-  }
   vec2 p1 = vec2(c.x + v.x * t1, c.y + v.y * t1);
   vec2 p2 = vec2(c.x + v.x * t2, c.y + v.y * t2);
   float length_ = t2 - t1;
 
   if (score < u_minScore) return;
   o_ends = vec4(p1, p2);
-  o_shape = vec4(length_, angle, float(layer), score);
+  o_shape = vec4(length_, angle, float(layer | (k1 << 6) | (k2 << 11)), score);
   o_extra = vec4(contrast, angle < 180.0 ? 1.0 : -1.0, n, rms);
-  o_start = vec4(vec2(p), gap.x * gap.x + gap.y * gap.y <= MERGE_SLACK2 ? 1.0 : 0.0,
-                 float(k1 + 32 * k2));
+  o_start = vec4(vec2(p), gap.x * gap.x + gap.y * gap.y <= MERGE_SLACK2 ? 1.0 : 0.0, 0.0);
 }

@@ -16,8 +16,9 @@
 // log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·2 (one candidate per start pixel and
 // layer, two widths); the better rectangle counts. The entry is kept when log10 NFA ≤
 // u_logEpsilon, else written as zeros (length 0: dropped on read-back, like a merged-away
-// piece). harness/reference/line_list.py (nfa_counts, log10_nfa) computes the same in the
-// same float32 order.
+// piece). A kept entry's ends are then walked on to a tip (extensionLength). harness/
+// reference/line_list.py (nfa_counts, log10_nfa, extend_ends) computes the same in the same
+// float32 order.
 uniform sampler2D u_ends;   // the list being validated: (x1, y1, x2, y2)
 uniform sampler2D u_shape;  // (length, angle, bin, score)
 uniform sampler2D u_extra;  // (contrast, polarity, atoms, rms)
@@ -30,6 +31,13 @@ uniform float u_logEpsilon;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
+
+const float END_SEARCH_STEP = 0.25;  // linelist.frag's quarter pixels
+
+// px an end moves for `steps` kept quarter pixels: half a step past the last one.
+float extensionLength(int steps) {
+  return steps > 0 ? (float(steps) + 0.5) * END_SEARCH_STEP : 0.0;
+}
 
 const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
 const float INV_LN10 = 0.4342944819;
@@ -83,7 +91,14 @@ void main() {
   }
   float logNfa = min(log10Nfa(outer, 2 * m), log10Nfa(centre, m));
   if (logNfa > u_logEpsilon) return;
-  o_ends = ends;
-  o_shape = shape;
+  // A valid segment's ends walk on to a tip along it, by the quarter pixels linelist found
+  // (bin field bits 6-10 at p1, 11-15 at p2; extendSteps in linelist.frag): after the test,
+  // which judges the refined segment.
+  int packed = int(shape.z);
+  vec2 p1 = ends.xy - v * extensionLength((packed >> 6) & 31);
+  vec2 p2 = ends.zw + v * extensionLength((packed >> 11) & 31);
+  vec2 f = p2 - p1;
+  o_ends = vec4(p1, p2);
+  o_shape = vec4(sqrt(f.x * f.x + f.y * f.y), shape.y, float(packed & 63), shape.w);
   o_extra = texelFetch(u_extra, t, 0);
 }

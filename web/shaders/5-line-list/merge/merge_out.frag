@@ -7,17 +7,11 @@
 // pass reads the state again). A chain head reports from its own start to its tail's end, with
 // summed score and atoms, length-weighted contrast and the largest rms; the other pieces of a
 // chain write zeros (length 0) and are dropped when the list is read back, as are chains whose
-// summed score is below u_minScore. The chain's ends are then walked on to a tip along its
-// chord, by the quarter pixels linelist found for its head's p1 and its tail's p2 (extendSteps
-// in linelist.frag, packed k1 + 32·k2 in u_starts.w).
+// summed score is below u_minScore. The bin field keeps the head's bin and the extension steps
+// of the chain's outer ends (bits 6-10: the head's at p1, 11-15: the tail's at p2; see
+// linelist.frag), which nfa applies.
 uniform float u_minScore;
 
-const float END_SEARCH_STEP = 0.25;  // linelist.frag's quarter pixels
-
-// px an end moves for `steps` kept quarter pixels (extensionLength in linelist.frag).
-float extensionLength(int steps) {
-  return steps > 0 ? (float(steps) + 0.5) * END_SEARCH_STEP : 0.0;
-}
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -37,16 +31,12 @@ void main() {
   vec2 p1 = texelFetch(u_ends, t, 0).xy;
   vec2 p2 = texelFetch(u_ends, tail, 0).zw;
   vec2 e = p2 - p1;
-  float norm = sqrt(e.x * e.x + e.y * e.y);
-  vec2 u = e / max(norm, 1e-6);
-  p1 = p1 - u * extensionLength(int(texelFetch(u_starts, t, 0).w) & 31);
-  p2 = p2 + u * extensionLength(int(texelFetch(u_starts, tail, 0).w) >> 5);
-  e = p2 - p1;
   float length_ = sqrt(e.x * e.x + e.y * e.y);
   float angle = mod(degrees(atan(e.y, e.x)) + 360.0, 360.0);
   if (e.y == 0.0 && e.x < 0.0) angle = 180.0;
   vec4 shape = texelFetch(u_shape, t, 0);
   o_ends = vec4(p1, p2);
-  o_shape = vec4(length_, angle, shape.z, b.x);
+  int packed = (int(shape.z) & 2047) | (int(texelFetch(u_shape, tail, 0).z) & (31 << 11));
+  o_shape = vec4(length_, angle, float(packed), b.x);
   o_extra = vec4(b.y / max(b.z, 1e-6), angle < 180.0 ? 1.0 : -1.0, float(a.z), b.w);
 }
