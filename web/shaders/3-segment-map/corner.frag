@@ -40,19 +40,20 @@ bool atCorner(int w, int code) {
   if (code < 0 || (w & (1 << 16)) == 0) return false;
   ivec2 d0 = unpackDirection(w);
   ivec2 previous = ivec2(0);
-  for (int i = 1; i <= CORNER_STEPS * CORNER_LOOKAHEADS; i++) {
-    ivec2 t = codeNodeTexel(code);
-    if (i % CORNER_STEPS == 0) {
-      ivec2 ahead = unpackDirection(texelFetch(u_nodes, t, 0).w);
-      if (!turned(d0, ahead, CORNER_TAN)) return false;
-      if (i > CORNER_STEPS && turned(previous, ahead, CORNER_AGREE)) return false;
-      previous = ahead;
+  for (int k = 0; k < CORNER_LOOKAHEADS; k++) {
+    ivec2 t;
+    for (int j = 0; j < CORNER_STEPS; j++) {  // CORNER_STEPS links on: the next look-ahead
+      t = codeNodeTexel(code);
+      if (j < CORNER_STEPS - 1 || k < CORNER_LOOKAHEADS - 1) {
+        ivec4 l = texelFetch(u_links, t, 0);
+        code = ((code >> NODE_SHIFT) & 1) == 0 ? l.z : l.w;  // the next node in this layer
+        if (code < 0) return false;
+      }
     }
-    if (i < CORNER_STEPS * CORNER_LOOKAHEADS) {
-      ivec4 l = texelFetch(u_links, t, 0);
-      code = ((code >> NODE_SHIFT) & 1) == 0 ? l.z : l.w;  // the next node in this layer
-      if (code < 0) return false;
-    }
+    ivec2 ahead = unpackDirection(texelFetch(u_nodes, t, 0).w);
+    if (!turned(d0, ahead, CORNER_TAN)) return false;
+    if (k > 0 && turned(previous, ahead, CORNER_AGREE)) return false;
+    previous = ahead;
   }
   return true;
 }

@@ -28,8 +28,10 @@ ivec2 boundary(int j) {
 // (reduced_direction in harness/reference/atoms.py).
 int packDirection(ivec2 v) {
   int big = max(abs(v.x), abs(v.y));  // < 2^15
-  int s = 0;
-  for (int i = 0; i < 8; i++) s += (big >> s) > 127 ? 1 : 0;
+  // The least s with big >> s < 2^7: how many of 2^7 … 2^14 big reaches (compares are cheap on
+  // SwiftShader, shifts are not).
+  int s = int(big > 127) + int(big > 255) + int(big > 511) + int(big > 1023) +
+          int(big > 2047) + int(big > 4095) + int(big > 8191) + int(big > 16383);
   ivec2 r = v >> s;
   return (r.x + 128) | ((r.y + 128) << 8);
 }

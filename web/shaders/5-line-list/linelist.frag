@@ -131,13 +131,25 @@ float refineEnd(vec2 c, vec2 v, vec2 across, float contrast, float atomT, float 
 // simply ends, or turns at a right or obtuse corner, both fall at the same place and the end
 // stays (extend_steps in harness/reference/line_list.py).
 int extendSteps(vec2 c, vec2 v, vec2 fineAcross, float limit, float end, float sign_, ivec2 hi) {
-  int kept = 0;
-  for (int i = 1; i <= EXTEND_STEPS; i++) {
-    float t = end + sign_ * (float(i) * END_SEARCH_STEP);
-    if (contrastAt(c, v, fineAcross, t, hi) < limit) break;
-    kept = i;
+  // Four steps at a time share one 3×3 block of lumas a side, as in refineEnd: the same values.
+  for (int i = 1; i <= EXTEND_STEPS; i += 4) {
+    float t0 = end + sign_ * (float(i) * END_SEARCH_STEP);
+    float t3 = end + sign_ * (float(i + 3) * END_SEARCH_STEP);
+    vec2 q0 = vec2(c.x + v.x * t0, c.y + v.y * t0);
+    vec2 q3 = vec2(c.x + v.x * t3, c.y + v.y * t3);
+    ivec2 bp = blockBase(q0 + fineAcross, q3 + fineAcross, hi);
+    ivec2 bm = blockBase(q0 - fineAcross, q3 - fineAcross, hi);
+    Lumas3 kp = lumas3(bp, hi);
+    Lumas3 km = lumas3(bm, hi);
+    for (int j = i; j < min(i + 4, EXTEND_STEPS + 1); j++) {
+      float t = end + sign_ * (float(j) * END_SEARCH_STEP);
+      vec2 q = vec2(c.x + v.x * t, c.y + v.y * t);
+      float fine = bilinearFrom(kp, bp, q + fineAcross, hi) -
+                   bilinearFrom(km, bm, q - fineAcross, hi);
+      if (fine < limit) return j - 1;
+    }
   }
-  return kept;
+  return EXTEND_STEPS;
 }
 
 void main() {
