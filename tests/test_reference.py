@@ -272,7 +272,21 @@ def test_short_clean_faint_sides_are_found_and_were_not_before() -> None:
     image = faint_squares(30)
     seg = ref.detect(image)
     sides = seg[(seg[:, 4] > 10) & (seg[:, 4] < 14)]
-    assert len(sides) == 16, f"{len(sides)} of the 16 sides"
+    # Every side is found, both ends within 1 px (a side's corners are half a pixel outside
+    # the square's 12 pixels); a slanted double report of a side may come with it.
+    truth = [
+        (x0 + a, y0 + b, x0 + c, y0 + d)
+        for x0 in (29.5, 109.5)
+        for y0 in (19.5, 59.5)
+        for a, b, c, d in ((0, 0, 12, 0), (12, 0, 12, 12), (12, 12, 0, 12), (0, 12, 0, 0))
+    ]
+    ends = sides[:, :4].reshape(-1, 2, 2)
+    for t in np.asarray(truth).reshape(-1, 2, 2):
+        err = np.minimum(
+            np.hypot(*(ends - t).transpose(2, 0, 1)).max(axis=1),
+            np.hypot(*(ends - t[::-1]).transpose(2, 0, 1)).max(axis=1),
+        )
+        assert err.min() < 1.0, f"no segment on the side {t.ravel()}"
     for x1, y1, x2, y2 in sides[:, :4]:
         # each lies on a side of a square: along one of its four border lines
         on_x = min(abs(x1 - (x0 + d)) for x0 in (30, 110) for d in (-0.5, 11.5)) < 1.0
