@@ -129,7 +129,7 @@ async function start() {
     }
     const ms = frames ? Object.fromEntries(Object.entries(times).map(([k, v]) => [k, median(v)]))
       : null;
-    return { ours: plain(ours.markers), theirs, ms };
+    return { ours: plain(ours.markers), theirs, ms, times };
   };
   // A photo of set (b): each detector's ids (js-aruco2 with its table `jsDictionary`).
   page.photo = async (key, width, height, markerOptions, jsDictionary) => {
@@ -158,7 +158,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--count", type=int, default=12, help="frames per condition (12)")
     parser.add_argument("--empty", type=int, default=12, help="marker-free frames (12)")
     parser.add_argument("--speed-frames", type=int, default=5, help="timed runs per frame (5)")
-    parser.add_argument("--speed-scenes", type=int, default=6, help="frames timed (6)")
+    parser.add_argument("--speed-scenes", type=int, default=12, help="frames timed (12)")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", type=Path, default=DEFAULT_OUT, help="the Markdown file")
     parser.add_argument("--no-write", action="store_true", help="print the figures, write nothing")
@@ -274,6 +274,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
     rows: list[dict[str, Any]] = []  # one per (true marker, detector)
     false_ids: dict[str, dict[str, int]] = {}
     speed: list[dict[str, float]] = []
+    paired: list[float] = []
     cv_ms: list[float] = []
     with web_root_with_jsaruco() as root, Harness(root=root, ready_timeout=120.0) as h:
         h.open("markers-bench.html")
@@ -289,6 +290,9 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             )  # fmt: skip
             if out["ms"]:
                 speed.append(out["ms"])
+                # the decode paired run by run: the same frame, the two variants adjacent
+                t = out["times"]
+                paired.extend(m - q for m, q in zip(t["markers"], t["quads"], strict=True))
             cv = opencv_detect(s.image, cam)
             cv_ms.append(cv["ms"])
             results = {
@@ -330,7 +334,7 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             photos.append({"name": path.name, "size": image.shape[1::-1],
                            "reference": reference, "ours": got["ours"],
                            "js-aruco2": got["theirs"], "opencv": now})  # fmt: skip
-    return {"rows": rows, "false": false_ids, "speed": speed, "cv_ms": cv_ms,
+    return {"rows": rows, "false": false_ids, "speed": speed, "cv_ms": cv_ms, "paired": paired,
             "renderer": renderer, "frames": frames, "photos": photos}  # fmt: skip
 
 
@@ -446,8 +450,9 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
             f"{med['jsaruco']:.1f} | {cv_med:.1f} |",
             "",
             "Marker decoding itself (markers − quads): "
-            f"{med['markers'] - med['quads']:.1f} ms; the whole marker request over lines "
-            f"alone: {med['markers'] - med['lines']:.1f} ms. "
+            f"{med['markers'] - med['quads']:.1f} ms (paired run by run on the same frame: "
+            f"median {np.median(res['paired']):.1f} ms over {len(res['paired'])} pairs); the "
+            f"whole marker request over lines alone: {med['markers'] - med['lines']:.1f} ms. "
             f"Whole detection ÷ js-aruco2: {med['markers'] / med['jsaruco']:.1f}× on this "
             "software rasteriser (SwiftShader), where the GPU pipeline costs more than "
             "js-aruco2's CPU code.",
@@ -456,15 +461,33 @@ def render(res: dict[str, Any], args: argparse.Namespace) -> str:
     out += [
         "## Where it falls short, and why",
         "",
-        "- Misses at every size are mostly a border side the line detector did not return (its",
-        "  atoms are there; the segment is not), so no quad closes; OpenCV's contours do not",
-        "  depend on it. This bounds the recall of ≥ 40 px markers below the 0.98 target.",
-        "- Strong tilts (60°–75°) shrink the foreshortened sides and cells: short segments and",
-        "  gray cells. The search reaches 6 px across a sharp corner (its sides stop short of",
-        "  it) and turns 30°–150°; quads more elongated than 3.5 : 1 (≈ 73°) are rejected, which",
-        "  keeps text boxes out (sudoku.png's title decodes as 4X4_50 id 17 otherwise).",
-        "- Two markers whose borders touch merge into one black region: neither detector finds",
-        "  them (a side that runs on past the corner closes no quad of four).",
+        "- What the misses were (measured with the NumPy twin, which decodes exactly what the",
+        "  GPU does, on these frames before the open chains of three: 63 misses of 360, ours",
+        "  0.825): **minScore played no part** (rerun with minScore 0, every missed side stayed",
+        "  missed). 25 misses, nearly all of the occluded condition's, had a segment on every",
+        "  border side, but the occluded side in two pieces (the longer covering 51–65 % of it):",
+        "  the occluder (≈ 12 % of the side, plus the blur) is wider than the merge bridges",
+        "  (`mergeGap` 4 px and a tenth of the shorter piece), so the chain of four broke at the",
+        "  occluder. 22 lacked one side (no piece, or one covering under half of it) with the",
+        "  other three whole: small (mostly under 30 px) and steeply tilted markers, whose outer",
+        "  edge lies 2–4 px from the quiet zone's and the code's edges of the other polarity, so",
+        "  under blur the detector returns a short piece of it or none; and at 74° a corner can",
+        "  turn by more than the search's 150°. 13 lacked two or more sides (all under 20 px),",
+        "  and 3 had the right quad but a code 6–8 bits off even at the true corners (17–24 px",
+        "  under blur σ 1.2: cells of 2 px).",
+        "- The fix, on the marker side (one thread per segment, looking around its chain's ends):",
+        "  a segment through which no chain of four closes reports its best open chain of three",
+        "  when the fourth side, from the third's end to the first's start, turns within the",
+        "  range and the luma shows an edge along it; that side is fitted to the edge (profiles",
+        "  across it) and the decode rejects what is no marker. It closes the occluded sides,",
+        "  most lost ones, and markers whose borders touch in a T-junction.",
+        "- What is left: markers under 20 px (sides the detector does not return; gray cells),",
+        "  blurred 17–24 px codes, and sides lost on both sides of a corner. Two markers side by",
+        "  side with borders touching along a whole side are one black region with no edge",
+        "  between them (neither detector finds them).",
+        "- Strong tilts (60°–75°) shrink the foreshortened sides and cells. Quads more elongated",
+        "  than 3.5 : 1 (≈ 73°) are rejected, which keeps text boxes out (sudoku.png's title",
+        "  decodes as 4X4_50 id 17 otherwise).",
         "- js-aruco2's default for ARUCO_MIP_36h12 accepts codes up to 11 bits away, hence its",
         "  false ids on clutter; ours and OpenCV's bound (⌊0.6 · maxCorrectionBits⌋) give none.",
         "- Speed: on a loaded machine the milliseconds are upper bounds (see the load above),",
