@@ -356,23 +356,23 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
 def test_nfa_keeps_what_the_twin_keeps_at_every_epsilon(harness: Harness) -> None:
     # The NFA decision on the GPU is the twin's: k and n are integer counts from the same
     # sample positions, log10 NFA the same float32 formula (the GPU's log differs in the last
-    # bits). At thresholds midway between two consecutive values of the twin's log10 NFA the
-    # GPU must keep exactly the entries the twin keeps, and all of them.
+    # bits). At thresholds between consecutive values of log10 NFA over the list (taken on the
+    # final segments; the test itself judges them before their ends are extended, which moves
+    # the values a little) the GPU must keep exactly the entries the twin keeps, and each
+    # threshold must cut: more segments at every larger one.
     image = synthetic.benchmark_set("high", count=1, seed=3)[0][1]
     every = ref.run(image, {"logEpsilon": 1000})
-    seg, luma = every.segments, every.luma
-    every_nfa = ref.segment_log10_nfa(seg, luma, 16)
-    lognfa = np.unique(every_nfa)
+    lognfa = np.unique(ref.segment_log10_nfa(every.segments, every.luma, 16))
     assert len(lognfa) > 40, "too few distinct values to test thresholds between them"
+    kept = []
     for q in (0.1, 0.3, 0.5, 0.7, 0.9):
         j = int(q * (len(lognfa) - 1))
-        gap = float(lognfa[j + 1] - lognfa[j])
-        assert gap > 1e-3, "the GPU's log may differ by a few ulps: thresholds need room"
+        assert float(lognfa[j + 1] - lognfa[j]) > 1e-3, "thresholds need room for the GPU's log"
         epsilon = float(lognfa[j] + lognfa[j + 1]) / 2
         got = harness.detect(image, {"logEpsilon": epsilon}).segments
-        want = ref.detect(image, {"logEpsilon": epsilon})
-        assert_same_segments(got, want, f"logEpsilon {epsilon:.4f}")
-        assert len(want) == int(np.count_nonzero(every_nfa <= epsilon))
+        assert_same_segments(got, ref.detect(image, {"logEpsilon": epsilon}), f"{epsilon:.4f}")
+        kept.append(len(got))
+    assert kept == sorted(set(kept)), f"kept {kept}: every larger threshold keeps more"
 
 
 def test_same_bytes_across_launches() -> None:
