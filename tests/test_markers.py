@@ -20,6 +20,8 @@ from harness.markers_scenes import default_camera, marker_scene, match_truth, po
 from .conftest import ROOT, photo, run_cli
 
 browser = pytest.mark.browser
+# Marked `engines`: run in every engine of the matrix (tests/conftest.py).
+engines = pytest.mark.engines
 
 IN_CI = bool(os.environ.get("CI"))
 
@@ -494,6 +496,7 @@ def test_gpu_decodes_small_markers_tilted_70_degrees(harness) -> None:
         assert np.abs(got.corners[found[0]] - scene.markers[0].corners).max() < 0.5
 
 
+@engines
 @browser
 def test_marker_search_quads_are_the_twins(harness) -> None:
     """The marker search's quads (chains of four, and open chains of three closed by the luma's
