@@ -201,6 +201,34 @@ def main(args: argparse.Namespace) -> int:
     return 0
 
 
+# Measured by hand (r22-grid); not recomputed by this benchmark, kept verbatim in its output.
+SUDOKU_DIAGNOSIS = """\
+## Why the sudoku cells are not closed (issue 22, measured on the twin)
+
+`sudoku.png` shows 81 grid cells; the quad search closes 2 (13 with `--merge-gap -1`). No
+option is the cause (NumPy twin, `harness.primitives.find_quads` on `reference.detect`'s
+line list; merge gap 4 / −1): `window` 6 gives 3 / 21, 8 gives 4 / 27; turns 30°–150° 2 / 13;
+`minSide` 10 2 / 13; all three loosened 8 / 31; `maxQuads` is far off. The cause is where the
+cells' sides end. A side is a segment along a whole row or column of the grid (the thin
+crossing lines barely interrupt the edge under blur 2, and the merge joins what they do), so a
+cell's corner lies at neither segment's end. Of the 311 segments ≥ 20 px, 81 have a turning
+start within ±3 px of their end (all `quads.next` can see), 113 others have a turning segment running
+through that point instead. A prototype that intersects lines rather than looking up ends — a
+chain enters a segment where it crosses the previous side and leaves at the nearest crossing
+at least `minSide` further on, with a segment that turns 70°–110° in the chain's sense and
+reaches the crossing within 6 px — closes 52 quads, every one a real cell (sides 30–60 px).
+Of those 52 cells' 208 corners only 16 are an end meeting a start; 96 have one side ending
+or starting there (a T), 96 have both sides running through (an X); none of the 52 has four
+end-to-start corners, 14 have no X corner. Accepting a T only at a side's end (the next side
+passes within r px, the corner at the lines' intersection) closes 3 (9 without the merge):
+most T corners are the other way round, the next side starting on a side that runs on.
+A side's successor depends on where along it the chain entered it, which one successor list
+per segment end cannot hold; the fix is a crossing list per segment (turning segments whose
+lines cross it within reach, in order along it) and chains over (segment, crossing) — new
+passes on the GPU and in the twin, not yet built.
+"""
+
+
 def write_doc(out: Path, table: str, made: list, renderer: str, args: argparse.Namespace) -> None:
     photos = "\n".join(
         f"| `{name}` | {ms['segments']} | {nq} | {npar} | {ms['frame']:.0f} | "
@@ -254,5 +282,6 @@ In `left01.jpg` the chessboard's inner squares are found, black and white (their
 outlines coincide); the squares on the board's rim have no edge towards the white frame.
 
 {images}
-"""
+
+{SUDOKU_DIAGNOSIS}"""
     out.write_text(text)
