@@ -348,9 +348,13 @@ def find_quads(
         for i in ids[has]:
             found.append((i, sense, best[i], best_score[i]))
     found.sort(key=lambda f: (f[0], f[1]))
+    found = found[: opts["maxQuads"]]  # the GPU keeps the first in its pyramid order instead
+    crossed = []
+    if luma is None and opts["crossReach"] > 0:  # the quads request only, not the markers'
+        crossed = crossing_chains(seg, opts)[: opts["maxQuads"]]
+        found += [(f[0], f[1], np.array(f[3][1:]), F32(0.0)) for f in crossed]
     if not found:
         return empty
-    found = found[: opts["maxQuads"]]  # the GPU keeps the first in its pyramid order instead
     chain = np.array([[f[0], *f[2]] for f in found], np.int64)
     sense_arr = np.array([f[1] for f in found], np.int64)
     lines = np.stack([c["x1"], c["y1"], c["x2"], c["y2"]], axis=1)[np.maximum(chain, 0)]
@@ -363,12 +367,108 @@ def find_quads(
             ends = fit_closing_side(luma, ends, reach, step)[0]
         lines[open_, 3] = ends
     corners = _intersect(lines, np.roll(lines, -1, axis=1))  # c_m = side m ∩ side m+1
+    corners = canonical_corners(corners, sense_arr)
+    scores = c["score"][chain]
+    score = ((scores[:, 0] + scores[:, 1]) + scores[:, 2]) + np.where(open_, 0, scores[:, 3])
+    keep = drop_duplicates(corners, len(found) - len(crossed))[: opts["maxQuads"]]
     return Quads(
-        corners=canonical_corners(corners, sense_arr),
-        segments=chain,
-        sense=sense_arr,
-        score=np.array([f[3] for f in found], F32),
+        corners=corners[keep], segments=chain[keep], sense=sense_arr[keep], score=score[keep]
     )
+
+
+DUPLICATE = F32(0.25)  # of the kept quad's shortest side: corners this close are the same quad
+
+
+def drop_duplicates(corners: np.ndarray, first: int) -> np.ndarray:
+    """Indices of the quads kept, in order: the first ``first`` (the end-to-start chains) all,
+    each later one (a crossing chain) unless every corner lies within ``DUPLICATE`` × the
+    shortest side of a quad kept before it (in x and in y): the same cell found by the other
+    edges of its grid lines (the other sense) or by the end-to-start search. web/lib/
+    primitives.js's read() applies the same rule to the read-back lists."""
+    corners = np.asarray(corners, F32)
+    sides = np.sqrt((((np.roll(corners, -1, axis=1) - corners) ** 2).sum(-1)).astype(F32))
+    reach = DUPLICATE * sides.min(axis=1)
+    kept: list[int] = list(range(first))
+    for q in range(first, len(corners)):
+        prev = np.asarray(kept, np.int64)
+        near = (np.abs(corners[prev] - corners[q]) <= reach[prev, None, None]).all(axis=(1, 2))
+        if not near.any():
+            kept.append(q)
+    return np.asarray(kept, np.int64)
+
+
+# --- quads by crossings: quads.cross (crossing lists), quads.crosschain, quads.out ------------
+
+CROSS_SLOTS = 8  # crossings kept per segment and turning sense, nearest its start first
+
+
+def crossing_lists(seg: np.ndarray, opts: dict[str, Any]) -> np.ndarray:
+    """(N, 2, CROSS_SLOTS, 3) float32 (k, t along the segment, t along k; k = -1: none)."""
+    c = _columns(seg)
+    n = len(c["x1"])
+    r, side = F32(opts["crossReach"]), F32(opts["minSide"])
+    x1, y1, x2, y2 = c["x1"], c["y1"], c["x2"], c["y2"]
+    length = c["length"]
+    djx, djy = (x2 - x1)[:, None], (y2 - y1)[:, None]
+    dkx, dky = (x2 - x1)[None, :], (y2 - y1)[None, :]
+    wx, wy = x1[None, :] - x1[:, None], y1[None, :] - y1[:, None]
+    cross = djx * dky - djy * dkx
+    with np.errstate(all="ignore"):
+        tj = (wx * dky - wy * dkx) / cross * length[:, None]
+        tk = (wx * djy - wy * djx) / cross * length[None, :]
+    turn = _wrap180(c["angle"][None, :] - c["angle"][:, None])
+    long_ = length >= side
+    ok = long_[:, None] & long_[None, :] & (cross != F32(0.0))
+    ok &= (tj >= -r) & (tj <= length[:, None] + r)
+    ok &= (tk >= -r) & (tk <= (length[None, :] + r) - side)
+    ok &= ~np.eye(n, dtype=bool)
+    lo, hi = F32(opts["minAngle"]), F32(opts["maxAngle"])
+    out = np.full((n, 2, CROSS_SLOTS, 3), -1, F32)
+    ks = np.arange(n)
+    for sense, t in enumerate((turn, -turn)):
+        good = ok & (t >= lo) & (t <= hi)
+        for j in range(n):
+            kk = ks[good[j]]
+            order = np.lexsort((kk, tj[j, kk]))[:CROSS_SLOTS]
+            kk = kk[order]
+            out[j, sense, : len(kk)] = np.stack([kk.astype(F32), tj[j, kk], tk[j, kk]], 1)
+    return out
+
+
+def _next_crossing(lists: np.ndarray, j: int, sense: int, t0: F32, side: F32) -> int:
+    """The first slot of j's list at least ``side`` px past t0 along j, or -1."""
+    row = lists[j, sense]
+    hit = (row[:, 0] >= 0) & (row[:, 1] >= t0 + side)
+    return int(np.argmax(hit)) if hit.any() else -1
+
+
+def crossing_chains(seg: np.ndarray, opts: dict[str, Any]) -> list[tuple[int, int, int, list]]:
+    """(i, sense, slot, [i, j, k, l]) per closed chain over crossings, reported by its lowest."""
+    lists = crossing_lists(seg, opts)
+    n = len(lists)
+    side = F32(opts["minSide"])
+    found = []
+    for i in range(n):
+        for sense in (0, 1):
+            for a in range(CROSS_SLOTS):
+                if lists[i, sense, a, 0] < 0:
+                    break
+                chain = [i]
+                cur, t0 = int(lists[i, sense, a, 0]), lists[i, sense, a, 2]
+                ok = True
+                for _ in range(3):
+                    m = _next_crossing(lists, cur, sense, t0, side)
+                    if m < 0:
+                        ok = False
+                        break
+                    chain.append(cur)
+                    cur, t0 = int(lists[cur, sense, m, 0]), lists[cur, sense, m, 2]
+                if not ok or cur != i or len(set(chain)) < 4 or min(chain) != i:
+                    continue
+                if _next_crossing(lists, i, sense, t0, side) != a:
+                    continue
+                found.append((i, sense, a, chain))
+    return found
 
 
 # --- parallel: primitives.map (coverage map), parallel.partner, parallel.mutual, parallel.out --

@@ -109,6 +109,32 @@ def test_reference_rejects_ends_beyond_the_window_and_wrong_turns() -> None:
     assert len(prim.find_quads(records(short), 128, 128)) == 0
 
 
+def grid_lines(at: tuple[float, ...], lo: float, hi: float) -> list[list[float]]:
+    """A grid of dark lines 3 px wide: each line's two edges, pointing opposite ways, all of
+    them running from lo to hi (past every crossing: no side ends at a cell's corner)."""
+    out = []
+    for g in at:
+        out += [[lo, g - 1.5, hi, g - 1.5], [hi, g + 1.5, lo, g + 1.5]]
+        out += [[g + 1.5, lo, g + 1.5, hi], [g - 1.5, hi, g - 1.5, lo]]
+    return out
+
+
+def test_reference_closes_grid_cells_by_crossings_once_each() -> None:
+    seg = records(grid_lines((20, 60, 100, 140), 10, 150))
+    assert len(prim.find_quads(seg, 160, 160, {"crossReach": 0})) == 0  # no end meets a start
+    # each cell closes twice, by its lines' inner edges and by their outer edges (the other
+    # sense); the second is dropped as a duplicate
+    assert len(prim.crossing_chains(seg, prim.validate_primitive_options({}))) == 18
+    q = prim.find_quads(seg, 160, 160)
+    centres = sorted(map(tuple, np.round(q.corners.mean(axis=1)).tolist()))
+    assert centres == [(x, y) for x in (40.0, 80.0, 120.0) for y in (40.0, 80.0, 120.0)]
+    # a side must reach the crossing (within crossReach): cut every line 6 px short of the
+    # last one, and the last row and column of cells lose a side (2 × 2 cells are left)
+    short = records(grid_lines((20, 60, 100, 140), 10, 134))
+    assert len(prim.find_quads(short, 160, 160)) == 4
+    assert len(prim.find_quads(short, 160, 160, {"crossReach": 8})) == 9
+
+
 def test_reference_pairs_are_mutual_nearest_and_reported_once() -> None:
     seg = records([[20, 50, 200, 50], [200, 60, 20, 60], [20, 90, 200, 90], [20, 200, 60, 120]])
     p = prim.find_parallel(seg, 256, 256)
@@ -277,6 +303,55 @@ def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> 
         pairs += len(det.parallel)
     assert quads > 40, "the parity set should hold many quadrilaterals"
     assert pairs > 200
+
+
+# The sudoku grid's outer corners (TL, TR, BR, BL), read off tests/data/photos/sudoku.png.
+SUDOKU_GRID = np.array([[75.5, 88.5], [488.0, 72.5], [516.0, 517.0], [38.0, 512.0]])
+
+
+def sudoku_cells(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Per quad the grid cell (column, row) holding its centre and the largest distance of a
+    corner from that cell's corner, in cells (a homography from SUDOKU_GRID to 9 × 9)."""
+    a = []
+    for (x, y), (u, v) in zip(SUDOKU_GRID, [(0, 0), (9, 0), (9, 9), (0, 9)], strict=True):
+        a += [[x, y, 1, 0, 0, 0, -u * x, -u * y, -u], [0, 0, 0, x, y, 1, -v * x, -v * y, -v]]
+    h = np.linalg.svd(np.asarray(a, float))[2][-1].reshape(3, 3)
+    p = np.c_[corners.reshape(-1, 2), np.ones(corners.size // 2)] @ h.T
+    g = (p[:, :2] / p[:, 2:]).reshape(-1, 4, 2)
+    cell = np.floor(g.mean(axis=1)).astype(int)
+    expected = cell[:, None, :] + np.array([[0, 0], [1, 0], [1, 1], [0, 1]])[None]
+    return cell, np.abs(g - expected).max(axis=(1, 2))
+
+
+@browser
+def test_sudoku_cells_are_closed_by_crossings(harness: Harness) -> None:
+    image = photo("sudoku.png")
+    det = gpu(harness, image, kinds=["quads", "parallel"])
+    assert_parity(det, "sudoku")
+    ends = gpu(harness, image, prim_options={"crossReach": 0}, kinds=["quads", "parallel"])
+    # the end-to-start quads stay as they are, first; the crossings add the cells after them
+    first = len(ends.quads)
+    np.testing.assert_array_equal(det.quads.segments[:first], ends.quads.segments)
+    cell, err = sudoku_cells(det.quads.corners[first:])
+    assert err.max() <= 0.25, (
+        f"a crossing quad that is no cell: {det.quads.corners[first:][err > 0.25]}"
+    )
+    assert (cell >= 0).all()
+    assert (cell <= 8).all()
+    distinct = {tuple(c) for c in cell.tolist()}
+    assert len(distinct) == len(cell), "a cell reported twice"
+    assert len(distinct) >= 60, f"{len(distinct)} of 81 cells"
+
+
+@browser
+@pytest.mark.parametrize(
+    "name", ["left01.jpg", "box.png", "building.jpg", "home.jpg", "camera.png"]
+)
+def test_crossings_add_few_quads_to_other_photos(harness: Harness, name: str) -> None:
+    det = gpu(harness, photo(name))
+    assert_parity(det, name)
+    ends = gpu(harness, photo(name), prim_options={"crossReach": 0})
+    assert len(ends.quads) <= len(det.quads) <= len(ends.quads) + 2
 
 
 @engines

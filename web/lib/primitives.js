@@ -2,7 +2,9 @@
 // and parallel line pairs, found on the GPU by one thread per line of the compact line list,
 // each looking up a map only around its own line — never an all-pairs search.
 //
-//   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out
+//   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out,
+//             and (crossReach > 0) quads.cross → quads.chain → pyramid → quads.out (CROSS_LIST):
+//             the chains over crossings, for sides that run past a corner (grid cells)
 //   parallel: primitives.map (coverage map, points) → parallel.partner → parallel.mutual →
 //             pyramid → parallel.out
 //   markers:  the quads (with markerOptions' wider turn range, and open chains of three
@@ -51,6 +53,9 @@ export const PRIMITIVE_PASSES = [
   { name: 'quads.next', file: '6-primitives/quads_next.frag' },
   { name: 'quads.close', file: '6-primitives/quads_close.frag' },
   { name: 'quads.out', file: '6-primitives/quads_out.frag' },
+  { name: 'quads.cross', file: '6-primitives/quads_cross.frag' },
+  { name: 'quads.chain', file: '6-primitives/quads_chain.frag' },
+  { name: 'quads.out.cross', file: '6-primitives/quads_out.frag', defines: { CROSS_LIST: 1 } },
   { name: 'parallel.partner', file: '6-primitives/parallel_partner.frag' },
   { name: 'parallel.mutual', file: '6-primitives/parallel_mutual.frag' },
   { name: 'parallel.out', file: '6-primitives/parallel_out.frag' },
@@ -61,6 +66,34 @@ export const PRIMITIVE_PASSES = [
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
+const CROSS_SLOTS = 8; // quads_cross.frag: crossings kept per segment and sense, 4 per texel
+const DUPLICATE = Math.fround(0.25); // harness/primitives.py's DUPLICATE
+
+/**
+ * harness/primitives.py's drop_duplicates on read-back quads ({corners: 8 floats}): the first
+ * `first` all, each later one unless all its corners lie within DUPLICATE × the shortest side
+ * of a quad kept before it, in x and in y (float32 as the twin computes it).
+ */
+function dropDuplicates(quads, first) {
+  const f = Math.fround;
+  const reach = quads.map(({ corners: c }) => {
+    let least = Infinity;
+    for (let m = 0; m < 4; m++) {
+      const n = (m + 1) % 4;
+      const dx = f(c[n * 2] - c[m * 2]);
+      const dy = f(c[n * 2 + 1] - c[m * 2 + 1]);
+      least = Math.min(least, f(Math.sqrt(f(f(dx * dx) + f(dy * dy)))));
+    }
+    return f(DUPLICATE * least);
+  });
+  const kept = quads.slice(0, first).map((_, k) => k);
+  for (let q = first; q < quads.length; q++) {
+    const near = kept.some((k) => quads[q].corners.every((v, m) =>
+      Math.abs(f(quads[k].corners[m] - v)) <= reach[k]));
+    if (!near) kept.push(q);
+  }
+  return kept.map((k) => quads[k]);
+}
 
 /** A HistoPyramid over a `width`×`rows` two-bit mask (the base), as the detector builds its own. */
 function buildPyramid(gl, name, width, rows) {
@@ -137,6 +170,7 @@ export async function createPrimitiveStage(gl) {
     const pRows = Math.ceil(opts.maxParallel / w);
     const quadPyramid = buildPyramid(gl, 'quads.pyramid', w, list.rows);
     const pairPyramid = buildPyramid(gl, 'parallel.pyramid', w, list.rows);
+    const crossPyramid = buildPyramid(gl, 'quads.chain.pyramid', w, list.rows * 2 * CROSS_SLOTS);
     const tex = {
       next: t('quads.next', list.rows, 'rgba32i'),
       cw: t('quads.cw', list.rows, 'rgba32i'),
@@ -144,14 +178,22 @@ export async function createPrimitiveStage(gl) {
       quads: [t('quads.c01', qRows, 'rgba32f'), t('quads.c23', qRows, 'rgba32f'),
         t('quads.ids', qRows, 'rgba32i'), t('quads.info', qRows, 'rgba32f')],
       partners: t('parallel.partners', list.rows, 'rgba32i'),
+      // crossing lists: rows × (sense, group of four slots); chains: rows × (sense, slot)
+      cross: [0, 1, 2, 3].map((k) => t(`quads.cross${k}`, list.rows * 2 * (CROSS_SLOTS / 4), 'rgba32f')),
+      chain: t('quads.chain', list.rows * 2 * CROSS_SLOTS, 'rgba32i'),
+      crossQuads: [t('quads.cross.c01', qRows, 'rgba32f'), t('quads.cross.c23', qRows, 'rgba32f'),
+        t('quads.cross.ids', qRows, 'rgba32i'), t('quads.cross.info', qRows, 'rgba32f')],
       pairs: [t('parallel.ids', pRows, 'rgba32i'), t('parallel.info', pRows, 'rgba32f')],
     };
     listed = {
-      key, tex, qRows, pRows, quadPyramid, pairPyramid,
+      key, tex, qRows, pRows, quadPyramid, pairPyramid, crossPyramid,
       targets: {
         next: createTarget(gl, 'quads.next', [tex.next]),
         close: createTarget(gl, 'quads.close', [quadPyramid.base, tex.cw, tex.ccw]),
         quads: createTarget(gl, 'quads.out', tex.quads),
+        cross: createTarget(gl, 'quads.cross', tex.cross),
+        chain: createTarget(gl, 'quads.chain', [crossPyramid.base, tex.chain]),
+        crossQuads: createTarget(gl, 'quads.out.cross', tex.crossQuads),
         partners: createTarget(gl, 'parallel.partner', [tex.partners]),
         mutual: createTarget(gl, 'parallel.mutual', [pairPyramid.base]),
         pairs: createTarget(gl, 'parallel.out', tex.pairs),
@@ -163,9 +205,10 @@ export async function createPrimitiveStage(gl) {
     if (!listed) return;
     Object.values(listed.targets).forEach((t) => deleteTarget(gl, t));
     const { tex } = listed;
-    [tex.next, tex.cw, tex.ccw, tex.partners, ...tex.quads, ...tex.pairs]
-      .forEach((t) => deleteTexture(gl, t));
+    [tex.next, tex.cw, tex.ccw, tex.partners, ...tex.quads, ...tex.pairs, ...tex.cross,
+      tex.chain, ...tex.crossQuads].forEach((t) => deleteTexture(gl, t));
     deleteListPyramid(gl, listed.quadPyramid);
+    deleteListPyramid(gl, listed.crossPyramid);
     deleteListPyramid(gl, listed.pairPyramid);
     listed = null;
   }
@@ -194,6 +237,7 @@ export async function createPrimitiveStage(gl) {
 
   let lastList = null;
   let lastKinds = [];
+  let lastCrossed = false; // whether the last run searched chains over crossings
 
   /**
    * Draws lookup map `target`, cleared to -1, as `count` points (primitives_points.vert) once
@@ -253,6 +297,21 @@ export async function createPrimitiveStage(gl) {
         ...inputs, u_base: p.base, u_pyramid: p.tex, u_cw: tex.cw, u_ccw: tex.ccw,
         u_frame: list.frame,
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
+      lastCrossed = !markers && opts.crossReach > 0; // the quads request only, not the markers'
+      if (lastCrossed) {
+        const rows = { ...ints, u_rows: list.rows, u_minSide: opts.minSide };
+        passes['quads.cross'].run(listed.targets.cross, inputs, { ...rows, u_reach: opts.crossReach,
+          u_minAngle: opts.minAngle, u_maxAngle: opts.maxAngle });
+        const [c0, c1, c2, c3] = tex.cross;
+        passes['quads.chain'].run(listed.targets.chain,
+          { ...inputs, u_cross0: c0, u_cross1: c1, u_cross2: c2, u_cross3: c3 }, rows);
+        reduce(listed.crossPyramid);
+        const cp = listed.crossPyramid;
+        passes['quads.out.cross'].run(listed.targets.crossQuads, {
+          ...inputs, u_base: cp.base, u_pyramid: cp.tex, u_cw: tex.chain, u_ccw: tex.chain,
+          u_frame: list.frame,
+        }, { ...ints, u_levels: cp.levels, u_maxQuads: opts.maxQuads, u_rows: list.rows });
+      }
       if (markers) {
         markerStage.run({ c01: tex.quads[0], c23: tex.quads[1], ids: tex.quads[2],
           width: list.outWidth, rows: listed.qRows, capacity: opts.maxQuads }, list.frame, markers);
@@ -310,17 +369,40 @@ export async function createPrimitiveStage(gl) {
       const [c01, c23, ids, info] = [0, 1, 2, 3].map((a) => readRows(t, a, rows, a === 2));
       const order = [...Array(n).keys()].sort((a, b) =>
         (rank[ids[a * 4]] - rank[ids[b * 4]]) || (info[a * 4 + 1] - info[b * 4 + 1]));
-      const quads = { count: n, total, corners: new Float32Array(n * 8),
-        segments: new Int32Array(n * 4), sense: new Int32Array(n), score: new Float32Array(n) };
-      order.forEach((q, k) => {
-        quads.corners.set(c01.subarray(q * 4, q * 4 + 4), k * 8);
-        quads.corners.set(c23.subarray(q * 4, q * 4 + 4), k * 8 + 4);
-        for (let m = 0; m < 4; m++) {
-          const id = ids[q * 4 + m];
-          quads.segments[k * 4 + m] = id < 0 ? -1 : rank[id]; // -1: an open chain's fourth
-        }
-        quads.sense[k] = info[q * 4 + 1];
-        quads.score[k] = info[q * 4];
+      const entry = (lists) => (q) => {
+        const [c01_, c23_, ids_, info_] = lists;
+        const corners = new Float32Array(8);
+        corners.set(c01_.subarray(q * 4, q * 4 + 4), 0);
+        corners.set(c23_.subarray(q * 4, q * 4 + 4), 4);
+        const segments = [0, 1, 2, 3].map((m) => {
+          const id = ids_[q * 4 + m];
+          return id < 0 ? -1 : rank[id]; // -1: an open chain's fourth
+        });
+        return { corners, segments, sense: info_[q * 4 + 1], score: info_[q * 4] };
+      };
+      let entries = order.map(entry([c01, c23, ids, info]));
+      let total_ = total;
+      if (lastCrossed) { // chains over crossings: after the others, by (side, sense, slot)
+        const crossTotal = readTotal(listed.crossPyramid);
+        const m = Math.min(crossTotal, opts.maxQuads);
+        const ct = listed.targets.crossQuads;
+        const lists = [0, 1, 2, 3].map((a) => readRows(ct, a, Math.ceil(m / w), a === 2));
+        const [, , cids, cinfo] = lists;
+        const corder = [...Array(m).keys()].sort((a, b) =>
+          (rank[cids[a * 4]] - rank[cids[b * 4]]) || (cinfo[a * 4 + 1] - cinfo[b * 4 + 1]) ||
+          (cinfo[a * 4 + 2] - cinfo[b * 4 + 2]));
+        entries = dropDuplicates([...entries, ...corder.map(entry(lists))], entries.length)
+          .slice(0, opts.maxQuads);
+        total_ += crossTotal;
+      }
+      const nq = entries.length;
+      const quads = { count: nq, total: total_, corners: new Float32Array(nq * 8),
+        segments: new Int32Array(nq * 4), sense: new Int32Array(nq), score: new Float32Array(nq) };
+      entries.forEach((e, k) => {
+        quads.corners.set(e.corners, k * 8);
+        quads.segments.set(e.segments, k * 4);
+        quads.sense[k] = e.sense;
+        quads.score[k] = e.score;
       });
       if (lastKinds.includes('quads')) out.quads = quads;
       if (lastKinds.includes('markers')) { // quad-list position → reported quad index
@@ -359,7 +441,8 @@ export async function createPrimitiveStage(gl) {
     get textures() {
       if (!listed || !sized) return {};
       return { starts: sized.starts, cover: sized.cover, ...listed.tex,
-        quadPyramid: listed.quadPyramid.tex, pairPyramid: listed.pairPyramid.tex,
+        quadPyramid: listed.quadPyramid.tex, crossPyramid: listed.crossPyramid.tex,
+        pairPyramid: listed.pairPyramid.tex,
         markers: markerStage.textures };
     },
     run,

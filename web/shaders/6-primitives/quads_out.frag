@@ -11,6 +11,9 @@ uniform isampler2D u_base;  // the list's HistoPyramid base: one or two bits per
 uniform isampler2D u_cw;
 uniform isampler2D u_ccw;
 uniform int u_maxQuads;
+#ifdef CROSS_LIST
+uniform int u_rows;
+#endif
 layout(location = 0) out vec4 o_c01;
 layout(location = 1) out vec4 o_c23;
 layout(location = 2) out ivec4 o_ids;
@@ -35,8 +38,16 @@ void main() {
   ivec2 p = pyramidFind(q, rest);
   int m = texelFetch(u_base, p, 0).r;
   int sense = m == 3 ? rest : (m == 1 ? 0 : 1);
+#ifdef CROSS_LIST
+  // quads.chain's list: one chain (i, j, k, l) per texel, block y / u_rows = sense · 8 + slot
+  ivec4 full = texelFetch(u_cw, p, 0);
+  int slot = (p.y / u_rows) % 8;
+  ivec4 ch = full.yzwx;
+  int i = full.x;
+#else
   int i = p.y * u_outWidth + p.x;
   ivec4 ch = sense == 0 ? texelFetch(u_cw, p, 0) : texelFetch(u_ccw, p, 0);
+#endif
   int ids[4] = int[4](i, ch.x, ch.y, ch.z);
   vec4 lines[4];
   for (int k = 0; k < 3; k++) lines[k] = segmentEnds(ids[k]);
@@ -71,5 +82,9 @@ void main() {
   o_ids = ivec4(ids[0], ids[1], ids[2], ids[3]);
   float total = (segmentShape(ids[0]).w + segmentShape(ids[1]).w) + segmentShape(ids[2]).w;
   if (ch.z >= 0) total += segmentShape(ids[3]).w;
+#ifdef CROSS_LIST
+  o_info = vec4(total, float(sense), float(slot), 1.0);
+#else
   o_info = vec4(total, float(sense), 0.0, 0.0);
+#endif
 }
