@@ -409,9 +409,11 @@ def test_empty_and_uniform_images(harness: Harness, shape: tuple[int, int]) -> N
 
 def test_max_segments_caps_the_line_list(harness: Harness) -> None:
     image = photo("sudoku.png")
-    # The cap applies to the list before the score filter: turn that off to compare prefixes.
-    full = harness.detect(image, {"mergeGap": -1, "minScore": 0})
-    capped = harness.detect(image, {"maxSegments": 10, "mergeGap": -1, "minScore": 0})
+    # The cap applies to the list before the score cut and the NFA test: turn both off
+    # (logEpsilon 1000 keeps every segment) to compare prefixes.
+    unfiltered = {"mergeGap": -1, "minScore": 0, "logEpsilon": 1000}
+    full = harness.detect(image, unfiltered)
+    capped = harness.detect(image, {**unfiltered, "maxSegments": 10})
     assert len(full) > 10
     np.testing.assert_array_equal(capped.segments, full.segments[:10])
 
