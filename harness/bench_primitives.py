@@ -205,33 +205,33 @@ def main(args: argparse.Namespace) -> int:
 SUDOKU_DIAGNOSIS = """\
 ## Why the sudoku cells are not closed (issue 22, measured on the twin)
 
-`sudoku.png` shows 81 grid cells; the quad search closes 2 (13 with `--merge-gap -1`). No
-option is the cause (NumPy twin, `harness.primitives.find_quads` on `reference.detect`'s
-line list; merge gap 4 / −1): `window` 6 gives 3 / 21, 8 gives 4 / 27; turns 30°–150° 2 / 13;
-`minSide` 10 2 / 13; all three loosened 8 / 31; `maxQuads` is far off. The cause is where the
-cells' sides end. A side is a segment along a whole row or column of the grid (the thin
-crossing lines barely interrupt the edge under blur 2, and the merge joins what they do), so a
-cell's corner lies at neither segment's end. Of the 311 segments ≥ 20 px, 81 have a turning
-start within ±3 px of their end (all `quads.next` can see), 113 others have a turning segment
-running through that point instead.
-A prototype that intersects lines rather than looking up ends (twin-side only, not landed):
-a chain enters a segment where it crosses the previous side and leaves at the nearest
-crossing at least `minSide` further on, with a segment that turns 70°–110° in the chain's
-sense, reaches the crossing within r px and runs on at least `minSide` past it (without that
-condition a piece of the same edge that ends just past the corner is taken, and 45 cells are
-found). With r = 3 it finds 72 of the 81 cells (77 quads, 76 on a cell: within ¼ cell of its
-centre, sides 30–60 px); with r = 6, 80 cells (144 quads: most cells twice, by the inner
-edges of their four grid lines and, clockwise, by the lines' outer edges). Of the 77 quads'
-308 corners only 44 are an end meeting a start (today's rule); 224 have one side ending or
-starting there (a T), 40 have both running through (an X); one quad has four end-to-start
-corners. Without the merge there are fewer X corners (3 of 296; 71 of 74 quads have none),
-but accepting a T only at a side's end (the next side passes within r px, the corner at the
-lines' intersection) closes 3 (9 without the merge): most T corners are the other way round,
-the next side starting on a side that runs on. A side's successor depends on where along it
-the chain entered it, which one successor list per segment end cannot hold; the fix is a
-crossing list per segment (turning segments whose lines cross it within reach, in order
-along it) and chains over (segment, crossing) — new passes on the GPU and in the twin, not
-yet built.
+`sudoku.png` shows 81 grid cells; the end-to-start quad search closes 2 (13 with
+`--merge-gap -1`). No option is the cause (NumPy twin, `harness.primitives.find_quads` on
+`reference.detect`'s line list, `crossReach` 0; merge gap 4 / −1): `window` 6 gives 3 / 21,
+8 gives 4 / 27; turns 30°–150° 2 / 13; `minSide` 10 2 / 13; all three loosened 8 / 31;
+`maxQuads` is far off. The cause is where the cells' sides end. A side is a segment along a
+whole row or column of the grid (the thin crossing lines barely interrupt the edge under blur
+2, and the merge joins what they do), so a cell's corner lies at neither segment's end. Of the
+311 segments ≥ 20 px, 81 have a turning start within ±3 px of their end (all `quads.next` can
+see), 113 others have a turning segment running through that point instead.
+The fix, now in the detector (`crossReach`, default 3 px; `docs/ALGORITHM.md`, "Quads by
+crossings"; GPU passes `quads.cross` and `quads.chain`, identical in the twin): intersect lines
+rather than look up ends. A chain enters a segment where it crosses the previous side and
+leaves at the nearest crossing at least `minSide` further on, with a segment that turns
+70°–110° in the chain's sense, reaches the crossing within r px and runs on at least `minSide`
+past it (without that condition a piece of the same edge that ends just past the corner is
+taken, and 45 cells are found). With r = 3: 77 chains, 72 distinct cells of the 81 after the
+duplicates are dropped (a quad whose corners all lie within ¼ side of an earlier one: most
+such pairs are one cell by the inner edges of its four grid lines and, the other sense, by
+their outer edges); `detect` on sudoku.png gives 2 + 72 quads, every added one on a cell
+(corners within ¼ cell of the cell's, by a homography from the grid's outer corners). With
+r = 6 (twin): 2 + 79 quads, 79 distinct cells. Of the r = 3 chains' 308 corners only 44
+are an end meeting a start; 224 have one side ending or starting there (a T), 40 have both running
+through (an X). Without the merge there are fewer X corners (3 of 296), but accepting a T only
+at a side's end (the next side passes within r px) closes 3 (9 without the merge): most T
+corners are the other way round, the next side starting on a side that runs on — a side's
+successor depends on where along it the chain entered, which one successor list per segment
+end cannot hold. The 9 cells still missed were not diagnosed one by one.
 """
 
 

@@ -323,6 +323,7 @@ def sudoku_cells(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return cell, np.abs(g - expected).max(axis=(1, 2))
 
 
+@engines
 @browser
 def test_sudoku_cells_are_closed_by_crossings(harness: Harness) -> None:
     image = photo("sudoku.png")
