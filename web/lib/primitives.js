@@ -66,7 +66,7 @@ export const PRIMITIVE_PASSES = [
 ];
 
 const NO_ID = new Int32Array([-1, -1, -1, -1]); // what the lookup maps are cleared to
-const CROSS_SLOTS = 8; // quads_cross.frag: crossings kept per segment and sense, 4 per texel
+const CROSS_SLOTS = 8; // quads_cross.frag: crossings kept per segment and sense, 2 per texel
 const DUPLICATE = Math.fround(0.25); // harness/primitives.py's DUPLICATE
 
 /**
@@ -178,8 +178,8 @@ export async function createPrimitiveStage(gl) {
       quads: [t('quads.c01', qRows, 'rgba32f'), t('quads.c23', qRows, 'rgba32f'),
         t('quads.ids', qRows, 'rgba32i'), t('quads.info', qRows, 'rgba32f')],
       partners: t('parallel.partners', list.rows, 'rgba32i'),
-      // crossing lists: rows × (sense, group of four slots); chains: rows × (sense, slot)
-      cross: [0, 1, 2, 3].map((k) => t(`quads.cross${k}`, list.rows * 2 * (CROSS_SLOTS / 4), 'rgba32f')),
+      // crossing lists: rows × sense, slots 2c and 2c + 1 in texture c; chains: rows × (sense, slot)
+      cross: [0, 1, 2, 3].map((k) => t(`quads.cross${k}`, list.rows * 2, 'rgba32f')),
       chain: t('quads.chain', list.rows * 2 * CROSS_SLOTS, 'rgba32i'),
       crossQuads: [t('quads.cross.c01', qRows, 'rgba32f'), t('quads.cross.c23', qRows, 'rgba32f'),
         t('quads.cross.ids', qRows, 'rgba32i'), t('quads.cross.info', qRows, 'rgba32f')],

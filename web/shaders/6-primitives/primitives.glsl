@@ -72,3 +72,13 @@ vec2 pairGeometry(int i, int j) {
   float hi = min(norm, max(s1, s2));
   return vec2(distance_, max(0.0, hi - lo) / max(min(norm, normB), 1e-6));
 }
+
+// Where the line of segment b (ends eb, length lb) crosses the line of segment a (ends ea), in
+// px along b from its start (quads.cross, quads.chain; harness/primitives.py's crossing_lists).
+float crossingAlong(vec4 ea, vec4 eb, float lb) {
+  vec2 da = ea.zw - ea.xy;
+  vec2 db = eb.zw - eb.xy;
+  float cross_ = da.x * db.y - da.y * db.x;
+  vec2 w = eb.xy - ea.xy;
+  return (w.x * da.y - w.y * da.x) / cross_ * lb;
+}

@@ -8,30 +8,32 @@
 // y / u_rows = sense · CROSS_SLOTS + a. Out: the HistoPyramid base (1: a clockwise quad, 2: a
 // counter-clockwise one) and the chain (i, j, k, l). harness/primitives.py's crossing_chains.
 #define CROSS_SLOTS 8
-#define GROUPS 2
 uniform int u_rows;
 uniform float u_minSide;
-uniform sampler2D u_cross0;  // quads.cross's slots 4g + 0 … 4g + 3
+uniform sampler2D u_cross0;  // quads.cross's slots 2c, 2c + 1 in u_cross<c>
 uniform sampler2D u_cross1;
 uniform sampler2D u_cross2;
 uniform sampler2D u_cross3;
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_chain;
 
-vec4 slotOf(int j, int sense, int m) {
+// Slot m of j's list: (k, t along j, t along k), k = -1: none.
+vec3 slotOf(int j, int sense, int m) {
   ivec2 p = listTexel(j);
-  p.y += (sense * GROUPS + m / 4) * u_rows;
-  int c = m % 4;
-  if (c == 0) return texelFetch(u_cross0, p, 0);
-  if (c == 1) return texelFetch(u_cross1, p, 0);
-  if (c == 2) return texelFetch(u_cross2, p, 0);
-  return texelFetch(u_cross3, p, 0);
+  p.y += sense * u_rows;
+  int c = m / 2;
+  vec4 v = c == 0 ? texelFetch(u_cross0, p, 0) : c == 1 ? texelFetch(u_cross1, p, 0)
+         : c == 2 ? texelFetch(u_cross2, p, 0) : texelFetch(u_cross3, p, 0);
+  vec2 s = (m & 1) == 0 ? v.xy : v.zw;
+  if (s.x < 0.0) return vec3(-1.0);
+  int k = int(s.x);
+  return vec3(s, crossingAlong(segmentEnds(j), segmentEnds(k), segmentShape(k).x));
 }
 
 // j's first slot at least u_minSide px past t0 along j, or -1.
 int nextSlot(int j, int sense, float t0) {
   for (int m = 0; m < CROSS_SLOTS; m++) {
-    vec4 s = slotOf(j, sense, m);
+    vec3 s = slotOf(j, sense, m);
     if (s.x >= 0.0 && s.y >= t0 + u_minSide) return m;
   }
   return -1;
@@ -47,7 +49,7 @@ void main() {
   o_mask = ivec4(0);
   o_chain = ivec4(-1);
   if (i >= listCount()) return;
-  vec4 start = slotOf(i, sense, a);
+  vec3 start = slotOf(i, sense, a);
   if (start.x < 0.0) return;
   int chain[4];
   chain[0] = i;
@@ -57,7 +59,7 @@ void main() {
     int m = nextSlot(cur, sense, t0);
     if (m < 0) return;
     chain[step] = cur;
-    vec4 s = slotOf(cur, sense, m);
+    vec3 s = slotOf(cur, sense, m);
     cur = int(s.x);
     t0 = s.z;
   }
