@@ -18,6 +18,11 @@ It consumes a line list (``(N, len(reference.FIELDS))`` float32 records, the GPU
   order). Corners are the intersections of the four fitted lines, clockwise on screen from the
   top-left-most (smallest x + y). The marker search (given the luma) also closes open chains
   of three sides (:func:`closing_side`); their fourth side is -1.
+- **Quads by crossings** (``crossReach`` > 0, without the luma only): per segment and sense
+  the ``CROSS_SLOTS`` crossings nearest its start with turning segments that reach the
+  crossing within ``crossReach`` px and run on ``minSide`` past it (:func:`crossing_lists`),
+  and chains over (segment, crossing) (:func:`crossing_chains`), listed after the end-to-start
+  quads; :func:`drop_duplicates` removes the same cell found twice.
 - **Parallel pairs.** Every segment of at least ``minParallelLength`` px is drawn into a
   *coverage map* (a point per step of its major axis, highest id wins). One thread per segment
   casts 8 rays along its normal on each side, up to ``maxDistance`` px; a ray stops at the
