@@ -225,7 +225,7 @@ duplicates are dropped (a quad whose corners all lie within ¼ side of an earlie
 such pairs are one cell by the inner edges of its four grid lines and, the other sense, by
 their outer edges); `detect` on sudoku.png gives 2 + 72 quads, every added one on a cell
 (corners within ¼ cell of the cell's, by a homography from the grid's outer corners). With
-r = 6 (twin): 2 + 79 quads, 79 distinct cells. Of the r = 3 chains' 308 corners only 44
+r = 6: 2 + 79 quads, 79 distinct cells. Of the r = 3 chains' 308 corners only 44
 are an end meeting a start; 224 have one side ending or starting there (a T), 40 have both running
 through (an X). Without the merge there are fewer X corners (3 of 296), but accepting a T only
 at a side's end (the next side passes within r px) closes 3 (9 without the merge): most T

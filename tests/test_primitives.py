@@ -128,11 +128,11 @@ def test_reference_closes_grid_cells_by_crossings_once_each() -> None:
     q = prim.find_quads(seg, 160, 160)
     centres = sorted(map(tuple, np.round(q.corners.mean(axis=1)).tolist()))
     assert centres == [(x, y) for x in (40.0, 80.0, 120.0) for y in (40.0, 80.0, 120.0)]
-    # a side must reach the crossing (within crossReach): cut every line 6 px short of the
-    # last one, and the last row and column of cells lose a side (2 × 2 cells are left)
+    # a side must reach the crossing (within crossReach): cut every line 4.5 px short of the
+    # last one's edges, and with a reach of 3 px the last row and column of cells lose a side
     short = records(grid_lines((20, 60, 100, 140), 10, 134))
-    assert len(prim.find_quads(short, 160, 160)) == 4
-    assert len(prim.find_quads(short, 160, 160, {"crossReach": 8})) == 9
+    assert len(prim.find_quads(short, 160, 160, {"crossReach": 3})) == 4
+    assert len(prim.find_quads(short, 160, 160, {"crossReach": 6})) == 9
 
 
 def test_reference_pairs_are_mutual_nearest_and_reported_once() -> None:
@@ -352,7 +352,27 @@ def test_crossings_add_few_quads_to_other_photos(harness: Harness, name: str) ->
     det = gpu(harness, photo(name))
     assert_parity(det, name)
     ends = gpu(harness, photo(name), prim_options={"crossReach": 0})
-    assert len(ends.quads) <= len(det.quads) <= len(ends.quads) + 2
+    first = len(ends.quads)
+    np.testing.assert_array_equal(det.quads.segments[:first], ends.quads.segments)
+    added = det.quads.corners[first:]
+    if name != "left01.jpg":
+        assert len(added) <= 2, f"{name}: {added.tolist()}"
+        return
+    # the chessboard: squares on the board's rim, their outer side the frame's edge; each is
+    # a board square (sides like the inner squares') and none is one found already
+    assert len(added) <= 12
+    if len(added) == 0:  # crossReach 3: none (6 px: the six rim squares)
+        return
+
+    def sides(c: np.ndarray) -> np.ndarray:
+        return np.linalg.norm(np.roll(c, -1, axis=-2) - c, axis=-1)
+
+    board = float(np.median(sides(ends.quads.corners)))
+    assert (sides(added) >= 0.7 * board).all()
+    assert (sides(added) <= 1.4 * board).all()
+    centres = det.quads.corners.mean(axis=1)
+    gaps = np.linalg.norm(centres[:, None] - centres[None], axis=-1) + np.eye(len(centres)) * 1e9
+    assert gaps[first:].min() >= 0.5 * board, "a square reported twice"
 
 
 @engines
