@@ -1,6 +1,7 @@
 // Primitives from the line segment map (the second half of the GTC 2016 talk): quadrilaterals
 // and parallel line pairs, found on the GPU by one thread per line of the compact line list,
-// each looking up a map only around its own line — never an all-pairs search.
+// each looking up a map only around its own line — except quads.cross, whose crossings can lie
+// anywhere along a line: it loops over the whole list (all pairs, the quads' main cost).
 //
 //   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out,
 //             and (crossReach > 0) quads.cross → quads.chain → pyramid → quads.out (CROSS_LIST):
