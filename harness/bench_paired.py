@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import hashlib
+import io
 import json
 import os
 import shutil
@@ -56,6 +57,20 @@ class PairedRow:
         return self.head_ms / self.base_ms if self.base_ms > 0 else float("nan")
 
 
+@dataclass(frozen=True)
+class PairSettings:
+    """How each side is timed: ``rounds`` alternating rounds of ``frames`` timed frames after
+    ``warmup`` untimed ones, with these detector ``options`` and (optionally) ``primitives``
+    (``{"kinds": [...], "options": {...}, "markerOptions": {...}}``), through ``method``."""
+
+    rounds: int
+    frames: int
+    warmup: int
+    options: dict[str, Any]
+    primitives: dict[str, Any] | None = None
+    method: str = "detect"
+
+
 @contextlib.contextmanager
 def exported_web(rev: str, repo: Path = ROOT) -> Iterator[Path]:
     """``web/`` as it was at ``rev``, in a temporary directory removed afterwards.
@@ -75,33 +90,11 @@ def exported_web(rev: str, repo: Path = ROOT) -> Iterator[Path]:
         raise ValueError(f"--base {rev}: not a commit of {repo} ({why[-1] if why else 'git'})")
     tmp = Path(tempfile.mkdtemp(prefix="linemaps-paired-"))
     try:
-        with tarfile.open(fileobj=_BytesReader(archive.stdout)) as tar:
+        with tarfile.open(fileobj=io.BytesIO(archive.stdout)) as tar:
             tar.extractall(tmp, filter="data")
         yield tmp / "web"
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-
-
-class _BytesReader:
-    """A minimal file object over bytes for :func:`tarfile.open` (no copy into BytesIO)."""
-
-    def __init__(self, data: bytes) -> None:
-        self._view = memoryview(data)
-        self._pos = 0
-
-    def read(self, size: int = -1) -> bytes:
-        end = len(self._view) if size < 0 else min(len(self._view), self._pos + size)
-        out = bytes(self._view[self._pos : end])
-        self._pos = end
-        return out
-
-    def tell(self) -> int:
-        return self._pos
-
-    def seek(self, pos: int, whence: int = 0) -> int:
-        base = {0: 0, 1: self._pos, 2: len(self._view)}[whence]
-        self._pos = max(0, min(len(self._view), base + pos))
-        return self._pos
 
 
 def _images(paths: Sequence[str]) -> list[tuple[str, np.ndarray]]:
@@ -134,13 +127,7 @@ def run_pairs(
     base_root: Path,
     head_root: Path,
     images: Sequence[tuple[str, np.ndarray]],
-    *,
-    rounds: int,
-    frames: int,
-    warmup: int,
-    options: dict[str, Any],
-    primitives: dict[str, Any] | None,
-    method: str,
+    settings: PairSettings,
     log: Callable[[str], None],
 ) -> tuple[list[PairedRow], list[str]]:
     """Times every engine's base and head pages; (rows, one note per engine that failed)."""
@@ -156,22 +143,7 @@ def run_pairs(
                 info = head.info.renderer_string
                 log(f"{engine}: {info}")
                 for name, image in images:
-                    rows.append(
-                        _pair(
-                            engine,
-                            info,
-                            name,
-                            image,
-                            base,
-                            head,
-                            rounds,
-                            frames,
-                            warmup,
-                            options,
-                            primitives,
-                            method,
-                        )
-                    )
+                    rows.append(_pair(engine, info, name, image, (base, head), settings))
                     log(f"  {name}: {rows[-1].base_ms:.1f} → {rows[-1].head_ms:.1f} ms")
         except HarnessError as error:
             notes.append(f"{engine}: {error}")
@@ -184,37 +156,33 @@ def _pair(
     renderer: str,
     name: str,
     image: np.ndarray,
-    base: Harness,
-    head: Harness,
-    rounds: int,
-    frames: int,
-    warmup: int,
-    options: dict[str, Any],
-    primitives: dict[str, Any] | None,
-    method: str,
+    sides: tuple[Harness, Harness],
+    settings: PairSettings,
 ) -> PairedRow:
-    kinds = (primitives or {}).get("kinds")
+    prims = settings.primitives or {}
     detections = [
         h.detect(
             image,
-            options,
-            primitives=kinds,
-            primitive_options=(primitives or {}).get("options"),
-            marker_options=(primitives or {}).get("markerOptions"),
+            settings.options,
+            primitives=prims.get("kinds"),
+            primitive_options=prims.get("options"),
+            marker_options=prims.get("markerOptions"),
         )
-        for h in (base, head)
+        for h in sides
     ]
-    for h in (base, head):
-        h.benchmark(image, options, warmup, method=method, primitives=primitives)
-    times: dict[int, list[float]] = {0: [], 1: []}
-    for r in range(rounds):
+
+    def timed(side: Harness, frames: int) -> list[dict[str, float]]:
+        return side.benchmark(
+            image, settings.options, frames, method=settings.method, primitives=settings.primitives
+        )
+
+    for side in sides:
+        timed(side, settings.warmup)
+    times: list[list[float]] = [[], []]
+    for r in range(settings.rounds):
         # ABBA: the order flips every round, so neither side always runs first (warm caches).
-        order = (0, 1) if r % 2 == 0 else (1, 0)
-        for side in order:
-            runs = (base, head)[side].benchmark(
-                image, options, frames, method=method, primitives=primitives
-            )
-            times[side].extend(float(t["total"]) for t in runs)
+        for k in (0, 1) if r % 2 == 0 else (1, 0):
+            times[k].extend(float(t["total"]) for t in timed(sides[k], settings.frames))
     return PairedRow(
         engine=engine,
         renderer=renderer,
@@ -290,19 +258,10 @@ def main(args: argparse.Namespace) -> int:
         images = _images(args.images)
         with exported_web(args.base) as base_root:
             load = os.getloadavg()
-            rows, notes = run_pairs(
-                engines,
-                base_root,
-                ROOT / "web",
-                images,
-                rounds=args.rounds,
-                frames=args.frames,
-                warmup=args.warmup,
-                options=args.options,
-                primitives=primitives,
-                method=args.method,
-                log=log,
+            settings = PairSettings(
+                args.rounds, args.frames, args.warmup, args.options, primitives, args.method
             )
+            rows, notes = run_pairs(engines, base_root, ROOT / "web", images, settings, log)
             load_end = os.getloadavg()
     except (ValueError, OSError) as error:
         print(f"bench-paired: {error}", file=sys.stderr)

@@ -53,17 +53,10 @@ def test_pairs_tell_a_changed_output_from_the_same(tmp_path: Path) -> None:
         data = json.loads(schema.read_text())
         data["detector"]["options"]["minLength"]["default"] = 40
         schema.write_text(json.dumps(data))
-        kwargs = {
-            "rounds": 2,
-            "frames": 1,
-            "warmup": 0,
-            "options": {},
-            "primitives": None,
-            "method": "detect",
-            "log": lambda _text: None,
-        }
-        same, notes = bench_paired.run_pairs(["chromium"], base, base, images, **kwargs)
-        differ, _ = bench_paired.run_pairs(["chromium"], base, changed, images, **kwargs)
+        settings = bench_paired.PairSettings(rounds=2, frames=1, warmup=0, options={})
+        quiet = lambda _text: None  # noqa: E731
+        same, notes = bench_paired.run_pairs(["chromium"], base, base, images, settings, quiet)
+        differ, _ = bench_paired.run_pairs(["chromium"], base, changed, images, settings, quiet)
     assert notes == []
     assert [r.same_output for r in same] == [True]
     assert same[0].base_segments == same[0].head_segments > 0
