@@ -215,9 +215,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
 
   // --- primitives (web/lib/primitives.js) -------------------------------------------------
 
-  /** The final line list on the GPU (merged when merging is on) and the count's pyramid. */
+  /** The final line list on the GPU (after the NFA test) and the count's pyramid. */
   function finalList() {
-    const planes = lineList.finalPlanes(opts.mergeGap >= 0);
+    const planes = lineList.finalPlanes();
     return {
       ends: planes[0], shape: planes[1], extra: planes[2], capacity: opts.maxSegments,
       frame: luminance.frame, // the markers' decode samples the frame's luma
@@ -266,7 +266,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const count = Math.min(total, opts.maxSegments);
     history.markBound = Math.ceil(count * 1.25) + 64;
     const t2 = performance.now();
-    const segments = lineList.readSegments(opts.mergeGap >= 0, count);
+    const segments = lineList.readSegments(count);
     const t3 = performance.now();
     let found = null;
     if (request) {
@@ -292,8 +292,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(history.expectAtoms, Math.ceil((width * height) / 16));
     const { scan: scanState } = runPipeline(false, { buffer: read, expectedAtoms });
-    intoBuffer(read, () => lineList.queuePlanes(opts.mergeGap >= 0, HEADER_BYTES,
-      read.planeBytes));
+    intoBuffer(read, () => lineList.queuePlanes(HEADER_BYTES, read.planeBytes));
     const bound = request && history.primitiveBound &&
       history.primitiveBound.size === `${width}x${height}`
       ? history.primitiveBound : { count: maxSegments, longest: null };

@@ -110,7 +110,7 @@ export class LineListStage {
    * nfa_log_tests compute the same float64 values, rounded to float32).
    */
   validate(passes, { frame, width, height, opts }, timer) {
-    const [ends, shape, extra] = this.finalPlanes(opts.mergeGap >= 0, false);
+    const [ends, shape, extra] = this.testedPlanes(opts.mergeGap >= 0);
     const bins = opts.angleBins;
     passes.nfa.run(this.counted(this.validatedTarget), {
       u_pyramid: this.pyramid.tex, u_ends: ends, u_shape: shape, u_extra: extra, u_frame: frame,
@@ -136,12 +136,13 @@ export class LineListStage {
     return this.validatedTarget;
   }
 
-  /**
-   * The final line list's planes (after the NFA test); `validated` false: the list the test
-   * reads, the merged one when merging is on.
-   */
-  finalPlanes(merging, validated = true) {
-    if (validated) return this.validated;
+  /** The final line list's planes (after the NFA test). */
+  finalPlanes() {
+    return this.validated;
+  }
+
+  /** The planes the NFA test reads: the merged list when merging is on, else the fitted one. */
+  testedPlanes(merging) {
     return merging ? this.merged : this.textures;
   }
 
@@ -150,9 +151,9 @@ export class LineListStage {
    * own multi-target framebuffer, into `dest` (a Float32Array, or a byte offset into the bound
    * PIXEL_PACK_BUFFER).
    */
-  readPlane(merging, p, rows, dest) {
+  readPlane(p, rows, dest) {
     const { gl } = this;
-    gl.bindFramebuffer(gl.FRAMEBUFFER, this.finalTarget(merging).framebuffer);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.finalTarget().framebuffer);
     gl.readBuffer(gl.COLOR_ATTACHMENT0 + p);
     gl.readPixels(0, 0, OUT_WIDTH, rows, gl.RGBA, gl.FLOAT, dest);
     gl.readBuffer(gl.COLOR_ATTACHMENT0);
@@ -160,20 +161,20 @@ export class LineListStage {
   }
 
   /** The first `count` entries of the final list as records (synchronous read-back). */
-  readSegments(merging, count) {
+  readSegments(count) {
     const rows = Math.ceil(count / OUT_WIDTH);
     if (rows === 0) return new Float32Array(0);
     const planes = [0, 1, 2].map((p) => {
       const plane = new Float32Array(OUT_WIDTH * rows * 4);
-      this.readPlane(merging, p, rows, plane);
+      this.readPlane(p, rows, plane);
       return plane;
     });
     return interleave(planes, count);
   }
 
   /** Queues the whole final list into the bound PIXEL_PACK_BUFFER at `offset`, plane by plane. */
-  queuePlanes(merging, offset, planeBytes) {
-    for (let p = 0; p < 3; p++) this.readPlane(merging, p, this.rows, offset + p * planeBytes);
+  queuePlanes(offset, planeBytes) {
+    for (let p = 0; p < 3; p++) this.readPlane(p, this.rows, offset + p * planeBytes);
   }
 
   release() {
