@@ -21,13 +21,10 @@ from __future__ import annotations
 
 import argparse
 import hashlib
-import io
 import json
 import os
 import shutil
-import subprocess
 import sys
-import tarfile
 import tempfile
 from pathlib import Path
 
@@ -37,6 +34,7 @@ ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
 from harness.bench_markers import scenes  # noqa: E402
+from harness.bench_paired import exported_web  # noqa: E402
 from harness.browser import Harness, to_rgba  # noqa: E402
 
 PAGE_HTML = """<!doctype html>
@@ -106,11 +104,10 @@ start().catch((error) => {
 """
 
 
-def old_web(ref: str, dest: Path) -> None:
-    data = subprocess.run(["git", "-C", str(ROOT), "archive", ref, "web"], check=True,
-                          capture_output=True).stdout  # fmt: skip
-    with tarfile.open(fileobj=io.BytesIO(data)) as tar:
-        tar.extractall(dest, filter="data")
+def export_web(ref: str, dest: Path) -> None:
+    """``web/`` as it was at ``ref``, copied to ``dest`` (bench-paired's export)."""
+    with exported_web(ref) as web:
+        shutil.copytree(web, dest)
 
 
 def main() -> int:
@@ -132,14 +129,10 @@ def main() -> int:
     tmp = Path(tempfile.mkdtemp(prefix="pair-markers-"))
     try:
         root = tmp / "root"
-        old_web(args.old, tmp / "o")
-        (tmp / "o" / "web").rename(root)  # old web/ as the root (its index etc.), moved below
-        root.rename(tmp / "old")
         root.mkdir()
-        (tmp / "old").rename(root / "old")
+        export_web(args.old, root / "old")
         if args.new:
-            old_web(args.new, tmp / "n")
-            (tmp / "n" / "web").rename(root / "new")
+            export_web(args.new, root / "new")
         else:
             shutil.copytree(ROOT / "web", root / "new")
         (root / "pair.html").write_text(PAGE_HTML)
