@@ -244,15 +244,12 @@ export async function createMarkerStage(gl) {
     last = { opts, capacity: quads.capacity, maxHamming };
   }
 
-  /** Attachment `attachment` of the decode target's w × h lower-left texels. */
-  function readBlock(attachment, w, h, integer) {
-    const out = integer ? new Int32Array(w * h * 4) : new Float32Array(w * h * 4);
+  /** The decode target's w × h lower-left texels (its one integer attachment). */
+  function readBlock(w, h) {
+    const out = new Int32Array(w * h * 4);
     if (w * h === 0) return out;
     gl.bindFramebuffer(gl.FRAMEBUFFER, listed.target.framebuffer);
-    gl.readBuffer(gl.COLOR_ATTACHMENT0 + attachment);
-    gl.readPixels(0, 0, w, h, integer ? gl.RGBA_INTEGER : gl.RGBA, integer ? gl.INT : gl.FLOAT,
-      out);
-    gl.readBuffer(gl.COLOR_ATTACHMENT0);
+    gl.readPixels(0, 0, w, h, gl.RGBA_INTEGER, gl.INT, out);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
     return out;
   }
@@ -272,7 +269,7 @@ export async function createMarkerStage(gl) {
     const pairs = listed.rows >> 1;
     const w = 2 * Math.ceil(groups / pairs);
     const h = 2 * Math.min(groups, pairs);
-    const info = readBlock(0, w, h, true);
+    const info = readBlock(w, h);
     const found = [];
     for (let k = 0; k < quadCount; k++) {
       const [x, y] = decodeTexel(k);
