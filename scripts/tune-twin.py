@@ -59,9 +59,16 @@ def dataset(name: str, count: int, york: int, held_out: bool, cache: Path) -> be
         if ds is None:
             print(f"YorkUrban not found at {bench.YORKURBAN}: skipped", file=sys.stderr)
             return None
-    cache.mkdir(parents=True, exist_ok=True)
-    key.write_bytes(pickle.dumps(ds))
+    store(key, ds)
     return ds
+
+
+def store(key: Path, value: object) -> None:
+    """Writes a cache entry atomically: several tuning runs may share the cache."""
+    key.parent.mkdir(parents=True, exist_ok=True)
+    tmp = key.with_suffix(f".{time.monotonic_ns()}.tmp")
+    tmp.write_bytes(pickle.dumps(value))
+    tmp.replace(key)
 
 
 def twin(options: dict) -> bench.DetectFn:
@@ -120,7 +127,7 @@ def main() -> int:
                 else:
                     pr = bench.evaluate(ds, peer, bench.baseline_detector(peer))
                     pr.details = []
-                    key.write_bytes(pickle.dumps(pr))
+                    store(key, pr)
                 print(row(f"  {peer}", pr))
         sys.stdout.flush()
     return 0
