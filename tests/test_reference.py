@@ -304,3 +304,36 @@ def test_runs_in_pure_noise_are_rejected(sigma: float) -> None:
     noise = np.clip(np.rint(128 + rng.normal(0, sigma, (240, 320))), 0, 255).astype(np.uint8)
     assert len(ref.detect(noise, {"minScore": 0, "logEpsilon": 1000})) > 20
     assert len(ref.detect(noise, {"minScore": 0})) == 0
+
+
+@pytest.mark.parametrize(
+    ("sigma", "quiet", "clean"), [(0.5, True, True), (3.0, True, False), (12.0, False, False)]
+)
+def test_frame_noise_is_read_from_the_median_block_gradient(
+    sigma: float, quiet: bool, clean: bool
+) -> None:
+    # Median |g|² ≈ 5.5σ² (atoms.noise_counts): 1.4 at σ 0.5 (≤ 8: clean), 50 at σ 3
+    # (≤ 160: quiet), 790 at σ 12 (noisy).
+    rng = np.random.default_rng(1)
+    noise = np.clip(np.rint(128 + rng.normal(0, sigma, (120, 160))), 0, 255).astype(np.uint8)
+    assert ref.frame_noise(ref.luminance(noise)) == (quiet, clean)
+
+
+def test_a_quiet_frame_takes_the_faint_threshold_and_a_noisy_one_not() -> None:
+    # A rectangle 12 grey levels above the background under noise of σ 2 (a quiet frame): its
+    # edges stay under threshold (30) and above faintThreshold (14).
+    rng = np.random.default_rng(2)
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 12
+    image = synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)
+    quiet = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    sides = ref.detect(quiet)[:, 4]
+    assert len(sides) == 4
+    assert (np.abs(np.sort(sides) - [60, 60, 80, 80]) < 2).all()
+    assert len(ref.detect(quiet, {"faintThreshold": 30})) == 0
+    # On a noisy frame (σ 12) faintThreshold does nothing, even with every filter off.
+    noise = np.clip(np.rint(128 + rng.normal(0, 12, (120, 160))), 0, 255).astype(np.uint8)
+    everything = {"minScore": 0, "logEpsilon": 1000}
+    np.testing.assert_array_equal(
+        ref.detect(noise, {**everything, "faintThreshold": 1}), ref.detect(noise, everything)
+    )

@@ -12,7 +12,8 @@ detector's steps (web/lib/stages/<name>.js; the merge is stages/merge.js):
 stage  module          twin functions                              GPU passes
 =====  ==============  ==========================================  =============================
 1      ``luminance``   ``luminance``                               luminance
-2      ``atoms``       ``gradient``, ``atoms``                     gradient.x, gradient.y, atoms
+2      ``atoms``       ``gradient``, ``frame_noise``, ``atoms``    gradient.x, gradient.y,
+                                                                   noise.tiles, noise, atoms
 3      ``segment_map`` ``link``, ``cut_corners``,                  pyramid, gather, blocks, rank,
                        ``predecessor``                             link, corner
                                                                    (+ predecessor.glsl)
@@ -52,8 +53,10 @@ from .atoms import (
     Atoms,
     angle_bins,
     atoms,
+    frame_noise,
     gradient,
     nms_direction,
+    noise_counts,
     orientation_gradient,
     orientation_rows,
 )
@@ -92,6 +95,7 @@ from .line_list import (
     MERGE_GAP_RATIO,
     MERGE_SLACK,
     NFA_MIN_GRADIENT2,
+    NFA_MIN_GRADIENT2_CLEAN,
     NFA_OFFSETS,
     NFA_WIDTHS,
     extend_ends,
@@ -145,6 +149,7 @@ __all__ = [
     "MERGE_JUMPS",
     "MERGE_SLACK",
     "NFA_MIN_GRADIENT2",
+    "NFA_MIN_GRADIENT2_CLEAN",
     "NFA_OFFSETS",
     "NFA_WIDTHS",
     "NONE",
@@ -166,6 +171,7 @@ __all__ = [
     "extend_ends",
     "first_offset",
     "fitted_direction",
+    "frame_noise",
     "from_atoms",
     "gradient",
     "in_layer",
@@ -184,6 +190,7 @@ __all__ = [
     "nfa_log_tests",
     "nfa_tolerance",
     "nms_direction",
+    "noise_counts",
     "orientation_gradient",
     "orientation_rows",
     "predecessor",
@@ -228,14 +235,23 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     opts = validate_options(options)
     luma = luminance(image)
     gx, gy = gradient(luma, opts["blur"])
-    at = atoms(gx, gy, opts["threshold"], opts["angleBins"])
-    return from_atoms(luma, gx, gy, at, opts)
+    # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
+    # take the faint threshold; a clean frame's NFA test the lower gradient bound.
+    quiet, clean = frame_noise(luma)
+    at = atoms(gx, gy, opts["faintThreshold" if quiet else "threshold"], opts["angleBins"])
+    return from_atoms(luma, gx, gy, at, opts, clean=clean)
 
 
 def from_atoms(
-    luma: np.ndarray, gx: np.ndarray, gy: np.ndarray, at: Atoms, opts: dict[str, Any]
+    luma: np.ndarray,
+    gx: np.ndarray,
+    gy: np.ndarray,
+    at: Atoms,
+    opts: dict[str, Any],
+    clean: bool = False,
 ) -> Stages:
-    """Stages segment-map, scan and line-list (with the merge) from given line atoms."""
+    """Stages segment-map, scan and line-list (with the merge) from given line atoms; ``clean``:
+    the frame is clean (``frame_noise``), so the NFA test takes its lower gradient bound."""
     bins, gap = opts["angleBins"], opts["gap"]
     h, w = at.bin.shape
     succ = cut_corners(at, link(at, bins, gap), bins, gap)
@@ -253,7 +269,8 @@ def from_atoms(
     f32 = np.float32
     keep = merged[:, FIELDS.index("score")] >= f32(opts["minScore"])
     merged, steps = merged[keep], steps[keep]
-    valid = segment_log10_nfa(merged, luma, bins) <= f32(opts["logEpsilon"])
+    bound = NFA_MIN_GRADIENT2_CLEAN if clean else NFA_MIN_GRADIENT2
+    valid = segment_log10_nfa(merged, luma, bins, bound) <= f32(opts["logEpsilon"])
     segments = extend_ends(merged[valid], steps[valid])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 

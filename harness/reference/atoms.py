@@ -141,6 +141,48 @@ def reduced_direction(ox: np.ndarray, oy: np.ndarray) -> np.ndarray:
     return np.stack([ox.astype(np.int64) >> s, oy.astype(np.int64) >> s], axis=2).astype(np.int32)
 
 
+# The frame's noise (passes noise.tiles, noise): LSD's 2×2 gradient of the luma (as pass nfa
+# computes it) on the blocks whose top-left pixel lies on a 4 px grid. Most blocks of a frame
+# hold no edge, so the median of gx² + gy² is the noise's: i.i.d. noise of σ grey levels gives
+# gx, gy of variance 4σ², |g|² exponential with mean 8σ², median 8σ²·ln 2 ≈ 5.5σ². Counting the
+# blocks above a bound tells whether the median is at most that bound, i.e. σ at most:
+# - NOISE_QUIET_MEDIAN2, σ ≲ 5.4 grey levels: a *quiet* frame, whose atoms take the lower
+#   threshold ``faintThreshold``; noisier frames (a camera at high gain) keep ``threshold``,
+#   which noise of σ ≈ 7 needs (on the 7×7 kernel's gradient, noise alone reaches 14 Sobel
+#   units often enough to lay down runs the NFA test must then reject one by one);
+# - NOISE_CLEAN_MEDIAN2, σ ≲ 1.2 grey levels: a *clean* frame, where the NFA test takes the
+#   lower gradient bound (line_list.NFA_MIN_GRADIENT2_CLEAN), so edges of 8–15 grey levels count.
+# A textured photo's median is its texture's as well as its noise's: a frame of foliage or
+# brick (median |g|² 200–400) keeps ``threshold``, as before.
+NOISE_STEP = 4  # the sampled blocks' top-left pixels: every 4th column and row
+NOISE_QUIET_MEDIAN2 = 160  # 5.5σ² at σ = 5.4 grey levels
+NOISE_CLEAN_MEDIAN2 = 8  # 5.5σ² at σ = 1.2 grey levels
+
+
+def noise_counts(luma: np.ndarray) -> tuple[int, int, int]:
+    """(blocks with |g|² > NOISE_QUIET_MEDIAN2, blocks with |g|² > NOISE_CLEAN_MEDIAN2, blocks
+    sampled): the 2×2 blocks with top-left pixel (x, y), x and y multiples of NOISE_STEP,
+    x ≤ W - 2, y ≤ H - 2."""
+    y = luma.astype(np.int32)
+    h, w = y.shape
+    xs, ys = np.arange(0, w - 1, NOISE_STEP), np.arange(0, h - 1, NOISE_STEP)
+    a = y[np.ix_(ys, xs)]
+    b = y[np.ix_(ys, xs + 1)]
+    c = y[np.ix_(ys + 1, xs)]
+    d = y[np.ix_(ys + 1, xs + 1)]
+    com1, com2 = d - a, b - c
+    mag2 = (com1 + com2) ** 2 + (com1 - com2) ** 2
+    quiet = int(np.count_nonzero(mag2 > NOISE_QUIET_MEDIAN2))
+    return quiet, int(np.count_nonzero(mag2 > NOISE_CLEAN_MEDIAN2)), int(mag2.size)
+
+
+def frame_noise(luma: np.ndarray) -> tuple[bool, bool]:
+    """(quiet, clean): whether the median block |g|² is at most NOISE_QUIET_MEDIAN2, and at
+    most NOISE_CLEAN_MEDIAN2 (see noise_counts)."""
+    quiet, clean, total = noise_counts(luma)
+    return 2 * quiet <= total, 2 * clean <= total
+
+
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
     (from the window-summed gradient, see ``orientation_gradient``)."""

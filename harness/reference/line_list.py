@@ -441,6 +441,10 @@ def keep_scored(seg: np.ndarray, min_score: float) -> np.ndarray:
 NFA_OFFSETS = (-0.5, 0.5)  # px across the line: the two sample lines (see nfa_counts)
 NFA_WIDTHS = 3  # the rectangles tried per segment: both lines, or either one
 NFA_MIN_GRADIENT2 = 110  # gx² + gy² ≥ 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2 grey levels
+# On a clean frame (atoms.frame_noise: the noise is at most σ ≈ 1.2 grey levels) the bound is
+# LSD's ρ for q = 1.2, 4·(1.2 / sin 22.5°)² = 39.3: a step of 10 grey levels blurred by σ 1
+# gives |g|² ≈ 60 on the block across it, below q = 2's bound but well above this one.
+NFA_MIN_GRADIENT2_CLEAN = 40
 INV_LN10 = 0.4342944819  # 1 / ln 10, as the shader's constant
 
 
@@ -456,11 +460,12 @@ def nfa_log_tests(width: int, height: int, bins: int) -> np.float32:
 
 
 def nfa_counts(
-    seg: np.ndarray, luma: np.ndarray, bins: int
+    seg: np.ndarray, luma: np.ndarray, bins: int, min_gradient2: int = NFA_MIN_GRADIENT2
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(k on the line at offset -0.5 px, k on the line at +0.5 px, m) per segment, the offsets
     along the normal (-v.y, v.x) of p1 → p2: aligned samples of m = ⌊length⌋ per line (see
-    above), in the shader's float32 operation order (nfa.frag's minus, plus)."""
+    above), in the shader's float32 operation order (nfa.frag's minus, plus). ``min_gradient2``:
+    the bound on gx² + gy² (NFA_MIN_GRADIENT2, or NFA_MIN_GRADIENT2_CLEAN on a clean frame)."""
     f32 = np.float32
     h, w = luma.shape
     count = len(seg)
@@ -491,7 +496,7 @@ def nfa_counts(
         gx, gy = com1 + com2, com1 - com2
         mag2 = gx * gx + gy * gy
         dot = (-gy).astype(f32) * v[owner, 0] + gx.astype(f32) * v[owner, 1]
-        aligned = inside & (mag2 >= NFA_MIN_GRADIENT2) & (dot > 0)
+        aligned = inside & (mag2 >= min_gradient2) & (dot > 0)
         aligned &= dot * dot >= cos2 * mag2.astype(f32)
         hits = np.bincount(owner[aligned], minlength=count)
         if j < 0:
@@ -514,19 +519,27 @@ def log10_nfa(k: np.ndarray, n: np.ndarray, p: np.float32, log_tests: np.float32
     return (log_tests - kl * f32(INV_LN10)).astype(f32)
 
 
-def segment_log10_nfa(seg: np.ndarray, luma: np.ndarray, bins: int) -> np.ndarray:
+def segment_log10_nfa(
+    seg: np.ndarray, luma: np.ndarray, bins: int, min_gradient2: int = NFA_MIN_GRADIENT2
+) -> np.ndarray:
     """Per segment, the best (lowest) log10 NFA of its three rectangles: both lines (2m
     samples: an edge that blur spreads over two pixels), or either line alone (m samples: a
     sharp edge, whose gradient only the one row of blocks straddling it sees)."""
     h, w = luma.shape
-    minus, plus, m = nfa_counts(seg, luma, bins)
+    minus, plus, m = nfa_counts(seg, luma, bins, min_gradient2)
     p, _ = nfa_tolerance(bins)
     t = nfa_log_tests(w, h, bins)
     both = log10_nfa(minus + plus, 2 * m, p, t)
     return np.minimum(both, np.minimum(log10_nfa(minus, m, p, t), log10_nfa(plus, m, p, t)))
 
 
-def keep_valid(seg: np.ndarray, luma: np.ndarray, bins: int, log_epsilon: float) -> np.ndarray:
+def keep_valid(
+    seg: np.ndarray,
+    luma: np.ndarray,
+    bins: int,
+    log_epsilon: float,
+    min_gradient2: int = NFA_MIN_GRADIENT2,
+) -> np.ndarray:
     """The segments whose number of false alarms is at most 10^log_epsilon (pass nfa, after
     merge.out, or after linelist when the merge is off)."""
-    return seg[segment_log10_nfa(seg, luma, bins) <= np.float32(log_epsilon)]
+    return seg[segment_log10_nfa(seg, luma, bins, min_gradient2) <= np.float32(log_epsilon)]

@@ -19,7 +19,7 @@
 
 import { ContextLostError, getContext, readTexture, rendererInfo } from './gl.js';
 import { topCount } from './histopyramid.js';
-import { defaultsOf, limitsOf, uniformValue, validateGroup } from './options.js';
+import { defaultsOf, limitsOf, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 import { validateMarkerOptions } from './markers.js';
@@ -185,7 +185,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const timer = passTimer(gl, profile);
     const { passes } = programs;
     const { width, height } = size;
-    atoms.run(passes, luminance.frame, { threshold: opts.threshold, width }, timer);
+    atoms.run(passes, luminance.frame, { threshold: opts.threshold,
+      faintThreshold: opts.faintThreshold, width, height }, timer);
     segmentMap.compact(passes, atoms.mask, timer);
     if (async) {
       ensureNodes(async.expectedAtoms);
@@ -194,12 +195,12 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       history.largestFrame = width * height; // a larger frame than before: a node list of its size
       ensureNodes(segmentMap.readAtoms(pixel));
     }
-    segmentMap.run(passes, { gradient: atoms.gradient, tables, width,
-      threshold2: uniformValue('detector', 'threshold', opts.threshold) }, timer);
+    segmentMap.run(passes, { gradient: atoms.gradient, noise: atoms.noise, tables, width },
+      timer);
     const scanState = scan.run(passes, segmentMap,
       { tables, width, height, minLength: opts.minLength }, timer);
     lineList.run(passes, { segmentMap, scanState, startFlags: scan.startFlags,
-      frame: luminance.frame, tables, width, height, opts,
+      frame: luminance.frame, noise: atoms.noise, tables, width, height, opts,
       marked: Math.min(history.markBound, opts.maxSegments) }, timer);
     const { timings } = timer;
     if (async) {

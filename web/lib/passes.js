@@ -43,6 +43,9 @@ export const PASSES = [
   // 2 atoms
   { name: 'gradient.x', file: '2-atoms/gradient_x.frag' },
   { name: 'gradient.y', file: '2-atoms/gradient_y.frag' },
+  // The frame's noise (clean or not), which picks the atoms' and the NFA test's thresholds.
+  { name: 'noise.tiles', file: '2-atoms/noise_tiles.frag' },
+  { name: 'noise', file: '2-atoms/noise.frag' },
   { name: 'atoms', file: '2-atoms/atoms.frag' },
   // The HistoPyramid (stages 3 and 5): levels 2.. from the level below; level 1 of the atoms'
   // pyramid from their mask of four pixels a texel (atoms.frag); the small top levels at once.

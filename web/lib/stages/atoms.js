@@ -1,17 +1,25 @@
 // Stage 2 of the talk, atoms: line hypotheses at every pixel and angle bin. A line atom is a
 // pixel where the gradient is strong (|g| ≥ threshold) and turns neither way along the line
 // in its bin: no edge along, an edge across (atom.glsl). Passes: gradient.x and gradient.y
-// (the separable gradient kernel, kernels.glsl; luma from luma.glsl), then atoms, which writes
-// the atom mask: four pixels per texel, the base of the HistoPyramid that compacts the atoms
-// into the node list (stage 3).
+// (the separable gradient kernel, kernels.glsl; luma from luma.glsl); noise.tiles and noise,
+// the frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
+// levels; threshold on a noisier one) and whether it is clean (σ ≲ 1.2: the NFA test of stage
+// 5 takes a lower gradient bound there); then atoms, which writes the atom mask: four pixels
+// per texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
 
 import { uniformValue } from '../options.js';
 import { ResourceGroup } from '../resources.js';
+
+/** The noise estimate's sampled 2×2 blocks lie every NOISE_STEP px (noise_tiles.frag). */
+export const NOISE_STEP = 4;
+/** …in a NOISE_TILES × NOISE_TILES grid of tiles, one fragment each (noise.frag sums them). */
+export const NOISE_TILES = 16;
 
 export class AtomsStage {
   constructor(gl) {
     this.sized = new ResourceGroup(gl); // per frame size
     this.half = this.gradient = this.mask = this.targets = null;
+    this.tiles = this.noise = null;
   }
 
   /** Allocates the gradient's two halves and the atom mask (four pixels per texel, packed.glsl). */
@@ -22,29 +30,47 @@ export class AtomsStage {
     this.half = quarter('gradient.half');
     this.gradient = quarter('gradient');
     this.mask = g.texture('pyramid.base', Math.ceil(width / 4), height, 'r32i');
+    this.tiles = g.texture('noise.tiles', NOISE_TILES, NOISE_TILES, 'r32i');
+    this.noise = g.texture('noise', 1, 1, 'r32i');
     this.targets = {
       half: g.target('gradient.half', [this.half]),
       gradient: g.target('gradient', [this.gradient]),
+      tiles: g.target('noise.tiles', [this.tiles]),
+      noise: g.target('noise', [this.noise]),
       atoms: g.target('atoms', [this.mask]),
     };
   }
 
-  /** The gradient, once; the line atoms and their mask. `frame`: stage 1's frame texture. */
-  run(passes, frame, { threshold, width }, timer) {
+  /**
+   * The gradient, once; the frame's threshold and whether it is clean; the line atoms and
+   * their mask. `frame`: stage 1's frame texture.
+   */
+  run(passes, frame, { threshold, faintThreshold, width, height }, timer) {
     const t = this.targets;
     passes['gradient.x'].run(t.half, { u_frame: frame });
     timer.done('gradient.x', t.half);
     passes['gradient.y'].run(t.gradient, { u_half: this.half });
     timer.done('gradient.y', t.gradient);
+    // The 2×2 blocks every NOISE_STEP pixels (top-left pixel at most W - 2, H - 2), in a
+    // NOISE_TILES² grid of tiles (noise_tiles.frag; the twin's noise_counts).
+    const blocks = [width, height].map((n) => Math.max(Math.floor((n - 2) / NOISE_STEP) + 1, 0));
+    passes['noise.tiles'].run(t.tiles, { u_frame: frame },
+      { u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)) });
+    timer.done('noise.tiles', t.tiles);
     // ceil((16·threshold)²), the schema's transform: atoms.frag compares the integer |g|² with
-    // it exactly (the kernels' gain is 16 × the Sobel unit).
-    passes.atoms.run(t.atoms, { u_gradient: this.gradient },
-      { u_threshold2: uniformValue('detector', 'threshold', threshold), u_width: width });
+    // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
+    passes.noise.run(t.noise, { u_tiles: this.tiles }, { u_total: blocks[0] * blocks[1],
+      u_threshold2: uniformValue('detector', 'threshold', threshold),
+      u_faintThreshold2: uniformValue('detector', 'faintThreshold', faintThreshold) });
+    timer.done('noise', t.noise);
+    passes.atoms.run(t.atoms, { u_gradient: this.gradient, u_noise: this.noise },
+      { u_width: width });
     timer.done('atoms', t.atoms);
   }
 
   release() {
     this.sized.release();
     this.half = this.gradient = this.mask = this.targets = null;
+    this.tiles = this.noise = null;
   }
 }

@@ -74,10 +74,11 @@ export class LineListStage {
    * The segment starts' pyramid, the line list and (mergeGap ≥ 0) its merge. `segmentMap`:
    * stage 3 (the node list, the atoms' pyramid); `scanState`, `startFlags`: stage 4's result
    * target and start flags; `frame`: stage 1's frame (the contrast is measured in its luma);
-   * `marked`: how many entries merge.mark scatters a point for.
+   * `marked`: how many entries merge.mark scatters a point for; `noise`: stage 2's noise
+   * texture (whether the frame is clean, for the NFA test's gradient bound).
    */
-  run(passes, { segmentMap, scanState, startFlags, frame, tables, width, height, marked, opts },
-    timer) {
+  run(passes, { segmentMap, scanState, startFlags, frame, noise, tables, width, height, marked,
+    opts }, timer) {
     const p = this.pyramid;
     const atomsPyramid = segmentMap.pyramid;
     passes.starts.run(p.framebuffers[1], { u_pyramid: atomsPyramid.tex,
@@ -100,7 +101,7 @@ export class LineListStage {
         mergeGap: opts.mergeGap, minScore: opts.minScore, maxSegments: opts.maxSegments,
         marked }, timer);
     }
-    this.validate(passes, { frame, width, height, opts }, timer);
+    this.validate(passes, { frame, noise, width, height, opts }, timer);
   }
 
   /**
@@ -109,11 +110,12 @@ export class LineListStage {
    * rectangles); p and cos² τ for one bin either side (the twin's nfa_tolerance and
    * nfa_log_tests compute the same float64 values, rounded to float32).
    */
-  validate(passes, { frame, width, height, opts }, timer) {
+  validate(passes, { frame, noise, width, height, opts }, timer) {
     const [ends, shape, extra] = this.testedPlanes(opts.mergeGap >= 0);
     const bins = opts.angleBins;
     passes.nfa.run(this.counted(this.validatedTarget), {
       u_pyramid: this.pyramid.tex, u_ends: ends, u_shape: shape, u_extra: extra, u_frame: frame,
+      u_noise: noise,
     }, { u_levels: this.pyramid.levels, u_maxSegments: opts.maxSegments, u_p: 2 / bins,
       u_cos2: Math.cos((2 * Math.PI) / bins) ** 2,
       u_logTests: Math.log10(width * height * bins * NFA_WIDTHS),

@@ -95,15 +95,16 @@ export class SegmentMapStage {
    * The node list (gather), the index map (blocks, rank) and the successors (link, then
    * corner: what the scan reads is `tex.links`, the links with those at corners removed).
    * `gradient`: stage 2's gradient; `tables`: the bins' and layers' tables (tables.js);
-   * `threshold2`: the atoms' u_threshold2 (gather marks the strong edges for corner).
+   * `noise`: stage 2's noise texture, the frame's threshold² (gather marks the strong edges
+   * for corner).
    */
-  run(passes, { gradient, tables, width, threshold2 }, timer) {
+  run(passes, { gradient, noise, tables, width }, timer) {
     const p = this.pyramid;
     const nt = this.targets;
     const pyramidInputs = { u_pyramid: p.tex };
     passes.gather.run(this.counted(nt.gather),
-      { ...pyramidInputs, u_gradient: gradient, u_bins: tables.bins },
-      { u_levels: p.levels, u_width: width, u_threshold2: threshold2 });
+      { ...pyramidInputs, u_gradient: gradient, u_noise: noise, u_bins: tables.bins },
+      { u_levels: p.levels, u_width: width });
     timer.done('gather', nt.gather);
     passes.blocks.run(p.blocks, pyramidInputs,
       { u_levels: p.levels, u_blockLevel: p.blockLevel });

@@ -2,12 +2,13 @@
 // @include 2-atoms/atom.glsl
 // Pass "atoms": the line atom mask, four pixels per fragment (the target is ⌈W/4⌉ wide, as the
 // gradient's: bit c is pixel 4x + c). An atom is a pixel with an edge across its hypothesis
-// (|g| ≥ threshold) and no stronger edge beside it across the edge (non-maximum suppression:
-// a blurred edge gives one line of atoms, not a band; ties keep exactly one pixel). The mask
-// is the HistoPyramid base from which the atoms are compacted into a dense node list (pyramid
-// level 1 reads it packed); "gather" gives each its angle bin and sub-pixel offset (atom.glsl).
+// (|g| ≥ the frame's threshold, from pass noise) and no stronger edge beside it across the
+// edge (non-maximum suppression: a blurred edge gives one line of atoms, not a band; ties
+// keep exactly one pixel). The mask is the HistoPyramid base from which the atoms are
+// compacted into a dense node list (pyramid level 1 reads it packed); "gather" gives each its
+// angle bin and sub-pixel offset (atom.glsl).
 // Out: the four pixels' atom bits.
-uniform int u_threshold2;     // ceil((16·threshold)²)
+uniform isampler2D u_noise;   // pass noise: x = the frame's threshold², ceil((16·threshold)²)
 out ivec4 o_mask;
 
 // |g|² of the four pixels of a gradient texel, and of one lane's pair (packed.glsl).
@@ -38,7 +39,8 @@ void main() {
   ivec4 m = gx * gx + gy * gy;
   // Lanes past the image's last column hold the clamped border's gradient: never atoms.
   ivec4 column = ivec4(o.x * 4) + ivec4(0, 1, 2, 3);
-  bvec4 strong = bvec4(ivec4(greaterThanEqual(m, ivec4(u_threshold2))) *
+  int threshold2 = texelFetch(u_noise, ivec2(0), 0).x;
+  bvec4 strong = bvec4(ivec4(greaterThanEqual(m, ivec4(threshold2))) *
                        ivec4(lessThan(column, ivec4(u_width))));
   o_mask = ivec4(0);
   if (!any(strong)) return;  // most groups leave here: the fetches below are then skipped

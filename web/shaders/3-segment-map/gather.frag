@@ -11,10 +11,11 @@
 // the segmented scan runs over these nodes only, so pixels without an atom cost nothing there.
 // Out: (x, y, bin, direction) and (sub-pixel offset x, y, |g|, 0); x = -1 past the last node;
 // direction: the summed gradient reduced to 8 bits a component, and bit 16 set where the edge
-// is strong (|g|² ≥ 9 × threshold²), for the corner test (corner.frag, packDirection). The
-// node list is drawn only as far as it is allocated: atoms beyond it are left out (see rank).
+// is strong (|g|² ≥ 9 × the frame's threshold², from pass noise), for the corner test
+// (corner.frag, packDirection). The node list is drawn only as far as it is allocated: atoms
+// beyond it are left out (see rank).
 uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
-uniform int u_threshold2;     // ceil((16·threshold)²), as atoms.frag
+uniform isampler2D u_noise;   // pass noise: x = the frame's threshold², as atoms.frag
 layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
 
@@ -76,7 +77,8 @@ void main() {
     j += 1;
   }
   j = wrapBin(j);
-  int strong = g.z / 9 >= u_threshold2 ? 1 << 16 : 0;  // |g|² ≥ 9·threshold², no overflow
+  // |g|² ≥ 9·threshold² without overflow
+  int strong = g.z / 9 >= texelFetch(u_noise, ivec2(0), 0).x ? 1 << 16 : 0;
   o_node = ivec4(p, j, packDirection(sum) | strong);
   o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }

@@ -5,9 +5,10 @@
 // Gioi et al., IPOL 2012). Along the segment, one sample per pixel of length (m = ⌊length⌋
 // samples, at the centres of m equal steps) on each of two lines 0.5 px either side of it.
 // Each sample takes the 2×2 block of pixels nearest it and LSD's gradient of the luma there
-// (integer), and is aligned when gx² + gy² ≥ NFA_MIN_GRADIENT2 (LSD's quantisation bound)
-// and its edge direction (-gy, gx) lies within one bin of the segment's direction p1 → p2 (a
-// cos² test, polarity kept). Three rectangles are tried, as LSD tries widths: both lines
+// (integer), and is aligned when gx² + gy² ≥ NFA_MIN_GRADIENT2 (LSD's quantisation bound;
+// NFA_MIN_GRADIENT2_CLEAN where pass noise found the frame clean) and its edge direction
+// (-gy, gx) lies within one bin of the segment's direction p1 → p2 (a cos² test, polarity
+// kept). Three rectangles are tried, as LSD tries widths: both lines
 // (n = 2m: an edge that blur spreads over two pixels) and either line alone (n = m: a sharp
 // edge, whose gradient only the one row of blocks straddling it sees; the two lines' blocks
 // lie one pixel apart, so one of them is that row). For each, k aligned of n; under the
@@ -29,6 +30,7 @@ uniform float u_p;          // 2 / bins: the share of directions within one bin 
 uniform float u_cos2;       // cos²(360° / bins)
 uniform float u_logTests;   // log10(W·H·bins·3)
 uniform float u_logEpsilon;
+uniform isampler2D u_noise; // pass noise: y = 1 where the frame is clean
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -41,11 +43,13 @@ float extensionLength(int steps) {
 }
 
 const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
+const int NFA_MIN_GRADIENT2_CLEAN = 40;  // 4·(1.2 / sin 22.5°)² = 39.3: q = 1.2, a clean frame
 const float INV_LN10 = 0.4342944819;
 const int EARLY_CHECK = 16;  // steps between checks for an early decision (a power of 2)
 
-// Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v.
-bool aligned(vec2 s, vec2 v, ivec2 size) {
+// Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v
+// and |g|² ≥ bound.
+bool aligned(vec2 s, vec2 v, ivec2 size, int bound) {
   ivec2 b = ivec2(floor(s));
   if (b.x < 0 || b.y < 0 || b.x >= size.x - 1 || b.y >= size.y - 1) return false;
   int a = lumaAt(u_frame, b), r = lumaAt(u_frame, b + ivec2(1, 0));
@@ -54,7 +58,7 @@ bool aligned(vec2 s, vec2 v, ivec2 size) {
   int gx = com1 + com2, gy = com1 - com2;
   int mag2 = gx * gx + gy * gy;
   float dot_ = float(-gy) * v.x + float(gx) * v.y;
-  return mag2 >= NFA_MIN_GRADIENT2 && dot_ > 0.0 && dot_ * dot_ >= u_cos2 * float(mag2);
+  return mag2 >= bound && dot_ > 0.0 && dot_ * dot_ >= u_cos2 * float(mag2);
 }
 
 // log10 N_tests - n·KL(k/n ‖ p) / ln 10: kl = k ln(k / np) + (n - k) ln((n - k) / (n - np))
@@ -78,6 +82,8 @@ void main() {
   vec4 shape = texelFetch(u_shape, t, 0);
   if (shape.x <= 0.0) return;  // merged away, or below minScore
   vec4 ends = texelFetch(u_ends, t, 0);
+  int bound = texelFetch(u_noise, ivec2(0), 0).y == 1 ? NFA_MIN_GRADIENT2_CLEAN
+                                                      : NFA_MIN_GRADIENT2;
   vec2 e = ends.zw - ends.xy;
   vec2 v = e / max(shape.x, 1e-6);
   int m = max(1, int(floor(shape.x)));
@@ -89,8 +95,8 @@ void main() {
   for (int j = 0; j < m; j++) {
     float fr = float(2 * j + 1) * inv;
     vec2 q = vec2(ends.x + e.x * fr, ends.y + e.y * fr);
-    minus += int(aligned(q - across, v, size));
-    plus += int(aligned(q + across, v, size));
+    minus += int(aligned(q - across, v, size, bound));
+    plus += int(aligned(q + across, v, size, bound));
     // Every EARLY_CHECK steps: if the samples so far already make the segment significant
     // with every remaining sample counted unaligned, it is kept whatever they hold (the bound
     // only falls as k grows at fixed n), so the rest is not sampled. The decision is the full

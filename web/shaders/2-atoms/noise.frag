@@ -1,0 +1,21 @@
+// Pass "noise": one fragment sums noise.tiles' 16×16 counts. At most half the sampled blocks
+// above a bound: their median |g|² is at most that bound (harness/reference/atoms.py
+// frame_noise). A quiet frame (median ≤ NOISE_QUIET_MEDIAN2, noise σ ≲ 5.4 grey levels) takes
+// faintThreshold, a noisier one threshold; a clean frame (median ≤ NOISE_CLEAN_MEDIAN2,
+// σ ≲ 1.2) has the NFA test count fainter gradients. Out: x = the frame's threshold², read by
+// atoms (the atom test) and gather (the strong edges of the corner cut); y = 1 on a clean
+// frame, read by nfa (its gradient bound).
+uniform isampler2D u_tiles;
+uniform int u_total;            // the blocks sampled: u_blocks.x · u_blocks.y of noise.tiles
+uniform int u_threshold2;       // ceil((16·threshold)²)
+uniform int u_faintThreshold2;  // ceil((16·faintThreshold)²)
+out ivec4 o_noise;
+
+void main() {
+  ivec2 above = ivec2(0);
+  for (int y = 0; y < 16; y++) {
+    for (int x = 0; x < 16; x++) above += texelFetch(u_tiles, ivec2(x, y), 0).xy;
+  }
+  bvec2 atMost = lessThanEqual(2 * above, ivec2(u_total));  // (quiet, clean)
+  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(atMost.y), 0, 0);
+}
