@@ -93,6 +93,10 @@ def test_detector_flags_and_the_reference_backend_agree() -> None:
         assert a["atoms"] == b["atoms"]
         assert abs(a["x1"] - b["x1"]) < 0.01
         assert abs(a["y2"] - b["y2"]) < 0.01
+        # -log10 NFA, the a-contrario value a caller can threshold: every reported segment
+        # passed the test (logEpsilon -1), so it is at least 1, the same on both backends.
+        assert a["nfa"] >= 1.0
+        assert abs(a["nfa"] - b["nfa"]) < 0.01
     assert all(s["length"] >= 19 for s in gs)
 
 

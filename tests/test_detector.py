@@ -35,6 +35,7 @@ FLOAT_TOLERANCE = {
     "score": 1e-2,
     "contrast": 1e-2,
     "rms": 1e-3,
+    "nfa": 1e-2,  # -log10 NFA: the GPU's log and exp (the score's weight) differ in the last bits
 }
 
 
@@ -344,12 +345,40 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
     ):
         got = harness.detect(image, options).segments
         assert_same_segments(got, ref.detect(image, options), f"{options}")
+        # minScore cuts the strength (length × contrast / 255, before the NFA test), not the
+        # reported score (the rank): what it cuts shows in which sides are left.
         opts = ref.validate_options(options)
-        assert (got[:, ref.FIELDS.index("score")] >= opts["minScore"]).all()
         faint = sides(got, 25, 51, 25, 51)
         assert sides(got, 85, 111, 25, 51) == 4, f"{options}: the strong square has 4 sides"
         assert sides(got, 45, 255, 75, 85) == 1, f"{options}: the long faint edge is kept"
         assert faint == (4 if opts["minScore"] < 1.9 else 0), f"{options}: {faint} faint sides"
+
+
+@engines
+def test_the_rank_puts_straight_edges_before_bent_runs(harness: Harness) -> None:
+    # A square of 60 px sides at contrast 40 beside a disc of radius 75 at contrast 150, with
+    # a little noise. A layer holds 45° of directions, so runs follow the disc's outline and
+    # their fitted segments are chords a pixel or more off the curve (rms ≈ 1.1): no line of
+    # the scene. By strength (length × contrast / 255, the rank before) such a chord outranks
+    # the square's sides; by the rank it comes after all of them. nfa is -log10 NFA: at least
+    # 1 (the test's ε = 0.1) on every reported segment, and far above it on a clean side.
+    h, w = 160, 320
+    yy, xx = np.mgrid[0:h, 0:w]
+    image = np.full((h, w), 100.0)
+    image[(xx - 80) ** 2 + (yy - 80) ** 2 <= 75 * 75] += 150
+    image[50:110, 210:270] += 40
+    image += np.random.default_rng(0).normal(0, 4, image.shape)
+    image = np.clip(np.rint(image), 0, 255).astype(np.uint8)
+    got = harness.detect(image)
+    assert_same_segments(got.segments, ref.detect(image), "square and disc")
+    x = np.minimum(got.column("x1"), got.column("x2"))
+    square, disc = x > 180, x < 160
+    assert square.sum() == 4 and disc.sum() >= 2, f"{square.sum()} sides, {disc.sum()} chords"
+    score, nfa = got.column("score"), got.column("nfa")
+    strength = got.column("length") * got.column("contrast") / 255
+    assert strength[disc].max() > strength[square].min(), "the probe must need the new rank"
+    assert score[square].min() > 10 * score[disc].max()
+    assert (nfa >= 1).all() and nfa[square].min() > 20
 
 
 @engines

@@ -94,6 +94,7 @@ from .line_list import (
     NFA_MIN_GRADIENT2,
     NFA_OFFSETS,
     NFA_WIDTHS,
+    STRAIGHT_RMS,
     extend_ends,
     keep_scored,
     keep_valid,
@@ -103,6 +104,7 @@ from .line_list import (
     nfa_counts,
     nfa_log_tests,
     nfa_tolerance,
+    rank_segments,
     refine_end,
     sample_bilinear,
     segment_log10_nfa,
@@ -153,6 +155,7 @@ __all__ = [
     "ORIENTATION_ROW_SHIFT",
     "ORIENTATION_SHIFT",
     "SCAN_DOUBLINGS",
+    "STRAIGHT_RMS",
     "TAN_22_5",
     "TAN_67_5",
     "Atoms",
@@ -187,6 +190,7 @@ __all__ = [
     "orientation_gradient",
     "orientation_rows",
     "predecessor",
+    "rank_segments",
     "refine_end",
     "run",
     "sample_bilinear",
@@ -248,13 +252,15 @@ def from_atoms(
         luma, at, state, start, bins, opts["maxSegments"], extend=False, details=True
     )
     merged, steps = merge_segments(listed, opts["mergeGap"], near=near, steps=steps)
-    # The score filter and the NFA test (keep_scored, keep_valid), then the extension of the
-    # ends to a tip (extend_ends): pass nfa validates the refined segment, then moves its ends.
+    # The score filter and the NFA test (keep_scored, keep_valid), the rank (rank_segments:
+    # score becomes the rank, nfa is set), then the extension of the ends to a tip
+    # (extend_ends): pass nfa validates and ranks the refined segment, then moves its ends.
     f32 = np.float32
     keep = merged[:, FIELDS.index("score")] >= f32(opts["minScore"])
     merged, steps = merged[keep], steps[keep]
-    valid = segment_log10_nfa(merged, luma, bins) <= f32(opts["logEpsilon"])
-    segments = extend_ends(merged[valid], steps[valid])
+    log_nfa = segment_log10_nfa(merged, luma, bins)
+    valid = log_nfa <= f32(opts["logEpsilon"])
+    segments = extend_ends(rank_segments(merged[valid], log_nfa[valid]), steps[valid])
     return Stages(luma, gx, gy, at, succ, pred, state, start, segments, opts)
 
 

@@ -6,7 +6,8 @@ Sections, named as the GPU passes: start flags (the rule scan.last applies; ``st
 them), the start order (the HistoPyramid traversal's), ``linelist`` (least-squares geometry,
 contrast across the line, sub-pixel ends), ``merge`` (collinear pieces joined; merge.blocks,
 merge.reach, merge.absorb, merge.link, merge.mark, merge.winner, merge.init, merge.step,
-merge.out) and the score filter (merge.out, or linelist when the merge is off).
+merge.out), the score filter (merge.out, or linelist when the merge is off) and the
+a-contrario validation with the final rank (pass nfa).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ FIELDS = (
     "polarity",
     "atoms",
     "rms",
+    "nfa",
 )
 # The record's fields that hold integers (a layer, ±1, an atom count) though stored as float32:
 # JSON writes them as ints, and comparisons take them exactly.
@@ -183,8 +185,11 @@ def line_list(
     x2, y2 = cx + v[:, 0] * t2, cy + v[:, 1] * t2
     length = t2 - t1
     polarity = np.where(angle < 180.0, 1.0, -1.0).astype(f32)
+    # nfa is 0 until pass nfa measures it; score is the strength until pass nfa ranks the
+    # segment (rank_segments): the merge sums it, minScore cuts it.
+    nfa = np.zeros_like(rms)
     records = np.stack(
-        [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms],
+        [x1, y1, x2, y2, length, angle, layer.astype(f32), score, contrast, polarity, n, rms, nfa],
         axis=1,
     ).astype(f32)
     steps = np.stack([k1, k2], axis=1).astype(np.int32)
@@ -528,5 +533,38 @@ def segment_log10_nfa(seg: np.ndarray, luma: np.ndarray, bins: int) -> np.ndarra
 
 def keep_valid(seg: np.ndarray, luma: np.ndarray, bins: int, log_epsilon: float) -> np.ndarray:
     """The segments whose number of false alarms is at most 10^log_epsilon (pass nfa, after
-    merge.out, or after linelist when the merge is off)."""
-    return seg[segment_log10_nfa(seg, luma, bins) <= np.float32(log_epsilon)]
+    merge.out, or after linelist when the merge is off), ranked (``rank_segments``)."""
+    log_nfa = segment_log10_nfa(seg, luma, bins)
+    valid = log_nfa <= np.float32(log_epsilon)
+    return rank_segments(seg[valid], log_nfa[valid])
+
+
+# --- the rank (pass nfa) -------------------------------------------------------------------------
+
+# The score a reported segment is ranked by: its significance, how strong its edge is, and how
+# straight its atoms lie. score = nfa · contrast / 255 · exp(-(rms / STRAIGHT_RMS)²), with nfa =
+# -log10 NFA of the best rectangle (the a-contrario evidence that the segment is no accident;
+# it grows with the aligned samples, so with the length of a clean edge) and contrast the mean
+# step across the line in grey levels (a faint aligned run of texture is as significant as an
+# edge of the same length but weaker). The weight takes a bent run down: the atoms of a straight
+# edge lie within their sub-pixel error of the fitted line (rms 0.05-0.2 px on clean scenes,
+# 0.2-0.6 px at high noise: weight 0.93-0.53), while a run that follows a corner or a curve has
+# atoms a pixel or more off (rms 1.2: weight 0.08), and its ends are not the ground truth's.
+# Measured with the twin on the tuning sets (docs/HISTORY.md): of the rankings tried (length,
+# length × contrast, -log10 NFA alone as LSD, combinations), this one ranks true lines first.
+STRAIGHT_RMS = 0.75  # px
+INV_STRAIGHT_RMS2 = 1.7777778  # 1 / STRAIGHT_RMS², as the shader's constant
+
+
+def rank_segments(seg: np.ndarray, log_nfa: np.ndarray) -> np.ndarray:
+    """The segments with their fields ``nfa`` = -log10 NFA (``log_nfa``, per segment: the
+    value the test judged) and ``score`` = the rank (see above), in nfa.frag's float32 order."""
+    f32 = np.float32
+    out = seg.astype(f32).copy()
+    nfa = (-np.asarray(log_nfa, f32)).astype(f32)
+    contrast = np.maximum(out[:, FIELDS.index("contrast")], f32(0.0))
+    rms = out[:, FIELDS.index("rms")]
+    weight = np.exp(-(rms * rms) * f32(INV_STRAIGHT_RMS2)).astype(f32)
+    out[:, FIELDS.index("score")] = ((nfa * contrast / f32(255.0)) * weight).astype(f32)
+    out[:, FIELDS.index("nfa")] = nfa
+    return out

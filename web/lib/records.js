@@ -1,5 +1,6 @@
 // The records `detect()` returns: one row of SEGMENT_FIELDS per segment, read back from the
-// line list's three planes (stage 5). Pure functions, no WebGL.
+// line list's three planes (stage 5): (x1, y1, x2, y2), (length, angle, bin, score),
+// (contrast, nfa, atoms, rms). Pure functions, no WebGL.
 
 /** The columns of one segment record in `detect().segments` (stride = their count). */
 export const SEGMENT_FIELDS = Object.freeze([
@@ -7,17 +8,22 @@ export const SEGMENT_FIELDS = Object.freeze([
   'length', // |p2 - p1|, pixels
   'angle', // direction p1 → p2 in degrees [0, 360), y down; the bright side is on its left
   'bin', // layer of the line segment map the segment was found in
-  'score', // length × mean contrast / 255: the ranking
+  'score', // the rank: nfa × contrast / 255 × exp(-(rms / 0.75)²); higher ranks first
   'contrast', // mean luma difference across the line (bright minus dark side)
   'polarity', // +1 when angle < 180°, else -1: the two sides of a thin bar differ
   'atoms', // number of line atoms in the run
   'rms', // root-mean-square distance of the atoms from the fitted line, pixels
+  'nfa', // -log10 of the number of false alarms (LSD's): ≥ -logEpsilon; larger, less by chance
 ]);
+
+const POLARITY = SEGMENT_FIELDS.indexOf('polarity');
+const NFA = SEGMENT_FIELDS.indexOf('nfa');
 
 /**
  * Interleaves the three output planes (ends, shape, extra: four floats per entry each) into
  * records of SEGMENT_FIELDS, dropping the merged-away pieces (written as zero length by
- * merge.out).
+ * merge.out) and the entries the NFA test rejected. The extra plane's second channel holds
+ * nfa (nfa.frag): it goes to its own field, and polarity, a function of the angle, is derived.
  */
 export function interleave(planes, count) {
   const stride = SEGMENT_FIELDS.length;
@@ -25,9 +31,12 @@ export function interleave(planes, count) {
   let kept = 0;
   for (let i = 0; i < count; i++) {
     if (planes[1][i * 4] <= 0) continue; // length
+    const r = kept * stride;
     for (let p = 0; p < 3; p++) {
-      for (let c = 0; c < 4; c++) segments[kept * stride + p * 4 + c] = planes[p][i * 4 + c];
+      for (let c = 0; c < 4; c++) segments[r + p * 4 + c] = planes[p][i * 4 + c];
     }
+    segments[r + NFA] = planes[2][i * 4 + 1];
+    segments[r + POLARITY] = planes[1][i * 4 + 1] < 180 ? 1 : -1; // angle
     kept += 1;
   }
   return kept === count ? segments : segments.slice(0, kept * stride);

@@ -2,7 +2,7 @@
 // start; the starts are compacted by a HistoPyramid over the node list, and one thread per
 // segment fits its line, refines and scores it (linelist.frag), then the merge joins collinear
 // pieces (merge.js), and the a-contrario test (nfa.frag) keeps the entries that are unlikely
-// by chance. Passes: starts (level 1 of the starts' pyramid, from the scan's flags), pyramid,
+// by chance and ranks them (score, nfa). Passes: starts (level 1 of the starts' pyramid, from the scan's flags), pyramid,
 // linelist, merge.*, nfa. Only this compact list is read back.
 
 import { countedRows, readTop, readTotal as readPyramidTotal, reducePyramid } from '../histopyramid.js';
@@ -105,7 +105,7 @@ export class LineListStage {
 
   /**
    * Pass nfa: the a-contrario test over the merged list (the fitted one without the merge),
-   * into the final list. N_tests = W·H·bins·3 (a candidate per start pixel and layer, three
+   * into the final list, each kept entry ranked (its score and -log10 NFA written). N_tests = W·H·bins·3 (a candidate per start pixel and layer, three
    * rectangles); p and cos² τ for one bin either side (the twin's nfa_tolerance and
    * nfa_log_tests compute the same float64 values, rounded to float32).
    */

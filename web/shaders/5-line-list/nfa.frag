@@ -17,9 +17,10 @@
 // log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·3 (one candidate per start pixel and
 // layer, three rectangles); the best rectangle counts. The entry is kept when log10 NFA ≤
 // u_logEpsilon, else written as zeros (length 0: dropped on read-back, like a merged-away
-// piece). A kept entry's ends are then walked on to a tip (extensionLength). harness/
-// reference/line_list.py (nfa_counts, log10_nfa, extend_ends) computes the same in the same
-// float32 order.
+// piece). A kept entry is ranked — its score becomes -log10 NFA × contrast / 255 × a
+// straightness weight, its polarity channel carries -log10 NFA — and its ends are walked on to
+// a tip (extensionLength). harness/reference/line_list.py (nfa_counts, log10_nfa,
+// rank_segments, extend_ends) computes the same in the same float32 order.
 uniform sampler2D u_ends;   // the list being validated: (x1, y1, x2, y2)
 uniform sampler2D u_shape;  // (length, angle, bin, score)
 uniform sampler2D u_extra;  // (contrast, polarity, atoms, rms)
@@ -31,7 +32,7 @@ uniform float u_logTests;   // log10(W·H·bins·3)
 uniform float u_logEpsilon;
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
-layout(location = 2) out vec4 o_extra;
+layout(location = 2) out vec4 o_extra;  // (contrast, -log10 NFA, atoms, rms)
 
 const float END_SEARCH_STEP = 0.25;  // linelist.frag's quarter pixels
 
@@ -42,7 +43,8 @@ float extensionLength(int steps) {
 
 const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
 const float INV_LN10 = 0.4342944819;
-const int EARLY_CHECK = 16;  // steps between checks for an early decision (a power of 2)
+// The rank's straightness weight exp(-(rms / 0.75 px)²): 1 / 0.75² (STRAIGHT_RMS in the twin).
+const float INV_STRAIGHT_RMS2 = 1.7777778;
 
 // Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v.
 bool aligned(vec2 s, vec2 v, ivec2 size) {
@@ -85,25 +87,16 @@ void main() {
   vec2 across = vec2(-v.y, v.x) * 0.5;
   ivec2 size = textureSize(u_frame, 0);
   int minus = 0, plus = 0;  // aligned samples on the lines q - across and q + across
-  bool kept = false;
+  // Every sample is counted (no early decision): the NFA is a field of the result and the
+  // rank, so a segment's whole length enters it, not only the part that decided the test.
   for (int j = 0; j < m; j++) {
     float fr = float(2 * j + 1) * inv;
     vec2 q = vec2(ends.x + e.x * fr, ends.y + e.y * fr);
     minus += int(aligned(q - across, v, size));
     plus += int(aligned(q + across, v, size));
-    // Every EARLY_CHECK steps: if the samples so far already make the segment significant
-    // with every remaining sample counted unaligned, it is kept whatever they hold (the bound
-    // only falls as k grows at fixed n), so the rest is not sampled. The decision is the full
-    // count's (the twin counts them all); a long segment stops after a fraction of its length.
-    if ((j & (EARLY_CHECK - 1)) == EARLY_CHECK - 1 &&
-        min(log10Nfa(minus + plus, 2 * m), min(log10Nfa(minus, m), log10Nfa(plus, m))) <=
-            u_logEpsilon) {
-      kept = true;
-      break;
-    }
   }
   float logNfa = min(log10Nfa(minus + plus, 2 * m), min(log10Nfa(minus, m), log10Nfa(plus, m)));
-  if (!kept && logNfa > u_logEpsilon) return;
+  if (logNfa > u_logEpsilon) return;
   // A valid segment's ends walk on to a tip along it, by the quarter pixels linelist found
   // (bin field bits 6-10 at p1, 11-15 at p2; extendSteps in linelist.frag): after the test,
   // which judges the refined segment.
@@ -111,7 +104,18 @@ void main() {
   vec2 p1 = ends.xy - v * extensionLength((packed >> 6) & 31);
   vec2 p2 = ends.zw + v * extensionLength((packed >> 11) & 31);
   vec2 f = p2 - p1;
+  // The rank (rank_segments in the twin): nfa = -log10 NFA times the contrast in grey levels
+  // / 255, weighted by how straight the atoms lie (a run bent round a corner or along a curve
+  // has rms of a pixel or more). It replaces the strength (length × contrast / 255) that the
+  // merge summed and minScore cut.
+  vec4 extra = texelFetch(u_extra, t, 0);
+  float nfa = -logNfa;
+  float straight = exp(-(extra.w * extra.w) * INV_STRAIGHT_RMS2);
+  float score = (nfa * max(extra.x, 0.0) / 255.0) * straight;
   o_ends = vec4(p1, p2);
-  o_shape = vec4(sqrt(f.x * f.x + f.y * f.y), shape.y, float(packed & 63), shape.w);
-  o_extra = texelFetch(u_extra, t, 0);
+  o_shape = vec4(sqrt(f.x * f.x + f.y * f.y), shape.y, float(packed & 63), score);
+  // The polarity channel carries the NFA: polarity is the sign of the angle's half-turn
+  // (+1 below 180°), so the read-back derives it from the angle (records.js interleave) and
+  // the list keeps its three planes.
+  o_extra = vec4(extra.x, nfa, extra.z, extra.w);
 }
