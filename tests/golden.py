@@ -114,9 +114,10 @@ SAME_RENDERER = Tolerances(
     fields={
         "length": (0.1, 0.0),  # two endpoints, 0.05 px each
         "angle": (0.5, 0.0),  # degrees
-        "score": (0.01, 1e-4),  # length · contrast / 255
+        "score": (0.01, 1e-4),  # the rank: (strength + ½ nfa · contrast / 255) · weight
         "contrast": (0.05, 1e-4),  # gray levels
         "rms": (0.005, 0.0),  # px
+        "nfa": (0.01, 1e-4),  # -log10 NFA: integer counts, one log
     },
 )
 """Golden made on this renderer and Chromium: only the file's 1e-4 rounding differs."""
@@ -131,6 +132,7 @@ OTHER_RENDERER = Tolerances(
         "score": (0.1, 0.05),
         "contrast": (2.0, 0.05),
         "rms": (0.05, 0.1),
+        "nfa": (2.0, 0.05),  # a sample moved across a texel edge changes a count
     },
 )
 """Golden made on another renderer or Chromium: float rounding of the fit may differ."""

@@ -360,8 +360,9 @@ def test_the_rank_puts_straight_edges_before_bent_runs(harness: Harness) -> None
     # a little noise. A layer holds 45° of directions, so runs follow the disc's outline and
     # their fitted segments are chords a pixel or more off the curve (rms ≈ 1.1): no line of
     # the scene. By strength (length × contrast / 255, the rank before) such a chord outranks
-    # the square's sides; by the rank it comes after all of them. nfa is -log10 NFA: at least
-    # 1 (the test's ε = 0.1) on every reported segment, and far above it on a clean side.
+    # the square's sides; by the rank, whose straightness weight takes it down to 0.1, it comes
+    # after all of them (12 against 3 on the twin). nfa is -log10 NFA: at least 1 (the test's
+    # ε = 0.1) on every reported segment, and far above it on a clean side.
     h, w = 160, 320
     yy, xx = np.mgrid[0:h, 0:w]
     image = np.full((h, w), 100.0)
@@ -373,12 +374,14 @@ def test_the_rank_puts_straight_edges_before_bent_runs(harness: Harness) -> None
     assert_same_segments(got.segments, ref.detect(image), "square and disc")
     x = np.minimum(got.column("x1"), got.column("x2"))
     square, disc = x > 180, x < 160
-    assert square.sum() == 4 and disc.sum() >= 2, f"{square.sum()} sides, {disc.sum()} chords"
+    assert square.sum() == 4, f"{square.sum()} sides"
+    assert disc.sum() >= 2, f"{disc.sum()} chords"
     score, nfa = got.column("score"), got.column("nfa")
     strength = got.column("length") * got.column("contrast") / 255
     assert strength[disc].max() > strength[square].min(), "the probe must need the new rank"
-    assert score[square].min() > 10 * score[disc].max()
-    assert (nfa >= 1).all() and nfa[square].min() > 20
+    assert score[square].min() > 3 * score[disc].max()
+    assert (nfa >= 1).all()
+    assert nfa[square].min() > 20
 
 
 @engines

@@ -112,6 +112,7 @@ def _segments() -> np.ndarray:
             "polarity": 1.0 if angle < 180 else -1.0,
             "atoms": round(length) - 3,
             "rms": 0.1,
+            "nfa": length * 0.7,
         }
         rows.append([x1, y1, x2, y2, *(values[name] for name in FIELDS[4:])])
     return np.array(rows)

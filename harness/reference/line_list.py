@@ -541,30 +541,38 @@ def keep_valid(seg: np.ndarray, luma: np.ndarray, bins: int, log_epsilon: float)
 
 # --- the rank (pass nfa) -------------------------------------------------------------------------
 
-# The score a reported segment is ranked by: its significance, how strong its edge is, and how
-# straight its atoms lie. score = nfa · contrast / 255 · exp(-(rms / STRAIGHT_RMS)²), with nfa =
-# -log10 NFA of the best rectangle (the a-contrario evidence that the segment is no accident;
-# it grows with the aligned samples, so with the length of a clean edge) and contrast the mean
-# step across the line in grey levels (a faint aligned run of texture is as significant as an
-# edge of the same length but weaker). The weight takes a bent run down: the atoms of a straight
-# edge lie within their sub-pixel error of the fitted line (rms 0.05-0.2 px on clean scenes,
-# 0.2-0.6 px at high noise: weight 0.93-0.53), while a run that follows a corner or a curve has
-# atoms a pixel or more off (rms 1.2: weight 0.08), and its ends are not the ground truth's.
-# Measured with the twin on the tuning sets (docs/HISTORY.md): of the rankings tried (length,
-# length × contrast, -log10 NFA alone as LSD, combinations), this one ranks true lines first.
+# The score a reported segment is ranked by: how strong its edge is, how significant, and how
+# straight its atoms lie. score = (strength + NFA_RANK_WEIGHT · nfa · contrast / 255) ·
+# exp(-(rms / STRAIGHT_RMS)²), with strength = length × contrast / 255 before the extension (a
+# merged chain's: the sum over its pieces, as the merge and minScore see it) and nfa = -log10
+# NFA of the best rectangle. For one piece that is contrast / 255 · (length + nfa / 2) · weight.
+# nfa grows with the aligned samples (about 1.6 per pixel of length on a clean edge, 0.7 at
+# high noise or on photos, as noise and texture misalign them), so the half of it added to the
+# length credits an edge whose samples all agree over a run of the same length and step that
+# noise breaks up. The weight takes a bent run down: the atoms of a straight edge lie within
+# their sub-pixel error of the fitted line (rms 0.05-0.2 px on clean scenes, 0.2-0.6 px at high
+# noise: weight 0.93-0.53), while a run that follows a corner or a curve has atoms a pixel or
+# more off (rms 1.2: weight 0.08), and its ends are not the ground truth's. Measured with the
+# twin on the tuning sets (docs/HISTORY.md): nfa in place of the length (nfa · contrast ·
+# weight) ranks the photos better still but loses at high noise, the strength alone loses on
+# the broadened sets and the photos; this one loses on none.
+NFA_RANK_WEIGHT = 0.5
 STRAIGHT_RMS = 0.75  # px
 INV_STRAIGHT_RMS2 = 1.7777778  # 1 / STRAIGHT_RMS², as the shader's constant
 
 
 def rank_segments(seg: np.ndarray, log_nfa: np.ndarray) -> np.ndarray:
     """The segments with their fields ``nfa`` = -log10 NFA (``log_nfa``, per segment: the
-    value the test judged) and ``score`` = the rank (see above), in nfa.frag's float32 order."""
+    value the test judged) and ``score`` = the rank (see above; ``seg``'s score is the
+    strength), in nfa.frag's float32 order."""
     f32 = np.float32
     out = seg.astype(f32).copy()
     nfa = (-np.asarray(log_nfa, f32)).astype(f32)
+    strength = out[:, FIELDS.index("score")]
     contrast = np.maximum(out[:, FIELDS.index("contrast")], f32(0.0))
     rms = out[:, FIELDS.index("rms")]
     weight = np.exp(-(rms * rms) * f32(INV_STRAIGHT_RMS2)).astype(f32)
-    out[:, FIELDS.index("score")] = ((nfa * contrast / f32(255.0)) * weight).astype(f32)
+    evidence = (f32(NFA_RANK_WEIGHT) * nfa * contrast / f32(255.0)).astype(f32)
+    out[:, FIELDS.index("score")] = ((strength + evidence) * weight).astype(f32)
     out[:, FIELDS.index("nfa")] = nfa
     return out

@@ -8,7 +8,7 @@ export const SEGMENT_FIELDS = Object.freeze([
   'length', // |p2 - p1|, pixels
   'angle', // direction p1 → p2 in degrees [0, 360), y down; the bright side is on its left
   'bin', // layer of the line segment map the segment was found in
-  'score', // the rank: nfa × contrast / 255 × exp(-(rms / 0.75)²); higher ranks first
+  'score', // the rank: (strength + ½ nfa × contrast / 255) × exp(-(rms / 0.75)²); higher first
   'contrast', // mean luma difference across the line (bright minus dark side)
   'polarity', // +1 when angle < 180°, else -1: the two sides of a thin bar differ
   'atoms', // number of line atoms in the run

@@ -17,9 +17,9 @@
 // log10 N_tests - n·KL / ln 10 with N_tests = W·H·bins·3 (one candidate per start pixel and
 // layer, three rectangles); the best rectangle counts. The entry is kept when log10 NFA ≤
 // u_logEpsilon, else written as zeros (length 0: dropped on read-back, like a merged-away
-// piece). A kept entry is ranked — its score becomes -log10 NFA × contrast / 255 × a
-// straightness weight, its polarity channel carries -log10 NFA — and its ends are walked on to
-// a tip (extensionLength). harness/reference/line_list.py (nfa_counts, log10_nfa,
+// piece). A kept entry is ranked — its score becomes (strength + ½ · -log10 NFA · contrast /
+// 255) × a straightness weight, its polarity channel carries -log10 NFA — and its ends are
+// walked on to a tip (extensionLength). harness/reference/line_list.py (nfa_counts, log10_nfa,
 // rank_segments, extend_ends) computes the same in the same float32 order.
 uniform sampler2D u_ends;   // the list being validated: (x1, y1, x2, y2)
 uniform sampler2D u_shape;  // (length, angle, bin, score)
@@ -43,7 +43,9 @@ float extensionLength(int steps) {
 
 const int NFA_MIN_GRADIENT2 = 110;  // 4·(2 / sin 22.5°)² = 109.3: LSD's ρ for q = 2
 const float INV_LN10 = 0.4342944819;
-// The rank's straightness weight exp(-(rms / 0.75 px)²): 1 / 0.75² (STRAIGHT_RMS in the twin).
+// The rank: the weight of the NFA's evidence beside the strength (NFA_RANK_WEIGHT in the twin),
+// and the straightness weight exp(-(rms / 0.75 px)²)'s 1 / 0.75² (STRAIGHT_RMS).
+const float NFA_RANK_WEIGHT = 0.5;
 const float INV_STRAIGHT_RMS2 = 1.7777778;
 
 // Whether the 2×2 block nearest s (its top-left pixel floor(s)) has a gradient aligned with v.
@@ -104,14 +106,14 @@ void main() {
   vec2 p1 = ends.xy - v * extensionLength((packed >> 6) & 31);
   vec2 p2 = ends.zw + v * extensionLength((packed >> 11) & 31);
   vec2 f = p2 - p1;
-  // The rank (rank_segments in the twin): nfa = -log10 NFA times the contrast in grey levels
-  // / 255, weighted by how straight the atoms lie (a run bent round a corner or along a curve
-  // has rms of a pixel or more). It replaces the strength (length × contrast / 255) that the
-  // merge summed and minScore cut.
+  // The rank (rank_segments in the twin): the strength (length × contrast / 255 before the
+  // extension, summed over a merged chain's pieces: shape.w) plus half the a-contrario
+  // evidence -log10 NFA times the contrast in grey levels / 255, weighted by how straight the
+  // atoms lie (a run bent round a corner or along a curve has rms of a pixel or more).
   vec4 extra = texelFetch(u_extra, t, 0);
   float nfa = -logNfa;
   float straight = exp(-(extra.w * extra.w) * INV_STRAIGHT_RMS2);
-  float score = (nfa * max(extra.x, 0.0) / 255.0) * straight;
+  float score = (shape.w + NFA_RANK_WEIGHT * nfa * max(extra.x, 0.0) / 255.0) * straight;
   o_ends = vec4(p1, p2);
   o_shape = vec4(sqrt(f.x * f.x + f.y * f.y), shape.y, float(packed & 63), score);
   // The polarity channel carries the NFA: polarity is the sign of the angle's half-turn
