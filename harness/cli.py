@@ -68,7 +68,9 @@ class ReferenceBackend:
         h, w = image.shape[:2]
         plain = [k for k in (kinds or []) if k != "markers"]
         if plain:
-            found = primitives.detect_primitives(segments, w, h, plain, primitive_options)
+            found = primitives.detect_primitives(
+                segments, w, h, plain, primitive_options, luma=luminance(image)
+            )
         if kinds and "markers" in kinds:  # the marker search's own quads, then the decode
             quads = primitives.find_quads(
                 segments,
@@ -76,6 +78,7 @@ class ReferenceBackend:
                 h,
                 markers_decode.quad_options(marker_options, primitive_options),
                 luma=luminance(image),
+                marker_search=True,
             )
             found["markers"] = markers_decode.find_markers(
                 luminance(image), quads.corners, marker_options

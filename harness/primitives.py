@@ -16,9 +16,11 @@ It consumes a line list (``(N, len(reference.FIELDS))`` float32 records, the GPU
   chain's lowest segment index, so every quadrilateral is reported once, from one thread. The
   best chain per sense is the one with the highest summed score (ties: the first in (a, b, c)
   order). Corners are the intersections of the four fitted lines, clockwise on screen from the
-  top-left-most (smallest x + y). The marker search (given the luma) also closes open chains
-  of three sides (:func:`closing_side`); their fourth side is -1.
-- **Quads by crossings** (``crossReach`` > 0, without the luma only): per segment and sense
+  top-left-most (smallest x + y). Given the luma (the GPU always has it), a segment through
+  which no chain of four closes reports an open chain of three sides instead, closed where the
+  luma shows the fourth side's edge (:func:`closing_side`); their fourth side is -1. The quads
+  request lists them after the chains of four.
+- **Quads by crossings** (``crossReach`` > 0, the quads request only): per segment and sense
   the ``CROSS_SLOTS`` crossings nearest its start with turning segments that reach the
   crossing within ``crossReach`` px and run on ``minSide`` past it (:func:`crossing_lists`),
   and chains over (segment, crossing) (:func:`crossing_chains`), listed after the end-to-start
@@ -283,11 +285,15 @@ def find_quads(
     height: int,
     options: dict[str, Any] | None = None,
     luma: np.ndarray | None = None,
+    marker_search: bool = False,
 ) -> Quads:
     """The quadrilaterals of a line list (see the module docstring for the rules). Given the
-    frame's ``luma`` (the marker search), a segment through which no chain of four closes in a
-    sense reports its best open chain of three whose closing side passes :func:`closing_side`
-    instead; its fourth side is -1."""
+    frame's ``luma`` (the GPU always has it), a segment through which no chain of four closes
+    in a sense reports its best open chain of three whose closing side passes
+    :func:`closing_side` instead; its fourth side is -1. The quads request (not
+    ``marker_search``) lists the open chains after the chains of four and then the crossing
+    chains, and drops the same quad found twice (:func:`drop_duplicates`); the marker search
+    keeps every chain in side order (its decode tells markers apart) and has no crossings."""
     opts = validate_primitive_options(options)
     c = _columns(seg)
     n = len(c["x1"])
@@ -354,10 +360,16 @@ def find_quads(
             found.append((i, sense, best[i], best_score[i]))
     found.sort(key=lambda f: (f[0], f[1]))
     found = found[: opts["maxQuads"]]  # the GPU keeps the first in its pyramid order instead
+    first = len(found)  # the quads every quad after them is checked against (drop_duplicates)
     crossed = []
-    if luma is None and opts["crossReach"] > 0:  # the quads request only, not the markers'
-        crossed = crossing_chains(seg, opts)[: opts["maxQuads"]]
-        found += [(f[0], f[1], np.array(f[3][1:]), F32(0.0)) for f in crossed]
+    if not marker_search:
+        # the open chains after the chains of four: a quad whose four sides are all in the list
+        # but do not link (a side a pixel past the window) gives an open chain from two of them
+        found.sort(key=lambda f: f[2][2] < 0)  # stable: side order within each part
+        first = sum(f[2][2] >= 0 for f in found)
+        if opts["crossReach"] > 0:
+            crossed = crossing_chains(seg, opts)[: opts["maxQuads"]]
+            found += [(f[0], f[1], np.array(f[3][1:]), F32(0.0)) for f in crossed]
     if not found:
         return empty
     chain = np.array([[f[0], *f[2]] for f in found], np.int64)
@@ -375,7 +387,7 @@ def find_quads(
     corners = canonical_corners(corners, sense_arr)
     scores = c["score"][chain]
     score = ((scores[:, 0] + scores[:, 1]) + scores[:, 2]) + np.where(open_, 0, scores[:, 3])
-    keep = drop_duplicates(corners, len(found) - len(crossed))[: opts["maxQuads"]]
+    keep = drop_duplicates(corners, first)[: opts["maxQuads"]]
     return Quads(
         corners=corners[keep], segments=chain[keep], sense=sense_arr[keep], score=score[keep]
     )
@@ -385,10 +397,13 @@ DUPLICATE = F32(0.25)  # of the kept quad's shortest side: corners this close ar
 
 
 def drop_duplicates(corners: np.ndarray, first: int) -> np.ndarray:
-    """Indices of the quads kept, in order: the first ``first`` (the end-to-start chains) all,
-    each later one (a crossing chain) unless every corner lies within ``DUPLICATE`` × the
-    shortest side of a quad kept before it (in x and in y): the same cell found by the other
-    edges of its grid lines (the other sense) or by the end-to-start search. web/lib/
+    """Indices of the quads kept, in order: the first ``first`` (the chains of four) all, each
+    later one (an open chain, a crossing chain) unless every corner lies within ``DUPLICATE`` ×
+    the shortest side of a quad kept before it (in x and in y), corner m against that quad's
+    corner m + r for one r of 0…3: the same cell found by the other edges of its grid lines
+    (the other sense) or by the end-to-start search, the same quad's open chain found from two
+    of its sides. The rotation: both lists run clockwise from the smallest x + y, and a corner
+    a few px off (an open chain's fitted one) can move which corner that is. web/lib/
     primitives.js's read() applies the same rule to the read-back lists."""
     corners = np.asarray(corners, F32)
     sides = np.sqrt((((np.roll(corners, -1, axis=1) - corners) ** 2).sum(-1)).astype(F32))
@@ -396,7 +411,10 @@ def drop_duplicates(corners: np.ndarray, first: int) -> np.ndarray:
     kept: list[int] = list(range(first))
     for q in range(first, len(corners)):
         prev = np.asarray(kept, np.int64)
-        near = (np.abs(corners[prev] - corners[q]) <= reach[prev, None, None]).all(axis=(1, 2))
+        near = np.zeros(len(prev), bool)
+        for r in range(4):
+            turned = np.roll(corners[prev], -r, axis=1)
+            near |= (np.abs(turned - corners[q]) <= reach[prev, None, None]).all(axis=(1, 2))
         if not near.any():
             kept.append(q)
     return np.asarray(kept, np.int64)
@@ -613,12 +631,14 @@ def detect_primitives(
     height: int,
     kinds: Any = PRIMITIVE_KINDS,
     options: dict[str, Any] | None = None,
+    luma: np.ndarray | None = None,
 ) -> dict[str, Any]:
-    """``{"quads": Quads, "parallel": Parallels}`` for the kinds asked for."""
+    """``{"quads": Quads, "parallel": Parallels}`` for the kinds asked for. The GPU's quads
+    are these given the frame's ``luma`` (``reference.luminance``: open chains of three)."""
     out: dict[str, Any] = {}
     for kind in validate_kinds(kinds):
         if kind == "quads":
-            out[kind] = find_quads(seg, width, height, options)
+            out[kind] = find_quads(seg, width, height, options, luma)
         else:
             out[kind] = find_parallel(seg, width, height, options)
     return out

@@ -512,7 +512,9 @@ def test_marker_search_quads_are_the_twins(harness) -> None:
     for label, image in cases:
         r = harness.detect(image, primitives=["quads", "markers"])
         h, w = image.shape[:2]
-        twin = find_quads(r.segments, w, h, quad_options({}), luma=luminance(image))
+        twin = find_quads(
+            r.segments, w, h, quad_options({}), luma=luminance(image), marker_search=True
+        )
         np.testing.assert_array_equal(r.quads.segments, twin.segments, err_msg=label)
         np.testing.assert_array_equal(r.quads.sense, twin.sense, err_msg=label)
         if len(twin):

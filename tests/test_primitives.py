@@ -47,9 +47,12 @@ def assert_corners(found: np.ndarray, truth: np.ndarray, tol: float = 0.5) -> No
     assert mean <= tol
 
 
-def assert_parity(det, label: str) -> None:
-    """The reference, run on the GPU's own line list, makes the same choices."""
-    cpu = prim.detect_primitives(det.segments, det.width, det.height, BOTH)
+def assert_parity(det, label: str, image: np.ndarray) -> None:
+    """The reference, run on the GPU's own line list and the image's luma, makes the same
+    choices."""
+    cpu = prim.detect_primitives(
+        det.segments, det.width, det.height, BOTH, luma=ref.luminance(image)
+    )
     q, cq = det.quads, cpu["quads"]
     np.testing.assert_array_equal(q.segments, cq.segments, err_msg=f"{label}: quad sides")
     np.testing.assert_array_equal(q.sense, cq.sense, err_msg=f"{label}: quad senses")
@@ -171,11 +174,12 @@ def test_options_are_validated_by_name() -> None:
 @pytest.mark.parametrize("angle", [0.0, 17.0, 45.0 - 7.0, 71.0])
 def test_squares_axis_aligned_and_rotated(harness: Harness, angle: float) -> None:
     truth = square((128, 128), 120, angle)
-    det = gpu(harness, render([(truth, 40.0)]))
+    image = render([(truth, 40.0)])
+    det = gpu(harness, image)
     assert len(det.quads) == 1
     assert det.quads.sense.tolist() == [0]  # a dark quad: its sides turn clockwise
     assert_corners(det.quads.corners[0], truth)
-    assert_parity(det, f"square {angle}")
+    assert_parity(det, f"square {angle}", image)
 
 
 @browser
@@ -196,10 +200,11 @@ def test_perspective_quads(harness: Harness) -> None:
     rng = np.random.default_rng(4)
     for k in range(3):
         truth = markers._random_quad(rng, np.array([128.0, 128.0]), 130.0, 0.8, 0.12)
-        det = gpu(harness, render(markers.marker_polygons(truth, rng)))
+        image = render(markers.marker_polygons(truth, rng))
+        det = gpu(harness, image)
         outer = [c for c in det.quads.corners if align(c, truth)[0] <= 0.5]
         assert len(outer) == 1, f"warp {k}: {det.quads.corners.tolist()}"
-        assert_parity(det, f"warp {k}")
+        assert_parity(det, f"warp {k}", image)
 
 
 @browser
@@ -213,22 +218,28 @@ def test_partly_occluded_side_is_found_with_gap_fill_only(harness: Harness) -> N
         image = render([(truth, 40.0), (occluder, 200.0)])
         found = gpu(harness, image, fill)
         assert len(found.quads) == 1, f"occluder {width} px with {fill}"
+        assert found.quads.segments[0, 3] >= 0, "a chain of four sides"
         assert_corners(found.quads.corners[0], truth)
-        assert len(gpu(harness, image, without).quads) == 0, f"occluder {width} px, {without}"
+        # without the fill or merge the side is two pieces and no chain of four closes; the
+        # open chain of three does, by the edge the luma shows across the occluder
+        open_ = gpu(harness, image, without).quads
+        assert open_.segments[:, 3].tolist() == [-1], f"occluder {width} px, {without}"
+        assert_corners(open_.corners[0], truth)
 
 
 @browser
 def test_two_quads_sharing_a_side(harness: Harness) -> None:
     dark = np.array([[40, 60], [128, 60], [128, 190], [40, 190]], float)
     bright = np.array([[128, 60], [215, 60], [215, 190], [128, 190]], float)
-    det = gpu(harness, render([(dark, 30.0), (bright, 230.0)], background=128.0))
+    image = render([(dark, 30.0), (bright, 230.0)], background=128.0)
+    det = gpu(harness, image)
     assert len(det.quads) == 2
     by_sense = dict(zip(det.quads.sense.tolist(), det.quads.corners, strict=True))
     assert_corners(by_sense[0], dark)  # darker than all around it
     assert_corners(by_sense[1], bright)  # brighter than all around it
     shared = set(det.quads.segments[0]) & set(det.quads.segments[1])
     assert len(shared) == 1, "the common side is one segment of both"
-    assert_parity(det, "shared side")
+    assert_parity(det, "shared side", image)
 
 
 @browser
@@ -236,13 +247,14 @@ def test_nested_quads_marker_border_inside_a_sheet(harness: Harness) -> None:
     sheet = square((128, 128), 210, 6.0)
     border = square((128, 128), 120, 6.0)
     inner = square((128, 128), 70, 6.0)
-    det = gpu(harness, render([(sheet, 235.0), (border, 20.0), (inner, 235.0)], background=90.0))
+    image = render([(sheet, 235.0), (border, 20.0), (inner, 235.0)], background=90.0)
+    det = gpu(harness, image)
     assert len(det.quads) == 3
     for truth, sense in ((sheet, 1), (border, 0), (inner, 1)):
         match = [k for k, c in enumerate(det.quads.corners) if align(c, truth)[0] <= 0.5]
         assert len(match) == 1
         assert det.quads.sense[match[0]] == sense
-    assert_parity(det, "nested")
+    assert_parity(det, "nested", image)
 
 
 @browser
@@ -259,7 +271,7 @@ def test_lines_that_almost_close_are_no_quad(harness: Harness) -> None:
         assert len(det) >= 4, label
         outer = [c for c in det.quads.corners if np.ptp(c[:, 0]) > 120]
         assert outer == [], f"{label}: {det.quads.corners.tolist()}"
-        assert_parity(det, label)
+        assert_parity(det, label, image)
 
 
 @browser
@@ -273,21 +285,23 @@ def test_parallel_pairs_at_several_angles(harness: Harness, angle: float) -> Non
         p = c + n * offset - d * 80
         return np.array([p, p + d * 160, p + d * 160 + n * width, p + n * width])
 
-    det = gpu(harness, render([(bar(-20, 8.0), 40.0), (bar(12, 6.0), 40.0)]))
+    image = render([(bar(-20, 8.0), 40.0), (bar(12, 6.0), 40.0)])
+    det = gpu(harness, image)
     p = det.parallel
     assert len(p) == 3, f"{angle}°: {p}"  # each bar's two sides, and the 24 px gap between bars
     widths = sorted(np.round(p.distance).tolist())
     assert widths == pytest.approx([6, 8, 24], abs=1.0)
     assert p.opposite.all()  # a bar's sides point opposite ways (the bright gap is a bar too)
     assert np.all(p.overlap >= 0.9)
-    assert_parity(det, f"parallel {angle}")
+    assert_parity(det, f"parallel {angle}", image)
     # a step of two edges with the bright side the same way: a same-direction pair, 20 px
-    det = gpu(harness, render([(bar(-20, 80.0), 120.0), (bar(0, 60.0), 40.0)]))
+    image = render([(bar(-20, 80.0), 120.0), (bar(0, 60.0), 40.0)])
+    det = gpu(harness, image)
     p = det.parallel
     assert len(p) == 1, f"{angle}°: {p}"
     assert not p.opposite[0]
     assert p.distance[0] == pytest.approx(20.0, abs=0.5)
-    assert_parity(det, f"steps {angle}")
+    assert_parity(det, f"steps {angle}", image)
 
 
 @engines
@@ -298,7 +312,7 @@ def test_gpu_matches_reference_on_photos_and_marker_scenes(harness: Harness) -> 
     quads = pairs = 0
     for label, image in cases:
         det = gpu(harness, image)
-        assert_parity(det, label)
+        assert_parity(det, label, image)
         quads += len(det.quads)
         pairs += len(det.parallel)
     assert quads > 40, "the parity set should hold many quadrilaterals"
@@ -328,7 +342,7 @@ def sudoku_cells(corners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def test_sudoku_cells_are_closed_by_crossings(harness: Harness) -> None:
     image = photo("sudoku.png")
     det = gpu(harness, image, kinds=["quads", "parallel"])
-    assert_parity(det, "sudoku")
+    assert_parity(det, "sudoku", image)
     ends = gpu(harness, image, prim_options={"crossReach": 0}, kinds=["quads", "parallel"])
     # the end-to-start quads stay as they are, first; the crossings add the cells after them
     first = len(ends.quads)
@@ -350,7 +364,7 @@ def test_sudoku_cells_are_closed_by_crossings(harness: Harness) -> None:
 )
 def test_crossings_add_few_quads_to_other_photos(harness: Harness, name: str) -> None:
     det = gpu(harness, photo(name))
-    assert_parity(det, name)
+    assert_parity(det, name, photo(name))
     ends = gpu(harness, photo(name), prim_options={"crossReach": 0})
     first = len(ends.quads)
     np.testing.assert_array_equal(det.quads.segments[:first], ends.quads.segments)
@@ -411,7 +425,7 @@ def test_markers_are_found_with_accurate_corners(harness: Harness) -> None:
     hits = total = 0
     errors: list[float] = []
     for scene in markers.quad_set("low", count=4, seed=5):
-        det = gpu(harness, scene.image, kinds=["quads"])
+        det = gpu(harness, scene.image)
         r = score_scene(scene, det.quads.corners)
         big = scene.side >= 50
         hits += int((r["matched"] & big).sum())
@@ -591,7 +605,7 @@ def test_cli_reference_backend_and_bad_primitive_flag() -> None:
 
 
 def test_an_open_chain_of_three_closes_only_where_the_luma_shows_the_fourth_side() -> None:
-    """Given the luma (the marker search), three sides of a dark square close a quad when the
+    """Given the luma (the GPU has it), three sides of a dark square close a quad when the
     image has an edge along the missing fourth side, and not when it has none (the dark region
     runs on: a U, a T-junction, a glyph)."""
     truth = square((128.0, 128.0), 80.0)
@@ -607,3 +621,54 @@ def test_an_open_chain_of_three_closes_only_where_the_luma_shows_the_fourth_side
     runs_on = truth.copy()
     runs_on[[0, 3], 0] -= 60.0  # the dark region goes on past the missing (left) side
     assert len(prim.find_quads(seg, SIZE, SIZE, luma=render([(runs_on, 40.0)]))) == 0
+
+
+# The outline of a marker of the clean quad benchmark (quad_set("clean")[7], quad 3), moved to
+# the middle of a 256 px frame, dark on bright: its side from corner 2 to corner 3 runs at
+# 325.6°, 0.65° from 326.25°, where the central halves of layers 13 and 14 meet. Since the
+# corner cut (91b8d5a) neither layer's run has its start-to-end direction in its own half, so
+# the line list holds the other three sides only (10554bd reported all four).
+SIDE_AT_A_LAYER_BOUNDARY = np.array(
+    [[155.3, 132.48], [125.1, 152.96], [99.16, 124.64], [132.96, 101.53]]
+)
+
+
+def test_a_quad_whose_side_is_missing_from_the_line_list_is_found() -> None:
+    """The quads request closes the chain of three by the luma's edge along the fourth side
+    (the recall bench-primitives lost with the corner cut: clean 0.912 → 0.863)."""
+    from harness.cli import ReferenceBackend
+
+    image = render([(SIDE_AT_A_LAYER_BOUNDARY, 40.0)])
+    found = ReferenceBackend().detect(image, {}, ["quads"])
+    assert len(found.segments) == 3, "the scene's premise: one side missing from the list"
+    assert found.quads.segments[:, 3].tolist() == [-1]
+    assert_corners(found.quads.corners[0], SIDE_AT_A_LAYER_BOUNDARY, tol=0.1)
+
+
+@browser
+def test_gpu_finds_the_quad_whose_side_is_missing_from_the_line_list(harness: Harness) -> None:
+    image = render([(SIDE_AT_A_LAYER_BOUNDARY, 40.0)])
+    det = gpu(harness, image)
+    assert len(det.segments) == 3
+    assert det.quads.segments[:, 3].tolist() == [-1]
+    assert_corners(det.quads.corners[0], SIDE_AT_A_LAYER_BOUNDARY, tol=0.1)
+    assert_parity(det, "side missing", image)
+
+
+def test_duplicates_are_found_whichever_corner_comes_first() -> None:
+    """Two open chains of one quad (quad_set("high")[25], from sides 14 and 15): the second's
+    fitted corner lies 6 px off, which moves its smallest x + y to another corner, so the
+    corners match only turned by one."""
+    first = np.array([[78.0, 225.0], [110.5, 256.1], [83.3, 286.1], [50.9, 256.2]])
+    second = np.array([[49.7, 255.1], [82.8, 229.3], [110.5, 256.0], [83.3, 286.1]])
+    assert prim.drop_duplicates(np.stack([first, second]), 1).tolist() == [0]
+    apart = second + 20.0  # a neighbouring quad of the same size is kept
+    assert prim.drop_duplicates(np.stack([first, apart]), 1).tolist() == [0, 1]
+
+
+@browser
+def test_the_quad_of_two_open_chains_is_reported_once(harness: Harness) -> None:
+    scene = markers.quad_set("high", count=26)[25]
+    det = gpu(harness, scene.image)
+    assert score_scene(scene, det.quads.corners)["dup"] == 0
+    assert_parity(det, "two open chains", scene.image)

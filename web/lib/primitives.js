@@ -3,13 +3,15 @@
 // each looking up a map only around its own line — except quads.cross, whose crossings can lie
 // anywhere along a line: it loops over the whole list (all pairs, the quads' main cost).
 //
-//   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out,
-//             and (crossReach > 0) quads.cross → quads.chain → pyramid → quads.out (CROSS_LIST):
+//   quads:    primitives.map (start map, points) → quads.next → quads.close → pyramid → quads.out
+//             (chains of four, then open chains of three sides closed by a fourth from the
+//             third's end to the first's start where the luma shows its edge), and
+//             (crossReach > 0) quads.cross → quads.chain → pyramid → quads.out (CROSS_LIST):
 //             the chains over crossings, for sides that run past a corner (grid cells)
 //   parallel: primitives.map (coverage map, points) → parallel.partner → parallel.mutual →
 //             pyramid → parallel.out
-//   markers:  the quads (with markerOptions' wider turn range, and open chains of three
-//             sides closed by a fourth from the third's end to the first's start) → markers.js
+//   markers:  the quads (with markerOptions' wider turn range, every chain in side order,
+//             no crossings) → markers.js
 //
 // The stage runs on the detector's GL context after the line list exists; only the compact
 // primitive lists are read back. harness/primitives.py applies the same rules in NumPy.
@@ -73,7 +75,8 @@ const DUPLICATE = Math.fround(0.25); // harness/primitives.py's DUPLICATE
 /**
  * harness/primitives.py's drop_duplicates on read-back quads ({corners: 8 floats}): the first
  * `first` all, each later one unless all its corners lie within DUPLICATE × the shortest side
- * of a quad kept before it, in x and in y (float32 as the twin computes it).
+ * of a quad kept before it, in x and in y, corner m against its corner m + r for one rotation r
+ * (float32 as the twin computes it).
  */
 function dropDuplicates(quads, first) {
   const f = Math.fround;
@@ -89,8 +92,8 @@ function dropDuplicates(quads, first) {
   });
   const kept = quads.slice(0, first).map((_, k) => k);
   for (let q = first; q < quads.length; q++) {
-    const near = kept.some((k) => quads[q].corners.every((v, m) =>
-      Math.abs(f(quads[k].corners[m] - v)) <= reach[k]));
+    const near = kept.some((k) => [0, 1, 2, 3].some((r) => quads[q].corners.every((v, m) =>
+      Math.abs(f(quads[k].corners[(m + 2 * r) % 8] - v)) <= reach[k])));
     if (!near) kept.push(q);
   }
   return kept.map((k) => quads[k]);
@@ -239,6 +242,7 @@ export async function createPrimitiveStage(gl) {
   let lastList = null;
   let lastKinds = [];
   let lastCrossed = false; // whether the last run searched chains over crossings
+  let lastMarkers = false; // whether the last run's quads were the marker search's
 
   /**
    * Draws lookup map `target`, cleared to -1, as `count` points (primitives_points.vert) once
@@ -286,11 +290,12 @@ export async function createPrimitiveStage(gl) {
       passes['quads.next'].run(listed.targets.next, { ...inputs, u_starts: sized.starts },
         { ...ints, u_window: opts.window, u_minSide: opts.minSide, u_minAngle: opts.minAngle,
           u_maxAngle: opts.maxAngle });
-      // the marker search also closes chains of three (one border side missing): the
-      // decode tells markers from the false quads that lets in
+      // chains of three (one side missing from the line list) closed by the luma's edge:
+      // the quads request lists them after the chains of four (read), the marker search's
+      // decode tells markers from the false quads its wider turn range lets in
       passes['quads.close'].run(listed.targets.close,
         { ...inputs, u_next: tex.next, u_frame: list.frame, u_extra: list.extra },
-        { ...ints, u_threeSides: markers ? 1 : 0, u_minSide: opts.minSide,
+        { ...ints, u_minSide: opts.minSide,
           u_minAngle: opts.minAngle, u_maxAngle: opts.maxAngle });
       reduce(listed.quadPyramid);
       const p = listed.quadPyramid;
@@ -298,6 +303,7 @@ export async function createPrimitiveStage(gl) {
         ...inputs, u_base: p.base, u_pyramid: p.tex, u_cw: tex.cw, u_ccw: tex.ccw,
         u_frame: list.frame,
       }, { ...ints, u_levels: p.levels, u_maxQuads: opts.maxQuads });
+      lastMarkers = Boolean(markers);
       lastCrossed = !markers && opts.crossReach > 0; // the quads request only, not the markers'
       if (lastCrossed) {
         const rows = { ...ints, u_rows: list.rows, u_minSide: opts.minSide };
@@ -383,6 +389,12 @@ export async function createPrimitiveStage(gl) {
       };
       let entries = order.map(entry([c01, c23, ids, info]));
       let total_ = total;
+      let first = entries.length; // the quads every later one is checked against
+      if (!lastMarkers) { // the quads request: open chains after the chains of four
+        const closed = entries.filter((e) => e.segments[3] >= 0);
+        first = closed.length;
+        entries = dropDuplicates([...closed, ...entries.filter((e) => e.segments[3] < 0)], first);
+      }
       if (lastCrossed) { // chains over crossings: after the others, by (side, sense, slot)
         const crossTotal = readTotal(listed.crossPyramid);
         const m = Math.min(crossTotal, opts.maxQuads);
@@ -392,7 +404,7 @@ export async function createPrimitiveStage(gl) {
         const corder = [...Array(m).keys()].sort((a, b) =>
           (rank[cids[a * 4]] - rank[cids[b * 4]]) || (cinfo[a * 4 + 1] - cinfo[b * 4 + 1]) ||
           (cinfo[a * 4 + 2] - cinfo[b * 4 + 2]));
-        entries = dropDuplicates([...entries, ...corder.map(entry(lists))], entries.length)
+        entries = dropDuplicates([...entries, ...corder.map(entry(lists))], first)
           .slice(0, opts.maxQuads);
         total_ += crossTotal;
       }

@@ -4,17 +4,17 @@
 // steps, 2³ chains per turning sense, and keeps those that come back to i. Only the chain's
 // lowest index reports it (so each quadrilateral comes from one thread, once); of several, the
 // highest summed score wins (ties: the first in (a, b, c) order).
-// With u_threeSides (the marker search), a segment through which no chain of four closes at
-// all in a sense reports its best open chain i → j → k instead (ties: the first in (a, b)
-// order), closed by the side from k's end to i's start when that side is at least u_minSide
-// long, turns from k and into i by u_minAngle…u_maxAngle, and the luma shows an edge along it
-// (closing.glsl) at least half as strong as the three sides' mean contrast. That is a border
-// side the line list lacks (crossed by an occluder, running into a T-junction, or lost by the
-// detector) while its edge is there; the decode rejects the chains that are no marker.
+// A segment through which no chain of four closes at all in a sense reports its best open
+// chain i → j → k instead (ties: the first in (a, b) order), closed by the side from k's end
+// to i's start when that side is at least u_minSide long, turns from k and into i by
+// u_minAngle…u_maxAngle, and the luma shows an edge along it (closing.glsl) at least half as
+// strong as the three sides' mean contrast. That is a side the line list lacks (crossed by an
+// occluder, running into a T-junction, or lost by the detector: a side within a degree of the
+// boundary between two layers' central halves) while its edge is there; the marker search's
+// decode rejects the chains that are no marker.
 // Out: the HistoPyramid base (bit 0: a clockwise quad, bit 1: a counter-clockwise one) and
 // per sense the chain's other three segments (j, k, l, 0), -1 = none (l = -1: open).
 uniform isampler2D u_next;
-uniform int u_threeSides;
 uniform float u_minSide;
 uniform float u_minAngle;
 uniform float u_maxAngle;
@@ -92,7 +92,7 @@ void main() {
         }
       }
     }
-    if (u_threeSides != 0 && !anyClosed) {
+    if (!anyClosed) {
       for (int a = 0; a < 2; a++) {
         int j = si[a];
         if (j < 0 || j == i) continue;
