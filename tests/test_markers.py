@@ -15,7 +15,13 @@ from harness.images import luminance
 from harness.markers_decode import find_markers, validate_marker_options
 from harness.markers_dictionaries import DICTIONARY_DIR, DICTIONARY_NAMES, load_dictionary
 from harness.markers_pose import marker_pose, object_points
-from harness.markers_scenes import default_camera, marker_scene, match_truth, pose_facing
+from harness.markers_scenes import (
+    OPENCV_DICTS,
+    default_camera,
+    marker_scene,
+    match_truth,
+    pose_facing,
+)
 
 from .conftest import ROOT, photo, run_cli
 
@@ -36,18 +42,8 @@ def _cv2():
     return pytest.importorskip("cv2")
 
 
-OPENCV_NAMES = {
-    "4X4_50": "DICT_4X4_50",
-    "5X5_100": "DICT_5X5_100",
-    "6X6_250": "DICT_6X6_250",
-    "ARUCO_ORIGINAL": "DICT_ARUCO_ORIGINAL",
-    "APRILTAG_36h11": "DICT_APRILTAG_36h11",
-    "ARUCO_MIP_36h12": "DICT_ARUCO_MIP_36h12",
-}
-
-
 def test_every_dictionary_is_shipped_with_its_licence() -> None:
-    assert sorted(OPENCV_NAMES) == sorted(DICTIONARY_NAMES)
+    assert sorted(OPENCV_DICTS) == sorted(DICTIONARY_NAMES)
     shipped = sorted(p.stem for p in DICTIONARY_DIR.glob("*.json"))
     assert shipped == sorted(DICTIONARY_NAMES)
     notice = (DICTIONARY_DIR / "NOTICE").read_text()
@@ -60,7 +56,7 @@ def test_dictionary_equals_opencv_bytes_list(name: str) -> None:
     """Every code, in all four rotations, packed as OpenCV packs it, equals OpenCV's
     ``bytesList`` byte for byte; the correction bound is OpenCV's too."""
     cv2 = _cv2()
-    theirs = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, OPENCV_NAMES[name]))
+    theirs = cv2.aruco.getPredefinedDictionary(getattr(cv2.aruco, OPENCV_DICTS[name]))
     ours = load_dictionary(name)
     assert ours.size == theirs.markerSize
     assert ours.max_correction == theirs.maxCorrectionBits
