@@ -18,7 +18,7 @@ uniform isampler2D u_next;
 uniform float u_minSide;
 uniform float u_minAngle;
 uniform float u_maxAngle;
-uniform sampler2D u_extra;  // the line list's (contrast, polarity, atoms, rms)
+uniform sampler2D u_extra;  // the final list's (contrast, nfa, atoms, rms): nfa.frag
 layout(location = 0) out ivec4 o_mask;
 layout(location = 1) out ivec4 o_cw;
 layout(location = 2) out ivec4 o_ccw;
