@@ -30,8 +30,8 @@ export class AtomsStage {
     this.half = quarter('gradient.half');
     this.gradient = quarter('gradient');
     this.mask = g.texture('pyramid.base', Math.ceil(width / 4), height, 'r32i');
-    this.tiles = g.texture('noise.tiles', NOISE_TILES, NOISE_TILES, 'r32i');
-    this.noise = g.texture('noise', 1, 1, 'r32i');
+    this.tiles = g.texture('noise.tiles', NOISE_TILES, NOISE_TILES, 'rg32i');
+    this.noise = g.texture('noise', 1, 1, 'rg32i');
     this.targets = {
       half: g.target('gradient.half', [this.half]),
       gradient: g.target('gradient', [this.gradient]),
