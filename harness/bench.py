@@ -440,8 +440,9 @@ def load_yorkurban(root: Path, limit: int | None = None) -> Dataset | None:
 class SpeedResult:
     """Median milliseconds per frame of one method at one size.
 
-    ``pipeline_ms``: the detection alone (ours: the passes up to the 1-pixel count read-back;
-    native OpenCV: ``detect`` on the gray image; OpenCV.js: cvtColor→Canny→HoughLinesP).
+    ``pipeline_ms``: the detection alone (ours: the passes and the one read-back of the counts
+    and the line list that waits for them; native OpenCV: ``detect`` on the gray image;
+    OpenCV.js: cvtColor→Canny→HoughLinesP).
     ``total_ms``: with getting the RGBA frame in and the segments out (ours: texture upload and
     segment read-back; native: with cvtColor RGBA→gray; OpenCV.js: copy into the wasm heap
     and copy of the lines out).
@@ -1171,7 +1172,8 @@ def render_report(report: Report) -> str:
             "",
             "Median milliseconds per frame on `tests/data/photos/building.jpg` (868×600) "
             "resized with Lanczos to each size. *Pipeline*: ours = the passes from the "
-            "uploaded frame to the synchronous 1-pixel count read-back (`timings.pipeline`); "
+            "uploaded frame to the one synchronous read-back of the counts and the line list "
+            "(`timings.pipeline`); "
             "native OpenCV = `detect` on the gray image; OpenCV.js = cvtColor → Canny → "
             "HoughLinesP. *Total*: ours = texture upload + pipeline + segment read-back "
             "(`timings.total`); native = with `cvtColor` RGBA→gray; OpenCV.js = with the "

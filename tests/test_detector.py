@@ -460,9 +460,11 @@ def test_async_merge_is_exact_when_a_frame_has_more_segments_than_the_last(
 
 def test_detect_is_exact_after_smaller_frames(harness: Harness) -> None:
     # detect() does not wait for the atom count on the way: it runs over the node list the
-    # frames before needed (and runs once more when this frame has more atoms), and scatters
-    # merge.mark's points for the last frame's list. A frame with many more atoms and segments
-    # than the one before must still give exactly what a fresh detector gives.
+    # frames before needed (and runs once more when this frame has more atoms), scatters
+    # merge.mark's points for the last frame's list and reads as many rows of the list with
+    # the counts as the last frame's filled (and the rest once more). A frame with many more
+    # atoms and segments than the one before must still give exactly what a fresh detector
+    # gives.
     big = photo("building.jpg")
     small = np.full(big.shape[:2], 40, np.uint8)
     small[200:240, 300:340] = 220  # one small square: few atoms, four short segments

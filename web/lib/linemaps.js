@@ -74,8 +74,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // The primitive stage shares this context and reads the final line list where it lies.
   const primitiveStage = await createPrimitiveStage(gl);
   const tables = new TableTextures(gl);
-  const readbacks = new ReadbackPool(gl);
-  const pixel = new Int32Array(4); // the 1-pixel count read-backs
+  const readbacks = new ReadbackPool(gl); // detectAsync's, behind a fence
+  const listReads = new ReadbackPool(gl); // detect()'s: the counts and the list's first rows
+  const pixel = new Int32Array(4); // the 1-pixel read-back of a larger frame's atom count
   const maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
   let size = null; // the frame size allocated for ({width, height}, a new object per resize)
 
@@ -83,7 +84,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const history = {
     last: null, // { scan: the scan's result target, atomCount } of the last frame
     expectAtoms: 0, // the most atoms seen: detectAsync sizes the node list by it
-    markBound: Infinity, // the last frame's list and a margin: merge.mark's points
+    // The last frame's list and a margin: merge.mark's points, and the rows of the list that
+    // detect() reads back with the counts.
+    markBound: Infinity,
     largestFrame: 0, // pixels of the largest frame detect() has sized the node list for
     // detectAsync queues the primitives before this frame's list is known, so it bounds their
     // draws by the last frame's list with a margin (video frames change little), and runs them
@@ -171,13 +174,40 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   /**
+   * The end of a synchronous run: both counts and the first `rows` rows of the final list's
+   * planes are copied into one read-back buffer on the GPU, and one read of that buffer waits
+   * for it. In Chromium every read-back is a synchronous round trip to the GPU process, and
+   * reading the two counts and three planes one readPixels at a time cost five of them.
+   * Returns the counts and the planes' first `rows` rows (views into one ArrayBuffer).
+   */
+  function readCountsAndList(rows) {
+    const read = listReads.take(OUT_WIDTH * rows * 16);
+    intoBuffer(read, () => {
+      segmentMap.queueAtoms(0);
+      lineList.queueCount(16);
+      lineList.queuePlanes(HEADER_BYTES, read.planeBytes, rows);
+    });
+    const bytes = new ArrayBuffer(read.bytes);
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, new Uint8Array(bytes));
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    listReads.give(read);
+    const header = new Int32Array(bytes, 0, 8);
+    const planes = [0, 1, 2].map((p) => new Float32Array(bytes, HEADER_BYTES + p * read.planeBytes,
+      read.planeBytes / 4));
+    return { atomTotal: topCount(header, 0), listTotal: topCount(header, 4), rows, planes };
+  }
+
+  /**
    * Runs stages 2–5 on the uploaded frame; with `profile`, waits after each pass and returns
    * per-pass milliseconds. Neither mode waits for a count on the way: the passes over the node
    * list and the line list are counted (gl.js), drawn over what is allocated, and the GPU's
    * counts decide how many rows they draw. Synchronous mode reads the atom count back (one
    * pixel) on the way only for a frame larger than any before (to size the node list for it
-   * rather than run it twice), and at the end reads both counts (`atomTotal`, `listTotal`): a
-   * frame with more atoms than the node list holds is run again by detect().
+   * rather than run it twice), and at the end reads both counts (`atomTotal`, `listTotal`)
+   * with the list's first rows, as many as the last frame's list and a margin fill (`list`,
+   * readCountsAndList): a frame with more atoms than the node list holds is run again by
+   * detect(), and one with a longer list reads it again.
    * `async` mode ({buffer, expectedAtoms}) never waits: it leaves out atoms beyond the node
    * list and queues both counts into the read-back buffer, so the next frame can grow it.
    */
@@ -206,11 +236,13 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       intoBuffer(async.buffer, () => lineList.queueCount(16));
       return { timings, scan: scanState };
     }
-    // The pipeline's end: the first 1-pixel read-back waits for the GPU.
-    const atomTotal = segmentMap.readAtoms(pixel);
-    const listTotal = lineList.readCount(pixel);
+    // The pipeline's end: the one read-back waits for the GPU. Rows by powers of two, so that
+    // the read-back buffer keeps its size while the list's length varies a little.
+    const bound = Math.ceil(Math.min(history.markBound, opts.maxSegments) / OUT_WIDTH);
+    const list = readCountsAndList(Math.min(lineList.rows, 2 ** Math.ceil(Math.log2(bound))));
+    const { atomTotal, listTotal } = list;
     return { timings, scan: scanState, atomTotal,
-      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal };
+      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal, list };
   }
 
   // --- primitives (web/lib/primitives.js) -------------------------------------------------
@@ -260,13 +292,15 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       run = runPipeline(profile);
       Object.entries(first).forEach(([k, v]) => { run.timings[k] = (run.timings[k] || 0) + v; });
     }
-    const { timings, scan: scanState, atomCount, listTotal: total } = run;
+    const { timings, scan: scanState, atomCount, listTotal: total, list } = run;
     history.last = { scan: scanState, atomCount };
     history.expectAtoms = Math.max(history.expectAtoms, atomCount);
     const count = Math.min(total, opts.maxSegments);
     history.markBound = Math.ceil(count * 1.25) + 64;
     const t2 = performance.now();
-    const segments = lineList.readSegments(count);
+    // Read with the counts, or (a list longer than the last frame's bound) read again.
+    const segments = count <= list.rows * OUT_WIDTH ? interleave(list.planes, count)
+      : lineList.readSegments(count);
     const t3 = performance.now();
     let found = null;
     if (request) {
@@ -484,6 +518,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       [luminance, atoms, segmentMap, scan, lineList].forEach((stage) => stage.release());
       size = null;
       readbacks.release();
+      listReads.release();
       tables.release();
       programs.dispose();
     },

@@ -1,5 +1,6 @@
-// Reading results back from the GPU: the per-pass timer of profiled runs, and detectAsync's
-// pool of PIXEL_PACK_BUFFERs read behind a fence (nothing waits for the GPU).
+// Reading results back from the GPU: the per-pass timer of profiled runs, and the pools of
+// PIXEL_PACK_BUFFERs the counts and the line list are copied into (detectAsync reads its own
+// behind a fence; detect reads one at once, its one wait for the GPU).
 
 import { ContextLostError } from './gl.js';
 
@@ -36,9 +37,9 @@ export function passTimer(gl, profile) {
 }
 
 /**
- * detectAsync's read-back buffers: the header, then the three output planes of the whole line
- * list capacity. Allocated once per capacity and reused frame after frame; a buffer taken
- * before the capacity changed is deleted when given back.
+ * Read-back buffers: the header, then the three output planes (`planeBytes` each: the whole
+ * line list for detectAsync, its first rows for detect). Allocated once per size and reused
+ * frame after frame; a buffer taken before the size changed is deleted when given back.
  */
 export class ReadbackPool {
   constructor(gl) {

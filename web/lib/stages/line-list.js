@@ -5,7 +5,7 @@
 // by chance. Passes: starts (level 1 of the starts' pyramid, from the scan's flags), pyramid,
 // linelist, merge.*, nfa. Only this compact list is read back.
 
-import { countedRows, readTop, readTotal as readPyramidTotal, reducePyramid } from '../histopyramid.js';
+import { countedRows, readTop, reducePyramid } from '../histopyramid.js';
 import { NODE_WIDTH, OUT_WIDTH, pyramidPasses } from '../passes.js';
 import { interleave } from '../records.js';
 import { ResourceGroup } from '../resources.js';
@@ -121,11 +121,6 @@ export class LineListStage {
     timer.done('nfa', this.validatedTarget);
   }
 
-  /** The count of segments (a 1-pixel read-back through `pixel`: it waits for the GPU). */
-  readCount(pixel) {
-    return readPyramidTotal(this.gl, this.pyramid, pixel);
-  }
-
   /** Queues the count of segments into the bound PIXEL_PACK_BUFFER at `offset` bytes. */
   queueCount(offset) {
     readTop(this.gl, this.pyramid, offset);
@@ -172,9 +167,12 @@ export class LineListStage {
     return interleave(planes, count);
   }
 
-  /** Queues the whole final list into the bound PIXEL_PACK_BUFFER at `offset`, plane by plane. */
-  queuePlanes(offset, planeBytes) {
-    for (let p = 0; p < 3; p++) this.readPlane(p, this.rows, offset + p * planeBytes);
+  /**
+   * Queues the first `rows` rows of the final list (all of it by default) into the bound
+   * PIXEL_PACK_BUFFER at `offset`, plane by plane, `planeBytes` apart.
+   */
+  queuePlanes(offset, planeBytes, rows = this.rows) {
+    for (let p = 0; p < 3; p++) this.readPlane(p, rows, offset + p * planeBytes);
   }
 
   release() {
