@@ -447,7 +447,8 @@ def test_async_merge_is_exact_when_a_frame_has_more_segments_than_the_last(
     harness: Harness,
 ) -> None:
     # detectAsync scatters merge.mark's points only for as many segments as the last frame
-    # had (and a margin); a frame with many more must still merge exactly as detect() does.
+    # had (and a margin), and reads that many rows of the list with the counts first; a frame
+    # with many more must still merge and read back exactly as detect() does.
     big = photo("building.jpg")
     small = np.full(big.shape[:2], 40, np.uint8)
     small[200:240, 300:340] = 220  # one small square: four short segments

@@ -28,7 +28,7 @@ import { interleave, longestOf, SEGMENT_FIELDS } from './records.js';
 import { sourceSize } from './source.js';
 import { gradientImage, indexImage, nodeImage } from './stage-images.js';
 import { AtomsStage } from './stages/atoms.js';
-import { LineListStage } from './stages/line-list.js';
+import { LineListStage, ROW_BYTES } from './stages/line-list.js';
 import { LuminanceStage } from './stages/luminance.js';
 import { ScanStage } from './stages/scan.js';
 import { SegmentMapStage } from './stages/segment-map.js';
@@ -174,28 +174,68 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   /**
-   * The end of a synchronous run: both counts and the first `rows` rows of the final list's
-   * planes are copied into one read-back buffer on the GPU, and one read of that buffer waits
-   * for it. In Chromium every read-back is a synchronous round trip to the GPU process, and
-   * reading the two counts and three planes one readPixels at a time cost five of them.
-   * Returns the counts and the planes' first `rows` rows (views into one ArrayBuffer).
+   * Rows of the final list read back with the counts: as many as the last frame's list and a
+   * margin fill (history.markBound), by powers of two, so that a read-back buffer keeps its
+   * size while the list's length varies a little.
    */
-  function readCountsAndList(rows) {
-    const read = listReads.take(OUT_WIDTH * rows * 16);
+  function firstRows() {
+    const bound = Math.ceil(Math.min(history.markBound, opts.maxSegments) / OUT_WIDTH);
+    return Math.min(lineList.rows, 2 ** Math.ceil(Math.log2(bound)));
+  }
+
+  /**
+   * Queues the final list into read-back buffer `read` after its header (the counts): its
+   * first `first` rows, the three planes one after another, then with `all` its other rows
+   * likewise (detectAsync: the list cannot be read again once the next frame is queued).
+   */
+  function queueList(read, first, all) {
+    read.first = first;
+    read.rest = all ? lineList.rows - first : 0;
     intoBuffer(read, () => {
-      segmentMap.queueAtoms(0);
-      lineList.queueCount(16);
-      lineList.queuePlanes(HEADER_BYTES, read.planeBytes, rows);
+      const offset = lineList.queuePlanes(HEADER_BYTES, 0, first);
+      if (all) lineList.queuePlanes(offset, first, lineList.rows);
     });
-    const bytes = new ArrayBuffer(read.bytes);
+  }
+
+  /**
+   * Reads `read` (queueList) once its copies have passed: the counts and the list's first rows
+   * in one getBufferSubData, and the rows after them that the count needs, if they were
+   * queued, in a second — in Chromium and Firefox every read is a synchronous round trip to
+   * the GPU process (reading the counts and planes one at a time cost five, or four behind
+   * a fence). Returns the counts, the entries (`count`, at most `maxSegments`) and the three
+   * planes holding them, or `planes` null when the list is longer than what was queued.
+   */
+  function readList(read, maxSegments) {
+    const headBytes = HEADER_BYTES + 3 * read.first * ROW_BYTES;
+    const head = new ArrayBuffer(headBytes);
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, new Uint8Array(bytes));
+    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, new Uint8Array(head));
+    const header = new Int32Array(head, 0, 8);
+    const atomTotal = topCount(header, 0);
+    const listTotal = topCount(header, 4);
+    const count = Math.min(listTotal, maxSegments);
+    const rows = Math.ceil(count / OUT_WIDTH);
+    const floats = (n) => n * OUT_WIDTH * 4; // of n rows of a plane
+    const firstPlane = (p) => new Float32Array(head, HEADER_BYTES + p * read.first * ROW_BYTES,
+      floats(read.first));
+    let planes = null;
+    if (rows <= read.first) {
+      planes = [0, 1, 2].map(firstPlane);
+    } else if (read.rest) {
+      // The rest of planes 0 and 1, and of plane 2 as many rows as the count needs.
+      const more = rows - read.first;
+      const tail = new ArrayBuffer((2 * read.rest + more) * ROW_BYTES);
+      gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, headBytes, new Uint8Array(tail));
+      planes = [0, 1, 2].map((p) => {
+        const plane = new Float32Array(floats(rows));
+        plane.set(firstPlane(p));
+        plane.set(new Float32Array(tail, p * read.rest * ROW_BYTES, floats(more)),
+          floats(read.first));
+        return plane;
+      });
+    }
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
-    listReads.give(read);
-    const header = new Int32Array(bytes, 0, 8);
-    const planes = [0, 1, 2].map((p) => new Float32Array(bytes, HEADER_BYTES + p * read.planeBytes,
-      read.planeBytes / 4));
-    return { atomTotal: topCount(header, 0), listTotal: topCount(header, 4), rows, planes };
+    return { atomTotal, listTotal, count, planes };
   }
 
   /**
@@ -205,9 +245,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
    * counts decide how many rows they draw. Synchronous mode reads the atom count back (one
    * pixel) on the way only for a frame larger than any before (to size the node list for it
    * rather than run it twice), and at the end reads both counts (`atomTotal`, `listTotal`)
-   * with the list's first rows, as many as the last frame's list and a margin fill (`list`,
-   * readCountsAndList): a frame with more atoms than the node list holds is run again by
-   * detect(), and one with a longer list reads it again.
+   * with the list's first rows, as many as the last frame's list and a margin fill (`list`:
+   * readList): a frame with more atoms than the node list holds is run again by detect(), and
+   * one with a longer list reads it again.
    * `async` mode ({buffer, expectedAtoms}) never waits: it leaves out atoms beyond the node
    * list and queues both counts into the read-back buffer, so the next frame can grow it.
    */
@@ -236,10 +276,17 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       intoBuffer(async.buffer, () => lineList.queueCount(16));
       return { timings, scan: scanState };
     }
-    // The pipeline's end: the one read-back waits for the GPU. Rows by powers of two, so that
-    // the read-back buffer keeps its size while the list's length varies a little.
-    const bound = Math.ceil(Math.min(history.markBound, opts.maxSegments) / OUT_WIDTH);
-    const list = readCountsAndList(Math.min(lineList.rows, 2 ** Math.ceil(Math.log2(bound))));
+    // The pipeline's end: the one read-back, of the counts and the list's first rows, waits
+    // for the GPU.
+    const first = firstRows();
+    const read = listReads.take(first * ROW_BYTES);
+    intoBuffer(read, () => {
+      segmentMap.queueAtoms(0);
+      lineList.queueCount(16);
+    });
+    queueList(read, first, false);
+    const list = readList(read, opts.maxSegments);
+    listReads.give(read);
     const { atomTotal, listTotal } = list;
     return { timings, scan: scanState, atomTotal,
       atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal, list };
@@ -295,12 +342,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { timings, scan: scanState, atomCount, listTotal: total, list } = run;
     history.last = { scan: scanState, atomCount };
     history.expectAtoms = Math.max(history.expectAtoms, atomCount);
-    const count = Math.min(total, opts.maxSegments);
+    const { count } = list;
     history.markBound = Math.ceil(count * 1.25) + 64;
     const t2 = performance.now();
     // Read with the counts, or (a list longer than the last frame's bound) read again.
-    const segments = count <= list.rows * OUT_WIDTH ? interleave(list.planes, count)
-      : lineList.readSegments(count);
+    const segments = list.planes ? interleave(list.planes, count) : lineList.readSegments(count);
     const t3 = performance.now();
     let found = null;
     if (request) {
@@ -322,11 +368,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     prepare();
     const t0 = performance.now();
     const { width, height } = upload(source);
-    const read = readbacks.take(OUT_WIDTH * lineList.rows * 16);
+    const read = readbacks.take(lineList.rows * ROW_BYTES);
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(history.expectAtoms, Math.ceil((width * height) / 16));
     const { scan: scanState } = runPipeline(false, { buffer: read, expectedAtoms });
-    intoBuffer(read, () => lineList.queuePlanes(HEADER_BYTES, read.planeBytes));
+    queueList(read, firstRows(), true);
     const bound = request && history.primitiveBound &&
       history.primitiveBound.size === `${width}x${height}`
       ? history.primitiveBound : { count: maxSegments, longest: null };
@@ -341,21 +387,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     } finally {
       gl.deleteSync(sync);
     }
-    const header = new Int32Array(8);
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
-    const atomTotal = topCount(header, 0);
-    const total = topCount(header, 4);
-    const count = Math.min(total, maxSegments);
+    const { atomTotal, listTotal: total, count, planes } = readList(read, maxSegments);
     history.markBound = Math.ceil(count * 1.25) + 64;
-    const planes = [0, 1, 2].map((p) => {
-      const plane = new Float32Array(count * 4);
-      if (count) {
-        gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, HEADER_BYTES + p * read.planeBytes, plane);
-      }
-      return plane;
-    });
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
     readbacks.give(read);
     history.expectAtoms = Math.max(history.expectAtoms, atomTotal);
     if (frameSize === size) {

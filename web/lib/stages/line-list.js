@@ -15,6 +15,9 @@ import { MergeStep } from './merge.js';
 /** The rectangles pass nfa tries per segment (nfa.frag; NFA_WIDTHS in the twin). */
 const NFA_WIDTHS = 3;
 
+/** Bytes of one row of one plane of the line list: OUT_WIDTH RGBA32F texels. */
+export const ROW_BYTES = OUT_WIDTH * 16;
+
 export class LineListStage {
   constructor(gl) {
     this.gl = gl;
@@ -142,15 +145,15 @@ export class LineListStage {
   }
 
   /**
-   * Reads `rows` rows of plane p (0 ends, 1 shape, 2 extra) of the final line list through its
-   * own multi-target framebuffer, into `dest` (a Float32Array, or a byte offset into the bound
-   * PIXEL_PACK_BUFFER).
+   * Reads rows [from, to) of plane p (0 ends, 1 shape, 2 extra) of the final line list through
+   * its own multi-target framebuffer, into `dest` (a Float32Array, or a byte offset into the
+   * bound PIXEL_PACK_BUFFER).
    */
-  readPlane(p, rows, dest) {
+  readPlane(p, from, to, dest) {
     const { gl } = this;
     gl.bindFramebuffer(gl.FRAMEBUFFER, this.finalTarget().framebuffer);
     gl.readBuffer(gl.COLOR_ATTACHMENT0 + p);
-    gl.readPixels(0, 0, OUT_WIDTH, rows, gl.RGBA, gl.FLOAT, dest);
+    gl.readPixels(0, from, OUT_WIDTH, to - from, gl.RGBA, gl.FLOAT, dest);
     gl.readBuffer(gl.COLOR_ATTACHMENT0);
     gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
@@ -161,18 +164,20 @@ export class LineListStage {
     if (rows === 0) return new Float32Array(0);
     const planes = [0, 1, 2].map((p) => {
       const plane = new Float32Array(OUT_WIDTH * rows * 4);
-      this.readPlane(p, rows, plane);
+      this.readPlane(p, 0, rows, plane);
       return plane;
     });
     return interleave(planes, count);
   }
 
   /**
-   * Queues the first `rows` rows of the final list (all of it by default) into the bound
-   * PIXEL_PACK_BUFFER at `offset`, plane by plane, `planeBytes` apart.
+   * Queues rows [from, to) of the final list into the bound PIXEL_PACK_BUFFER at `offset`,
+   * plane after plane (ROW_BYTES a row); returns the offset after them.
    */
-  queuePlanes(offset, planeBytes, rows = this.rows) {
-    for (let p = 0; p < 3; p++) this.readPlane(p, rows, offset + p * planeBytes);
+  queuePlanes(offset, from, to) {
+    const planeBytes = (to - from) * ROW_BYTES;
+    for (let p = 0; p < 3; p++) this.readPlane(p, from, to, offset + p * planeBytes);
+    return offset + 3 * planeBytes;
   }
 
   release() {
