@@ -28,7 +28,7 @@ import { interleave, longestOf, SEGMENT_FIELDS } from './records.js';
 import { sourceSize } from './source.js';
 import { gradientImage, indexImage, nodeImage } from './stage-images.js';
 import { AtomsStage } from './stages/atoms.js';
-import { LineListStage } from './stages/line-list.js';
+import { LineListStage, ROW_BYTES } from './stages/line-list.js';
 import { LuminanceStage } from './stages/luminance.js';
 import { ScanStage } from './stages/scan.js';
 import { SegmentMapStage } from './stages/segment-map.js';
@@ -74,8 +74,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   // The primitive stage shares this context and reads the final line list where it lies.
   const primitiveStage = await createPrimitiveStage(gl);
   const tables = new TableTextures(gl);
-  const readbacks = new ReadbackPool(gl);
-  const pixel = new Int32Array(4); // the 1-pixel count read-backs
+  const readbacks = new ReadbackPool(gl); // detectAsync's, behind a fence
+  const listReads = new ReadbackPool(gl); // detect()'s: the counts and the list's first rows
+  const pixel = new Int32Array(4); // the 1-pixel read-back of a larger frame's atom count
   const maxTextureSize = gl.getParameter(gl.MAX_TEXTURE_SIZE);
   let size = null; // the frame size allocated for ({width, height}, a new object per resize)
 
@@ -83,7 +84,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   const history = {
     last: null, // { scan: the scan's result target, atomCount } of the last frame
     expectAtoms: 0, // the most atoms seen: detectAsync sizes the node list by it
-    markBound: Infinity, // the last frame's list and a margin: merge.mark's points
+    // The last frame's list and a margin: merge.mark's points, and the rows of the list that
+    // detect() reads back with the counts.
+    markBound: Infinity,
     largestFrame: 0, // pixels of the largest frame detect() has sized the node list for
     // detectAsync queues the primitives before this frame's list is known, so it bounds their
     // draws by the last frame's list with a margin (video frames change little), and runs them
@@ -171,13 +174,80 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   }
 
   /**
+   * Rows of the final list read back with the counts: as many as the last frame's list and a
+   * margin fill (history.markBound), by powers of two, so that a read-back buffer keeps its
+   * size while the list's length varies a little.
+   */
+  function firstRows() {
+    const bound = Math.ceil(Math.min(history.markBound, opts.maxSegments) / OUT_WIDTH);
+    return Math.min(lineList.rows, 2 ** Math.ceil(Math.log2(bound)));
+  }
+
+  /**
+   * Queues the final list into read-back buffer `read` after its header (the counts): its
+   * first `first` rows, the three planes one after another, then with `all` its other rows
+   * likewise (detectAsync: the list cannot be read again once the next frame is queued).
+   */
+  function queueList(read, first, all) {
+    read.first = first;
+    read.rest = all ? lineList.rows - first : 0;
+    intoBuffer(read, () => {
+      const offset = lineList.queuePlanes(HEADER_BYTES, 0, first);
+      if (all) lineList.queuePlanes(offset, first, lineList.rows);
+    });
+  }
+
+  /**
+   * Reads `read` (queueList) once its copies have passed: the counts and the list's first rows
+   * in one getBufferSubData, and the rows after them that the count needs, if they were
+   * queued, in a second — in Chromium and Firefox every read is a synchronous round trip to
+   * the GPU process (reading the counts and planes one at a time cost five, or four behind
+   * a fence). Returns the counts, the entries (`count`, at most `maxSegments`) and the three
+   * planes holding them, or `planes` null when the list is longer than what was queued.
+   */
+  function readList(read, maxSegments) {
+    const headBytes = HEADER_BYTES + 3 * read.first * ROW_BYTES;
+    const head = new ArrayBuffer(headBytes);
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
+    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, new Uint8Array(head));
+    const header = new Int32Array(head, 0, 8);
+    const atomTotal = topCount(header, 0);
+    const listTotal = topCount(header, 4);
+    const count = Math.min(listTotal, maxSegments);
+    const rows = Math.ceil(count / OUT_WIDTH);
+    const floats = (n) => n * OUT_WIDTH * 4; // of n rows of a plane
+    const firstPlane = (p) => new Float32Array(head, HEADER_BYTES + p * read.first * ROW_BYTES,
+      floats(read.first));
+    let planes = null;
+    if (rows <= read.first) {
+      planes = [0, 1, 2].map(firstPlane);
+    } else if (read.rest) {
+      // The rest of planes 0 and 1, and of plane 2 as many rows as the count needs.
+      const more = rows - read.first;
+      const tail = new ArrayBuffer((2 * read.rest + more) * ROW_BYTES);
+      gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, headBytes, new Uint8Array(tail));
+      planes = [0, 1, 2].map((p) => {
+        const plane = new Float32Array(floats(rows));
+        plane.set(firstPlane(p));
+        plane.set(new Float32Array(tail, p * read.rest * ROW_BYTES, floats(more)),
+          floats(read.first));
+        return plane;
+      });
+    }
+    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
+    return { atomTotal, listTotal, count, planes };
+  }
+
+  /**
    * Runs stages 2–5 on the uploaded frame; with `profile`, waits after each pass and returns
    * per-pass milliseconds. Neither mode waits for a count on the way: the passes over the node
    * list and the line list are counted (gl.js), drawn over what is allocated, and the GPU's
    * counts decide how many rows they draw. Synchronous mode reads the atom count back (one
    * pixel) on the way only for a frame larger than any before (to size the node list for it
-   * rather than run it twice), and at the end reads both counts (`atomTotal`, `listTotal`): a
-   * frame with more atoms than the node list holds is run again by detect().
+   * rather than run it twice), and at the end reads both counts (`atomTotal`, `listTotal`)
+   * with the list's first rows, as many as the last frame's list and a margin fill (`list`:
+   * readList): a frame with more atoms than the node list holds is run again by detect(), and
+   * one with a longer list reads it again.
    * `async` mode ({buffer, expectedAtoms}) never waits: it leaves out atoms beyond the node
    * list and queues both counts into the read-back buffer, so the next frame can grow it.
    */
@@ -207,11 +277,20 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       intoBuffer(async.buffer, () => lineList.queueCount(16));
       return { timings, scan: scanState };
     }
-    // The pipeline's end: the first 1-pixel read-back waits for the GPU.
-    const atomTotal = segmentMap.readAtoms(pixel);
-    const listTotal = lineList.readCount(pixel);
+    // The pipeline's end: the one read-back, of the counts and the list's first rows, waits
+    // for the GPU.
+    const first = firstRows();
+    const read = listReads.take(first * ROW_BYTES);
+    intoBuffer(read, () => {
+      segmentMap.queueAtoms(0);
+      lineList.queueCount(16);
+    });
+    queueList(read, first, false);
+    const list = readList(read, opts.maxSegments);
+    listReads.give(read);
+    const { atomTotal, listTotal } = list;
     return { timings, scan: scanState, atomTotal,
-      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal };
+      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal, list };
   }
 
   // --- primitives (web/lib/primitives.js) -------------------------------------------------
@@ -261,13 +340,14 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       run = runPipeline(profile);
       Object.entries(first).forEach(([k, v]) => { run.timings[k] = (run.timings[k] || 0) + v; });
     }
-    const { timings, scan: scanState, atomCount, listTotal: total } = run;
+    const { timings, scan: scanState, atomCount, listTotal: total, list } = run;
     history.last = { scan: scanState, atomCount };
     history.expectAtoms = Math.max(history.expectAtoms, atomCount);
-    const count = Math.min(total, opts.maxSegments);
+    const { count } = list;
     history.markBound = Math.ceil(count * 1.25) + 64;
     const t2 = performance.now();
-    const segments = lineList.readSegments(count);
+    // Read with the counts, or (a list longer than the last frame's bound) read again.
+    const segments = list.planes ? interleave(list.planes, count) : lineList.readSegments(count);
     const t3 = performance.now();
     let found = null;
     if (request) {
@@ -289,11 +369,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     prepare();
     const t0 = performance.now();
     const { width, height } = upload(source);
-    const read = readbacks.take(OUT_WIDTH * lineList.rows * 16);
+    const read = readbacks.take(lineList.rows * ROW_BYTES);
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(history.expectAtoms, Math.ceil((width * height) / 16));
     const { scan: scanState } = runPipeline(false, { buffer: read, expectedAtoms });
-    intoBuffer(read, () => lineList.queuePlanes(HEADER_BYTES, read.planeBytes));
+    queueList(read, firstRows(), true);
     const bound = request && history.primitiveBound &&
       history.primitiveBound.size === `${width}x${height}`
       ? history.primitiveBound : { count: maxSegments, longest: null };
@@ -308,21 +388,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     } finally {
       gl.deleteSync(sync);
     }
-    const header = new Int32Array(8);
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
-    gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, header);
-    const atomTotal = topCount(header, 0);
-    const total = topCount(header, 4);
-    const count = Math.min(total, maxSegments);
+    const { atomTotal, listTotal: total, count, planes } = readList(read, maxSegments);
     history.markBound = Math.ceil(count * 1.25) + 64;
-    const planes = [0, 1, 2].map((p) => {
-      const plane = new Float32Array(count * 4);
-      if (count) {
-        gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, HEADER_BYTES + p * read.planeBytes, plane);
-      }
-      return plane;
-    });
-    gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
     readbacks.give(read);
     history.expectAtoms = Math.max(history.expectAtoms, atomTotal);
     if (frameSize === size) {
@@ -485,6 +552,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       [luminance, atoms, segmentMap, scan, lineList].forEach((stage) => stage.release());
       size = null;
       readbacks.release();
+      listReads.release();
       tables.release();
       programs.dispose();
     },
