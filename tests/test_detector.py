@@ -94,6 +94,31 @@ def test_gpu_matches_reference_on_twenty_images(
     assert total > 2000, "the parity set should hold many segments"
 
 
+FAINT = {"faintThreshold": 14}
+
+
+@functools.cache
+def faint_cases() -> tuple[tuple[str, np.ndarray, np.ndarray, int], ...]:
+    """The photos and low-noise scenes with faintThreshold 14: image, the twin's line list and
+    its length at the default (no adaptation), computed once for every engine."""
+    cases = [(label, image) for label, image in parity_images() if not label.startswith("high")]
+    return tuple(
+        (label, image, ref.detect(image, FAINT), len(reference_segments(label, image)))
+        for label, image in cases
+    )
+
+
+@engines
+def test_gpu_matches_reference_with_the_faint_threshold(harness: Harness, engine: str) -> None:
+    # The quiet-frame switch (passes noise.tiles, noise) is off by default: this is its parity.
+    changed = 0
+    for label, image, cpu, default_count in faint_cases():
+        gpu = harness.detect(image, FAINT)
+        assert_same_segments(gpu.segments, cpu, f"{label} (faintThreshold 14)")
+        changed += len(cpu) != default_count
+    assert changed >= 3, "faintThreshold 14 should change the line list of several quiet frames"
+
+
 STAGES = [
     "gradient",
     "atoms",

@@ -321,16 +321,16 @@ def test_frame_noise_is_read_from_the_median_block_gradient(
 
 def test_a_quiet_frame_takes_the_faint_threshold_and_a_noisy_one_not() -> None:
     # A rectangle 12 grey levels above the background under noise of σ 2 (a quiet frame): its
-    # edges stay under threshold (30) and above faintThreshold (14).
+    # edges stay under threshold (30) and above a faintThreshold of 14.
     rng = np.random.default_rng(2)
     image = np.full((120, 160), 100.0)
     image[30:90, 40:120] += 12
     image = synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)
     quiet = np.clip(np.rint(image), 0, 255).astype(np.uint8)
-    sides = ref.detect(quiet)[:, 4]
+    sides = ref.detect(quiet, {"faintThreshold": 14})[:, 4]
     assert len(sides) == 4
     assert (np.abs(np.sort(sides) - [60, 60, 80, 80]) < 2).all()
-    assert len(ref.detect(quiet, {"faintThreshold": 30})) == 0
+    assert len(ref.detect(quiet)) == 0, "the default faintThreshold (= threshold) adapts nothing"
     # On a noisy frame (σ 12) faintThreshold does nothing, even with every filter off.
     noise = np.clip(np.rint(128 + rng.normal(0, 12, (120, 160))), 0, 255).astype(np.uint8)
     everything = {"minScore": 0, "logEpsilon": 1000}

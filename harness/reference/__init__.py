@@ -39,6 +39,7 @@ as that pyramid's traversal does (``morton_order``).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -240,8 +241,13 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     luma = luminance(image)
     gx, gy = gradient(luma, opts["blur"])
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
-    # take the faint threshold; a clean frame's NFA test the lower gradient bound.
+    # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the
+    # faint-edge mode is on (faintThreshold below threshold, compared as the shader compares
+    # its uniforms: ceil((16·t)²)).
     quiet, clean = frame_noise(luma)
+    clean = clean and math.ceil((16 * opts["faintThreshold"]) ** 2) < math.ceil(
+        (16 * opts["threshold"]) ** 2
+    )
     at = atoms(gx, gy, opts["faintThreshold" if quiet else "threshold"], opts["angleBins"])
     return from_atoms(luma, gx, gy, at, opts, clean=clean)
 

@@ -2,7 +2,9 @@
 // above a bound: their median |g|² is at most that bound (harness/reference/atoms.py
 // frame_noise). A quiet frame (median ≤ NOISE_QUIET_MEDIAN2, noise σ ≲ 5.4 grey levels) takes
 // faintThreshold, a noisier one threshold; a clean frame (median ≤ NOISE_CLEAN_MEDIAN2,
-// σ ≲ 1.2) has the NFA test count fainter gradients. Out: x = the frame's threshold², read by
+// σ ≲ 1.2) has the NFA test count fainter gradients — only where faintThreshold is below
+// threshold: the two are one faint-edge mode, off by default (its cost: docs/ALGORITHM.md,
+// "The frame's noise"). Out: x = the frame's threshold², read by
 // atoms (the atom test) and gather (the strong edges of the corner cut); y = 1 on a clean
 // frame, read by nfa (its gradient bound).
 uniform isampler2D u_tiles;
@@ -17,5 +19,6 @@ void main() {
     for (int x = 0; x < 16; x++) above += texelFetch(u_tiles, ivec2(x, y), 0).xy;
   }
   bvec2 atMost = lessThanEqual(2 * above, ivec2(u_total));  // (quiet, clean)
-  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(atMost.y), 0, 0);
+  bool clean = atMost.y && u_faintThreshold2 < u_threshold2;
+  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), 0, 0);
 }
