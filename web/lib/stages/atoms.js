@@ -54,14 +54,20 @@ export class AtomsStage {
     // The 2×2 blocks every NOISE_STEP pixels (top-left pixel at most W - 2, H - 2), in a
     // NOISE_TILES² grid of tiles (noise_tiles.frag; the twin's noise_counts).
     const blocks = [width, height].map((n) => Math.max(Math.floor((n - 2) / NOISE_STEP) + 1, 0));
-    passes['noise.tiles'].run(t.tiles, { u_frame: frame },
-      { u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)) });
-    timer.done('noise.tiles', t.tiles);
     // ceil((16·threshold)²), the schema's transform: atoms.frag compares the integer |g|² with
     // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
+    const threshold2 = uniformValue('detector', 'threshold', threshold);
+    const faintThreshold2 = uniformValue('detector', 'faintThreshold', faintThreshold);
+    // With the two equal (the default: the faint-edge mode off) noise.frag's output does not
+    // depend on the counts (the same threshold² either way, never clean), so noise.tiles, its
+    // one pass over the frame, is skipped (stale or zero counts are then never looked at).
+    if (faintThreshold2 !== threshold2) {
+      passes['noise.tiles'].run(t.tiles, { u_frame: frame },
+        { u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)) });
+      timer.done('noise.tiles', t.tiles);
+    }
     passes.noise.run(t.noise, { u_tiles: this.tiles }, { u_total: blocks[0] * blocks[1],
-      u_threshold2: uniformValue('detector', 'threshold', threshold),
-      u_faintThreshold2: uniformValue('detector', 'faintThreshold', faintThreshold) });
+      u_threshold2: threshold2, u_faintThreshold2: faintThreshold2 });
     timer.done('noise', t.noise);
     passes.atoms.run(t.atoms, { u_gradient: this.gradient, u_noise: this.noise },
       { u_width: width });
