@@ -39,13 +39,18 @@ as that pyramid's traversal does (``morton_order``).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
-from ..options import DEFAULT_OPTIONS, OPTION_LIMITS, validate_against, validate_options
+from ..options import (
+    DEFAULT_OPTIONS,
+    OPTION_LIMITS,
+    uniform_value,
+    validate_against,
+    validate_options,
+)
 from .atoms import (
     GRADIENT_KERNELS,
     ORIENTATION_RADIUS,
@@ -242,11 +247,11 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     gx, gy = gradient(luma, opts["blur"])
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
     # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the
-    # faint-edge mode is on (faintThreshold below threshold, compared as the shader compares
-    # its uniforms: ceil((16·t)²)).
+    # faint-edge mode is on (faintThreshold below threshold, compared as noise.frag compares
+    # its uniforms).
     quiet, clean = frame_noise(luma)
-    clean = clean and math.ceil((16 * opts["faintThreshold"]) ** 2) < math.ceil(
-        (16 * opts["threshold"]) ** 2
+    clean = clean and uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
+        uniform_value("detector", "threshold", opts["threshold"])
     )
     at = atoms(gx, gy, opts["faintThreshold" if quiet else "threshold"], opts["angleBins"])
     return from_atoms(luma, gx, gy, at, opts, clean=clean)
