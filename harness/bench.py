@@ -50,7 +50,20 @@ from .images import IMAGE_SUFFIXES, load_image, luminance
 
 ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_OUT = ROOT / "docs" / "BENCHMARKS.md"
-YORKURBAN = ROOT.parent / "shared" / "data" / "yorkurban-dev"
+
+
+def _shared_yorkurban(root: Path = ROOT) -> Path:
+    """``shared/data/yorkurban-dev`` beside the checkout, or beside the nearest folder above it
+    that has one (a git worktree nested under the main checkout's parent still finds it); the
+    path beside the checkout when none has it (the benchmark then says it is missing)."""
+    for folder in root.parents:
+        candidate = folder / "shared" / "data" / "yorkurban-dev"
+        if candidate.is_dir():
+            return candidate
+    return root.parent / "shared" / "data" / "yorkurban-dev"
+
+
+YORKURBAN = _shared_yorkurban()
 SPEED_PHOTO = ROOT / "tests" / "data" / "photos" / "building.jpg"
 OPENCVJS = ROOT / "node_modules" / "@techstark" / "opencv-js" / "dist" / "opencv.js"
 OPENCVJS_PACKAGE = OPENCVJS.parent.parent / "package.json"

@@ -24,7 +24,6 @@ from harness.engines import MATRIX, matrix_names
 ROOT = Path(__file__).resolve().parent.parent
 DATA = Path(__file__).resolve().parent / "data"
 PHOTOS = DATA / "photos"
-SHARED = ROOT.parent / "shared" / "data"
 
 
 # Engine name -> (browser, renderer): the renderer is checked against the one that renders.

@@ -265,3 +265,18 @@ def test_the_report_keeps_sections_other_benchmarks_wrote(tmp_path: Path) -> Non
     text = out.read_text()
     assert "old figures" not in text
     assert text.count(section) == 1
+
+
+def test_yorkurban_is_found_from_a_nested_worktree(tmp_path: Path) -> None:
+    # ../shared beside the main checkout; a worktree one folder deeper still finds it.
+    york = tmp_path / "shared" / "data" / "yorkurban-dev"
+    york.mkdir(parents=True)
+    assert bench._shared_yorkurban(tmp_path / "main") == york
+    assert bench._shared_yorkurban(tmp_path / "wt" / "branch") == york
+    # None anywhere above: the path beside the checkout, which the benchmark reports missing.
+    elsewhere = tmp_path / "other" / "checkout"
+    york.rmdir()
+    assert (
+        bench._shared_yorkurban(elsewhere)
+        == tmp_path / "other" / "shared" / "data" / "yorkurban-dev"
+    )
