@@ -524,7 +524,9 @@ def test_detect_refuses_while_async_primitives_are_in_flight(harness: Harness) -
             const { createLineDetector } = await import('./lib/linemaps.js');
             const detector = await createLineDetector(document.createElement('canvas'));
             const frame = { data: new Uint8Array(64 * 64 * 4).fill(200), width: 64, height: 64 };
-            const pending = detector.detectAsync(frame, { primitives: ['quads'] });
+            // A long timeout: the first call compiles the primitive passes, which a loaded
+            // machine's software rasteriser can take seconds over; this test is not timed.
+            const pending = detector.detectAsync(frame, { primitives: ['quads'], timeout: 60000 });
             let refused = null;
             try { detector.detect(frame); } catch (error) { refused = error.message; }
             const first = await pending;
