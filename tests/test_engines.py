@@ -132,22 +132,34 @@ with Harness(browser=sys.argv[1]) as h:
 @browser
 @pytest.mark.parametrize("browser_name", ["firefox", "webkit"])
 @pytest.mark.parametrize("how", [signal.SIGINT, signal.SIGKILL], ids=["ctrl-c", "kill-9"])
-def test_interrupted_harness_leaves_no_process(browser_name: str, how: signal.Signals) -> None:
+def test_interrupted_harness_leaves_no_process(
+    browser_name: str, how: signal.Signals, tmp_path: Path
+) -> None:
     env = {k: v for k, v in os.environ.items() if k != "DISPLAY"}
-    child = subprocess.Popen(
-        [sys.executable, "-c", CHILD, browser_name], cwd=ROOT, env=env,
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-    )  # fmt: skip
+    # The child's stderr goes to a file, not a pipe: nobody reads a pipe while the child shuts
+    # down, and a browser that logs more than the pipe holds (64 KiB) would block it there.
+    log = tmp_path / "child.log"
+    with log.open("w") as stderr:
+        child = subprocess.Popen(
+            [sys.executable, "-c", CHILD, browser_name], cwd=ROOT, env=env,
+            stdout=subprocess.PIPE, stderr=stderr, text=True,
+        )  # fmt: skip
     try:
         assert child.stdout is not None
         line = child.stdout.readline()
-        assert line, child.stderr.read() if child.stderr else ""
+        assert line, log.read_text()
         pids = json.loads(line)
         everything = _all_pids(pids)
         assert pids["browser"]
         assert pids["xvfb"]
         child.send_signal(how)
-        child.wait(60)
+        # The harness's close is bounded by its own timeouts (30 s for the driver and browser,
+        # 10 s for its thread): a child still running after 120 s is stuck, not slow.
+        try:
+            child.wait(120)
+        except subprocess.TimeoutExpired:
+            tail = log.read_text()[-2000:]
+            pytest.fail(f"the child did not exit within 120 s of {how.name}: {tail}")
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline and any(_alive(p) for p in everything):
             time.sleep(0.2)
