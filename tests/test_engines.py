@@ -118,8 +118,12 @@ def test_xvfb_picks_a_free_display_and_stops() -> None:
 
 
 # A child that starts a harness, prints its processes and waits: the parent interrupts it.
+# It takes Python's own SIGINT handler first: started from a background job of a shell without
+# job control (a CI runner's, `cmd &` in a script) it inherits SIGINT ignored, and Python then
+# keeps it ignored, so Ctrl-C would never reach the harness.
 CHILD = """
-import json, sys, time
+import json, signal, sys, time
+signal.signal(signal.SIGINT, signal.default_int_handler)
 from harness import Harness
 with Harness(browser=sys.argv[1]) as h:
     pids = h.pids()
@@ -153,13 +157,11 @@ def test_interrupted_harness_leaves_no_process(
         assert pids["browser"]
         assert pids["xvfb"]
         child.send_signal(how)
-        # The harness's close is bounded by its own timeouts (30 s for the driver and browser,
-        # 10 s for its thread): a child still running after 120 s is stuck, not slow.
         try:
-            child.wait(120)
+            child.wait(60)
         except subprocess.TimeoutExpired:
             tail = log.read_text()[-2000:]
-            pytest.fail(f"the child did not exit within 120 s of {how.name}: {tail}")
+            pytest.fail(f"the child did not exit within 60 s of {how.name}: {tail}")
         deadline = time.monotonic() + 20
         while time.monotonic() < deadline and any(_alive(p) for p in everything):
             time.sleep(0.2)
