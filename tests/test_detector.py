@@ -213,13 +213,13 @@ def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
                     const t = await import('./lib/tables.js');
                     return {offsets: t.layerOffsets(bins, gap),
                             boundaries: t.sectorBoundaries(bins),
-                            centres: t.binVectors(bins).centres};
+                            axes: t.binVectors(bins).axes};
                 }""",
             [bins, gap],
         )
         np.testing.assert_array_equal(np.array(js["offsets"]), ref.layer_offsets(bins, gap))
         np.testing.assert_array_equal(np.array(js["boundaries"]), ref.sector_boundaries(bins))
-        np.testing.assert_array_equal(np.array(js["centres"]), ref.bin_centres(bins))
+        np.testing.assert_array_equal(np.array(js["axes"]), ref.bin_axes(bins))
 
 
 def test_pointer_jumping_schedules_are_the_same_in_javascript_and_python(

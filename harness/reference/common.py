@@ -86,17 +86,21 @@ def layer_directions(bins: int) -> np.ndarray:
     return np.stack([np.cos(a), np.sin(a)], axis=1).astype(np.float32)
 
 
-def bin_centres(bins: int) -> np.ndarray:
-    """(bins, 2) int32: fixed-point unit vectors of the bin centres (j + 0.5)·Δ.
+def bin_axes(bins: int) -> np.ndarray:
+    """(bins, 2) int32: fixed-point doubled-angle vectors (cos 2φ, sin 2φ) of the bin centres
+    φ = (j + 0.5)·Δ.
 
-    Layer k's central half lies between the centres of its bins k and k+1; a segment's side of
-    them is decided with integer cross products on its start-to-end pixel vector, so a run that
-    two layers share is reported by exactly one, on every GPU and here.
+    Layer k's central half lies between the centres of its bins k and k+1; a run is reported by
+    the layer whose half holds its fitted axis (``start_flags``). An axis has no sense (θ and
+    θ + 180° are one line), so the test is on doubled angles: θ lies in [φ_k, φ_k+1) mod 180°
+    exactly when 2θ lies in [2φ_k, 2φ_k+1), i.e. when the doubled axis is on the left of the
+    first vector and the right of the second (2Δ < 180° for more than 4 bins, so the arc is
+    less than a half turn and the two sides pick it alone).
     """
     delta = 2.0 * math.pi / bins
     out = np.empty((bins, 2), np.int32)
     for j in range(bins):
-        a = (j + 0.5) * delta
+        a = 2.0 * (j + 0.5) * delta
         out[j] = (round(math.cos(a) * FIXED_ONE), round(math.sin(a) * FIXED_ONE))
     return out
 

@@ -20,7 +20,7 @@ import numpy as np
 from ..options import uniform_value
 from .atoms import Atoms
 from .common import (
-    bin_centres,
+    bin_axes,
     fitted_direction,
     layer_directions,
     merge_schedule,
@@ -56,24 +56,35 @@ def start_flags(
     at: Atoms, pred: np.ndarray, state: ScanState, bins: int, min_length: int
 ) -> np.ndarray:
     """HxWx2 bool, the start flags: the atoms that start a segment — no predecessor, long
-    enough (the squared start-to-end distance against u_minLength2), and the start-to-end
-    direction in the layer's central half (between the centres of its two bins, exact integer
-    test), so a segment found in both layers that hold its atoms is reported once. The GPU's
-    scan.last writes these flags; its pass ``starts`` counts them into the line list's
-    HistoPyramid."""
+    enough (the squared start-to-end distance against u_minLength2), and the run's fitted axis
+    in the layer's central half (between the centres of its two bins), so a segment found in
+    both layers that hold its atoms is reported once. The GPU's scan.last writes these flags;
+    its pass ``starts`` counts them into the line list's HistoPyramid.
+
+    Why the fitted axis and not the start-to-end chord: the two layers that share a bin hold
+    runs that differ in their end atoms (each also takes its own outer bin's), and one end atom
+    turns a 25 px chord by about 2°. A side near a bin centre then had its chord on the far
+    side of the boundary in *both* layers, and neither reported it; or on the near side in
+    both, and both did. The least-squares axis of the same atoms moves a fraction of that.
+    The test is exact and the same everywhere: the doubled axis of the moments (cxx − cyy,
+    2·cxy) against the bins' doubled centre vectors (``bin_axes``), each side of the test one
+    float32 product against another (correctly rounded on every GPU, no sum to fuse)."""
     h, w = at.bin.shape
     yy, xx = np.mgrid[0:h, 0:w]
     out = np.zeros((h, w, 2), bool)
-    centres = bin_centres(bins).astype(np.int64)
+    axes = bin_axes(bins).astype(np.float32)
+    f32 = np.float32
     for slot in (0, 1):
         layer = slot_layer(at.bin, slot, bins)
         last = np.maximum(state.last[..., slot], 0) // 2
         dx, dy = (last % w - xx).astype(np.int64), (last // w - yy).astype(np.int64)
         long_enough = dx * dx + dy * dy >= uniform_value("detector", "minLength", min_length)
-        c0, c1 = centres[layer], centres[(layer + 1) % bins]
-        cross0 = c0[..., 0] * dy - c0[..., 1] * dx
-        cross1 = c1[..., 0] * dy - c1[..., 1] * dx
-        central = (cross0 >= 0) & (cross1 < 0)
+        cov = state.cov[:, :, slot].astype(f32)
+        vx, vy = cov[..., 0] - cov[..., 2], cov[..., 1] * f32(2)
+        a0, a1 = axes[layer], axes[(layer + 1) % bins]
+        left0 = a0[..., 0] * vy >= a0[..., 1] * vx
+        right1 = a1[..., 0] * vy < a1[..., 1] * vx
+        central = left0 & right1
         out[..., slot] = (at.bin >= 0) & (pred[..., slot] == 0) & long_enough & central
     return out
 

@@ -1,6 +1,7 @@
 // The integer tables of tables.js as textures, for the passes of stages 3–5: per layer the
-// ordered neighbour offsets (link, scan: the fill-in), per bin its sector boundaries, centre
-// and layer direction (gather, scan.last, linelist). Rebuilt when angleBins or gap change.
+// ordered neighbour offsets (link, scan: the fill-in), per bin its sector boundaries, doubled
+// centre vector and layer direction (gather, scan.last, linelist). Rebuilt when angleBins or
+// gap change.
 
 import { binVectors, layerOffsets, sectorBoundaries } from './tables.js';
 import { ResourceGroup } from './resources.js';
@@ -26,10 +27,10 @@ export class TableTextures {
       offsetData.set([dx, dy, 0, 0], (k * count + i) * 4);
     }));
     const boundaries = sectorBoundaries(bins);
-    const { centres, layers } = binVectors(bins);
+    const { axes, layers } = binVectors(bins);
     const binData = new Float32Array(bins * 2 * 4);
     for (let j = 0; j < bins; j++) {
-      binData.set([boundaries[j][0], boundaries[j][1], centres[j][0], centres[j][1]], j * 4);
+      binData.set([boundaries[j][0], boundaries[j][1], axes[j][0], axes[j][1]], j * 4);
       binData.set([layers[j][0], layers[j][1], 0, 0], (bins + j) * 4);
     }
     this.offsets = this.group.texture('tables.offsets', count, bins, 'rgba32i');

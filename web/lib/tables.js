@@ -81,18 +81,19 @@ function mod(a, n) {
 }
 
 /**
- * Fixed-point unit vectors of the bin centres (j + 0.5)·Δ (the layers' central-half limits,
- * tested exactly) and float32 unit vectors of the layer directions (k + 1)·Δ.
+ * Fixed-point doubled-angle vectors (cos 2φ, sin 2φ) of the bin centres φ = (j + 0.5)·Δ (the
+ * layers' central-half limits, tested exactly on a run's doubled fitted axis in scan.last:
+ * reference/common.py bin_axes) and float32 unit vectors of the layer directions (k + 1)·Δ.
  */
 export function binVectors(bins) {
-  const centres = [];
+  const axes = [];
   const layers = [];
   const delta = (2 * Math.PI) / bins;
   for (let j = 0; j < bins; j++) {
-    const a = (j + 0.5) * delta;
+    const a = 2.0 * (j + 0.5) * delta;
     const b = (j + 1.0) * ((2 * Math.PI) / bins);
-    centres.push([pyRound(Math.cos(a) * FIXED_ONE), pyRound(Math.sin(a) * FIXED_ONE)]);
+    axes.push([pyRound(Math.cos(a) * FIXED_ONE), pyRound(Math.sin(a) * FIXED_ONE)]);
     layers.push([Math.fround(Math.cos(b)), Math.fround(Math.sin(b))]);
   }
-  return { centres, layers };
+  return { axes, layers };
 }
