@@ -470,6 +470,26 @@ def edge_at_angle(
     return EdgeScene(image, gt[0].copy(), gt)
 
 
+def squares_at_layer_boundary(
+    side: float, bins: int = 16, contrast: tuple[float, float] = (3.0, 242.0)
+) -> tuple[UInt8Array, FloatArray]:
+    """48 squares of ``side`` px on a 640×480 frame, turned by a bin centre (j + ½)·360°/bins
+    plus −1.5°…+1.4° in 1/16° steps: every side lies at or next to the boundary between two
+    layers' central halves, where both layers hold its atoms and exactly one must report it.
+    The centres step by fractions of a pixel, so the sides' end atoms fall differently.
+    Returns the image and the (192, 4) sides."""
+    polys, truth = [], []
+    for k in range(48):
+        angle = np.deg2rad(180.0 / bins + (k - 24) * 0.0625)
+        centre = np.array(
+            [40.0 + (k % 8) * 75 + (0.37 * k) % 1, 40.0 + (k // 8) * 75 + (0.21 * k) % 1]
+        )
+        poly = _rect(centre, side, side, angle)
+        polys.append((poly, contrast[1]))
+        truth.append(_sides(poly))
+    return render_polygons(640, 480, contrast[0], polys), np.vstack(truth)
+
+
 def circle(
     radius: float = 80.0,
     size: int = 256,

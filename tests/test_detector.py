@@ -12,6 +12,7 @@ from harness import Harness, HarnessError, synthetic
 from harness import reference as ref
 
 from .conftest import photo, photo_names
+from .test_reference import reports_per_side
 
 pytestmark = pytest.mark.browser
 # The tests marked `engines` run in every engine of the matrix (tests/conftest.py): a
@@ -92,6 +93,15 @@ def test_gpu_matches_reference_on_twenty_images(
         assert_same_segments(gpu.segments, cpu, label, seen)
         total += len(cpu)
     assert total > 2000, "the parity set should hold many segments"
+
+
+@engines
+def test_gpu_reports_sides_at_a_layer_boundary_exactly_once(harness: Harness, engine: str) -> None:
+    # The start flag's exact axis test (scan.last) on every engine: see test_reference.
+    image, sides = synthetic.squares_at_layer_boundary(28)
+    counts = reports_per_side(harness.detect(image).segments, sides)
+    assert counts.min() == 1, f"{(counts == 0).sum()} of {len(sides)} sides not reported"
+    assert counts.max() == 1, f"{(counts > 1).sum()} of {len(sides)} sides reported twice"
 
 
 FAINT = {"faintThreshold": 14}

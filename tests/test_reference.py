@@ -164,6 +164,26 @@ def test_a_circle_is_many_short_chords_on_the_circle() -> None:
     assert seg[:, 4].max() < 2 * radius * np.sin(window / 2) + 3.0
 
 
+def reports_per_side(seg: np.ndarray, sides: np.ndarray, tol: float = 1.5) -> np.ndarray:
+    """How many segments have both ends within ``tol`` px of each side's ends."""
+    ends = seg[:, :4].reshape(-1, 1, 2, 2)
+    truth = sides.reshape(1, -1, 2, 2)
+    same = np.hypot(*(ends - truth).transpose(3, 0, 1, 2)).max(axis=-1)
+    swapped = np.hypot(*(ends - truth[:, :, ::-1]).transpose(3, 0, 1, 2)).max(axis=-1)
+    return (np.minimum(same, swapped) < tol).sum(axis=0)
+
+
+@pytest.mark.parametrize("side", [20, 28, 34])
+def test_sides_at_a_layer_boundary_are_reported_exactly_once(side: int) -> None:
+    # Both layers that hold a bin hold the side's atoms, each with its own outer bin's end
+    # atoms. The start-to-end chord decided who reports it and missed 9–13 of these 192 sides:
+    # one end atom turns a short chord by degrees, across the boundary in both layers.
+    image, sides = synthetic.squares_at_layer_boundary(side)
+    counts = reports_per_side(ref.detect(image), sides)
+    assert counts.min() == 1, f"{(counts == 0).sum()} of {len(sides)} sides not reported"
+    assert counts.max() == 1, f"{(counts > 1).sum()} of {len(sides)} sides reported twice"
+
+
 def record(x1: float, y1: float, x2: float, y2: float) -> list[float]:
     """A line-list record (FIELDS order) for the merge tests: contrast 50, rms 0.2."""
     length = float(np.hypot(x2 - x1, y2 - y1))
