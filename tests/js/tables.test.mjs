@@ -48,11 +48,11 @@ test('the fill-in rings add the 2r + 1 offsets nearest in angle; layers are padd
   }
 });
 
-test('bin centres are fixed point at (j + ½)·Δ, layer directions float32 at (k + 1)·Δ', () => {
-  const { centres, layers } = binVectors(16);
-  assert.equal(centres.length, 16);
-  centres.forEach(([c, s], j) => {
-    const a = ((j + 0.5) * 2 * Math.PI) / 16;
+test('bin axes are fixed point at 2(j + ½)·Δ, layer directions float32 at (k + 1)·Δ', () => {
+  const { axes, layers } = binVectors(16);
+  assert.equal(axes.length, 16);
+  axes.forEach(([c, s], j) => {
+    const a = (2 * (j + 0.5) * 2 * Math.PI) / 16;
     assert.ok(Math.abs(c - Math.cos(a) * FIXED_ONE) <= 0.5);
     assert.ok(Math.abs(s - Math.sin(a) * FIXED_ONE) <= 0.5);
   });
