@@ -9,9 +9,9 @@
 // to i's start when that side is at least u_minSide long, turns from k and into i by
 // u_minAngle…u_maxAngle, and the luma shows an edge along it (closing.glsl) at least half as
 // strong as the three sides' mean contrast. That is a side the line list lacks (crossed by an
-// occluder, running into a T-junction, or lost by the detector: a side within a degree of the
-// boundary between two layers' central halves) while its edge is there; the marker search's
-// decode rejects the chains that are no marker.
+// occluder, running into a T-junction, or lost by the detector: too faint, broken by noise,
+// or at the boundary between two layers' central halves) while its edge is there; the marker
+// search's decode rejects the chains that are no marker.
 // Out: the HistoPyramid base (bit 0: a clockwise quad, bit 1: a counter-clockwise one) and
 // per sense the chain's other three segments (j, k, l, 0), -1 = none (l = -1: open).
 uniform isampler2D u_next;
