@@ -626,13 +626,28 @@ def test_an_open_chain_of_three_closes_only_where_the_luma_shows_the_fourth_side
 
 
 # The outline of a marker of the clean quad benchmark (quad_set("clean")[7], quad 3), moved to
-# the middle of a 256 px frame, dark on bright: its side from corner 2 to corner 3 runs at
-# 325.6°, 0.65° from 326.25°, where the central halves of layers 13 and 14 meet. Since the
-# corner cut (91b8d5a) neither layer's run has its start-to-end direction in its own half, so
-# the line list holds the other three sides only (10554bd reported all four).
-SIDE_AT_A_LAYER_BOUNDARY = np.array(
-    [[155.3, 132.48], [125.1, 152.96], [99.16, 124.64], [132.96, 101.53]]
-)
+# the middle of a 256 px frame, dark on bright, with a 3 px bar (grey 120) across its side from
+# corner 3 to corner 0, as a finger would lie: the line list holds that side in two pieces, so
+# no chain of four closes. (Until 5a0fc63 the same outline lost its side from corner 2 to 3
+# at a layer boundary, 0.65° from 326.25°; the start flag's fitted axis now reports it.)
+OCCLUDED_QUAD = np.array([[155.3, 132.48], [125.1, 152.96], [99.16, 124.64], [132.96, 101.53]])
+
+
+def occluded_quad_image() -> np.ndarray:
+    a, b = OCCLUDED_QUAD[3], OCCLUDED_QUAD[0]
+    d = (b - a) / np.linalg.norm(b - a)
+    n = np.array([-d[1], d[0]])
+    m = (a + b) / 2
+    bar = m + np.array([-d * 1.5 - n * 8, d * 1.5 - n * 8, d * 1.5 + n * 8, -d * 1.5 + n * 8])
+    return render([(OCCLUDED_QUAD, 40.0), (bar, 120.0)])
+
+
+def spans(segments: np.ndarray, p: np.ndarray, q: np.ndarray, tol: float = 1.5) -> bool:
+    """Whether some segment runs from p to q (either way), both ends within ``tol`` px."""
+    ends = segments[:, :4].reshape(-1, 2, 2)
+    forward = np.hypot(*(ends - [p, q]).transpose(2, 0, 1)).max(axis=1)
+    backward = np.hypot(*(ends - [q, p]).transpose(2, 0, 1)).max(axis=1)
+    return bool((np.minimum(forward, backward) < tol).any())
 
 
 def test_a_quad_whose_side_is_missing_from_the_line_list_is_found() -> None:
@@ -640,20 +655,20 @@ def test_a_quad_whose_side_is_missing_from_the_line_list_is_found() -> None:
     (the recall bench-primitives lost with the corner cut: clean 0.912 → 0.863)."""
     from harness.cli import ReferenceBackend
 
-    image = render([(SIDE_AT_A_LAYER_BOUNDARY, 40.0)])
-    found = ReferenceBackend().detect(image, {}, ["quads"])
-    assert len(found.segments) == 3, "the scene's premise: one side missing from the list"
-    assert found.quads.segments[:, 3].tolist() == [-1]
-    assert_corners(found.quads.corners[0], SIDE_AT_A_LAYER_BOUNDARY, tol=0.1)
+    found = ReferenceBackend().detect(occluded_quad_image(), {}, ["quads"])
+    premise = "the scene's premise: the occluded side is missing from the list"
+    assert not spans(found.segments, OCCLUDED_QUAD[3], OCCLUDED_QUAD[0]), premise
+    assert found.quads.segments[:, 3].tolist() == [-1]  # one quad, an open chain
+    assert_corners(found.quads.corners[0], OCCLUDED_QUAD, tol=0.1)
 
 
 @browser
 def test_gpu_finds_the_quad_whose_side_is_missing_from_the_line_list(harness: Harness) -> None:
-    image = render([(SIDE_AT_A_LAYER_BOUNDARY, 40.0)])
+    image = occluded_quad_image()
     det = gpu(harness, image)
-    assert len(det.segments) == 3
-    assert det.quads.segments[:, 3].tolist() == [-1]
-    assert_corners(det.quads.corners[0], SIDE_AT_A_LAYER_BOUNDARY, tol=0.1)
+    assert not spans(det.segments, OCCLUDED_QUAD[3], OCCLUDED_QUAD[0])
+    assert det.quads.segments[:, 3].tolist() == [-1]  # one quad, an open chain
+    assert_corners(det.quads.corners[0], OCCLUDED_QUAD, tol=0.1)
     assert_parity(det, "side missing", image)
 
 
