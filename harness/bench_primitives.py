@@ -268,14 +268,15 @@ What the misses are (counted on the 40 scenes of each set, default turns, 2026-1
 `clean` and `low` 7 of the 10 and 9 misses turn a corner by less than 70° or more than 110°
 (the 60°–120° rows find them), the others have their four sides in the line list but no
 chain links them, or lack a side the open chain of three does not close. A side missing
-from the line list — an edge within a degree of the boundary between two layers' central
-halves (e.g. 326.25° with 16 bins) that neither layer reports, a limit of the detector (see
-`ALGORITHM.md`) — is closed by the open chain of three when the luma shows its edge. In
+from the line list (cut by an occluder, too faint, or an edge within a small fraction of a
+degree of the boundary between two layers' central halves, a limit of the detector: see
+`ALGORITHM.md`) is closed by the open chain of three when the luma shows its edge. In
 `high` most of the 34 misses lack one side or more (broken by noise into pieces the merge
 does not join, or too faint). Precision: in `clean` and `low` every reported quad is a real
-one (inner marker patterns are not counted, see above); in `high` two are real rectangles
-with one corner 11 px off (an open chain whose first side stops short of the corner, so the
-fitted closing side follows it). None is reported twice.
+one (inner marker patterns are not counted, see above); in `high` the false positives, when
+counted (two, 2026-12-24), were real rectangles with one corner 11 px off (an open chain whose
+first side stops short of the corner, so the fitted closing side follows it). None is
+reported twice.
 
 ## Photos
 
