@@ -286,7 +286,10 @@ def run(args: argparse.Namespace) -> dict[str, Any]:
             out = h.call(
                 "run", h._async._blob(rgba), s.image.shape[1], s.image.shape[0],
                 {"dictionary": DICTIONARY, "camera": cam, "size": 1.0},
-                {"minAngle": 30, "maxAngle": 150, "minSide": 10, "window": 6}, timed,
+                # the marker search's quads: its turns, and no quads by crossings (those run
+                # for the quads request only), so that markers − quads is the decode
+                {"minAngle": 30, "maxAngle": 150, "minSide": 10, "window": 6, "crossReach": 0},
+                timed,
             )  # fmt: skip
             if out["ms"]:
                 speed.append(out["ms"])
