@@ -102,6 +102,22 @@ def photo_names() -> list[str]:
     return sorted(p.name for p in PHOTOS.iterdir() if p.suffix in {".png", ".jpg"})
 
 
+def end_errors(segments: np.ndarray, sides: np.ndarray) -> np.ndarray:
+    """(N, M): for each segment and side, the larger of the two endpoint distances, under the
+    better pairing of ends (segments have no direction). A segment lies on a side when it is
+    small; ``harness.scoring.endpoint_distance`` is the benchmark's summed form instead."""
+    ends = np.asarray(segments, float)[:, :4].reshape(-1, 1, 2, 2)
+    truth = np.asarray(sides, float)[:, :4].reshape(1, -1, 2, 2)
+    same = np.hypot(*(ends - truth).transpose(3, 0, 1, 2)).max(axis=-1)
+    swapped = np.hypot(*(ends - truth[:, :, ::-1]).transpose(3, 0, 1, 2)).max(axis=-1)
+    return np.minimum(same, swapped)
+
+
+def reports_per_side(seg: np.ndarray, sides: np.ndarray, tol: float = 1.5) -> np.ndarray:
+    """How many segments have both ends within ``tol`` px of each side's ends."""
+    return (end_errors(seg, sides) < tol).sum(axis=0)
+
+
 def pytest_addoption(parser: pytest.Parser) -> None:
     parser.addoption(
         "--update-goldens",

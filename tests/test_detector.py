@@ -11,8 +11,7 @@ import pytest
 from harness import Harness, HarnessError, synthetic
 from harness import reference as ref
 
-from .conftest import photo, photo_names
-from .test_reference import reports_per_side
+from .conftest import photo, photo_names, reports_per_side
 
 pytestmark = pytest.mark.browser
 # The tests marked `engines` run in every engine of the matrix (tests/conftest.py): a

@@ -16,7 +16,7 @@ from harness import primitives as prim
 from harness import reference as ref
 from harness.bench_primitives import align, score_scene
 
-from .conftest import PHOTOS, photo, run_cli
+from .conftest import PHOTOS, end_errors, photo, run_cli
 
 browser = pytest.mark.browser
 # Marked `engines`: run in every engine of the matrix (tests/conftest.py).
@@ -644,10 +644,7 @@ def occluded_quad_image() -> np.ndarray:
 
 def spans(segments: np.ndarray, p: np.ndarray, q: np.ndarray, tol: float = 1.5) -> bool:
     """Whether some segment runs from p to q (either way), both ends within ``tol`` px."""
-    ends = segments[:, :4].reshape(-1, 2, 2)
-    forward = np.hypot(*(ends - [p, q]).transpose(2, 0, 1)).max(axis=1)
-    backward = np.hypot(*(ends - [q, p]).transpose(2, 0, 1)).max(axis=1)
-    return bool((np.minimum(forward, backward) < tol).any())
+    return bool((end_errors(segments, np.array([[*p, *q]])) < tol).any())
 
 
 def test_a_quad_whose_side_is_missing_from_the_line_list_is_found() -> None:

@@ -8,6 +8,8 @@ import pytest
 from harness import reference as ref
 from harness import synthetic
 
+from .conftest import end_errors, reports_per_side
+
 
 def test_float_luma_of_the_shaders_is_the_integer_formula_for_every_colour() -> None:
     # luma.glsl computes Y = (77 R + 150 G + 29 B + 128) >> 8 in float from the fetched unorms
@@ -164,15 +166,6 @@ def test_a_circle_is_many_short_chords_on_the_circle() -> None:
     assert seg[:, 4].max() < 2 * radius * np.sin(window / 2) + 3.0
 
 
-def reports_per_side(seg: np.ndarray, sides: np.ndarray, tol: float = 1.5) -> np.ndarray:
-    """How many segments have both ends within ``tol`` px of each side's ends."""
-    ends = seg[:, :4].reshape(-1, 1, 2, 2)
-    truth = sides.reshape(1, -1, 2, 2)
-    same = np.hypot(*(ends - truth).transpose(3, 0, 1, 2)).max(axis=-1)
-    swapped = np.hypot(*(ends - truth[:, :, ::-1]).transpose(3, 0, 1, 2)).max(axis=-1)
-    return (np.minimum(same, swapped) < tol).sum(axis=0)
-
-
 @pytest.mark.parametrize("side", [20, 28, 34])
 def test_sides_at_a_layer_boundary_are_reported_exactly_once(side: int) -> None:
     # Both layers that hold a bin hold the side's atoms, each with its own outer bin's end
@@ -300,13 +293,8 @@ def test_short_clean_faint_sides_are_found_and_were_not_before() -> None:
         for y0 in (19.5, 59.5)
         for a, b, c, d in ((0, 0, 12, 0), (12, 0, 12, 12), (12, 12, 0, 12), (0, 12, 0, 0))
     ]
-    ends = sides[:, :4].reshape(-1, 2, 2)
-    for t in np.asarray(truth).reshape(-1, 2, 2):
-        err = np.minimum(
-            np.hypot(*(ends - t).transpose(2, 0, 1)).max(axis=1),
-            np.hypot(*(ends - t[::-1]).transpose(2, 0, 1)).max(axis=1),
-        )
-        assert err.min() < 1.0, f"no segment on the side {t.ravel()}"
+    for t, err in zip(truth, end_errors(sides, np.asarray(truth)).T, strict=True):
+        assert err.min() < 1.0, f"no segment on the side {t}"
     for x1, y1, x2, y2 in sides[:, :4]:
         # each lies on a side of a square: along one of its four border lines
         on_x = min(abs(x1 - (x0 + d)) for x0 in (30, 110) for d in (-0.5, 11.5)) < 1.0
