@@ -625,14 +625,17 @@ class AsyncHarness:
     async def stages(
         self, image: np.ndarray, names: list[str], options: dict[str, Any] | None = None
     ) -> dict[str, np.ndarray]:
-        """Intermediate textures in image space (HxWx4 arrays, int32 or float32 per stage)."""
+        """Intermediate textures in image space (HxWx4 arrays, int32 or float32 per stage);
+        ``noise.tiles`` (16x16x4: per tile, the noise and edge-width counts) and ``noise``
+        (1x1x4: threshold², clean, sharp) at their own size."""
         rgba = to_rgba(image)
         height, width = rgba.shape[:2]
         out = await self.call("stages", self._blob(rgba), width, height, options or {}, names)
         floats = {"atoms"}
+        shapes = {"noise.tiles": (16, 16, 4), "noise": (1, 1, 4)}
         return {
             name: decode(out[name], np.float32 if name in floats else np.int32).reshape(
-                height, width, 4
+                shapes.get(name, (height, width, 4))
             )
             for name in names
         }

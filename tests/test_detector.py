@@ -184,6 +184,51 @@ def test_every_stage_matches_the_reference(harness: Harness, name: str) -> None:
         np.testing.assert_allclose(cov, st.scan.cov[..., slot, :][atom], rtol=1e-4, atol=1e-2)
 
 
+PER_FRAME = {"blur": 3}
+
+
+@functools.cache
+def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
+    """Frames for `blur` 3: two sharp photos, two soft ones, box.png blurred (soft), a flat
+    frame (no strong sample) and sizes that are not multiples of the 16 px sample grid."""
+    rng = np.random.default_rng(4)
+    soft_box = synthetic.gaussian_blur(photo("box.png"), 1.5)
+    small = np.where(rng.random((13, 21)) < 0.5, 40, 200).astype(np.uint8)
+    return (
+        ("box.png", photo("box.png")),
+        ("sudoku.png", photo("sudoku.png")),
+        ("left01.jpg", photo("left01.jpg")),
+        ("building.jpg", photo("building.jpg")),
+        ("box.png blurred", np.clip(np.rint(soft_box), 0, 255).astype(np.uint8)),
+        ("flat", np.full((37, 45), 90, np.uint8)),
+        ("13x21", small),
+        ("1x9", small[:9, :1]),
+    )
+
+
+@engines
+def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
+    # `blur` 3: passes noise.tiles and noise count the frame's edge width, and the gradient
+    # passes take the 5x5 or the 7x7 kernel from the noise texel's z, as the twin's
+    # edge_width_counts and frame_kernel decide. Both kernels must be taken.
+    kernels = set()
+    for label, image in per_frame_cases():
+        out = harness.stages(image, ["gradient", "noise.tiles", "noise"], PER_FRAME)
+        luma = ref.luminance(image)
+        kernel = ref.frame_kernel(luma, 3)
+        kernels.add(kernel)
+        counts = out["noise.tiles"].reshape(-1, 4)[:, 2:].sum(axis=0)
+        assert tuple(counts) == ref.edge_width_counts(luma), label
+        assert out["noise"][0, 0, 2] == int(kernel == 1), label
+        gx, gy = ref.gradient(luma, kernel)
+        np.testing.assert_array_equal(out["gradient"][..., 0], gx, err_msg=f"{label} gx")
+        np.testing.assert_array_equal(out["gradient"][..., 1], gy, err_msg=f"{label} gy")
+        assert_same_segments(
+            harness.detect(image, PER_FRAME).segments, ref.detect(image, PER_FRAME), label
+        )
+    assert kernels == {1, 2}
+
+
 @pytest.mark.parametrize("blur", [0, 1, 2])
 def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur: int) -> None:
     # Widths that are not multiples of 4: the gradient passes pack four pixels per texel and

@@ -8,7 +8,7 @@ import pytest
 from harness import reference as ref
 from harness import synthetic
 
-from .conftest import end_errors, reports_per_side
+from .conftest import end_errors, photo, reports_per_side
 
 
 def test_float_luma_of_the_shaders_is_the_integer_formula_for_every_colour() -> None:
@@ -325,6 +325,45 @@ def test_frame_noise_is_read_from_the_median_block_gradient(
     rng = np.random.default_rng(1)
     noise = np.clip(np.rint(128 + rng.normal(0, sigma, (120, 160))), 0, 255).astype(np.uint8)
     assert ref.frame_noise(ref.luminance(noise)) == (quiet, clean)
+
+
+def blurred(image: np.ndarray, sigma: float) -> np.ndarray:
+    return np.clip(np.rint(synthetic.gaussian_blur(image, sigma)), 0, 255).astype(np.uint8)
+
+
+def test_the_per_frame_kernel_follows_the_edges_width() -> None:
+    # box.png's edges are about a pixel wide: most of its strong samples keep |g5| / |g7| (each
+    # normalised to a step) near 1, so `blur` 3 takes the 5x5 kernel, and its line list is the
+    # 5x5 kernel's. Blurred by σ 1.5 its edges are wider than both kernels and the ratio falls
+    # towards 40/48: the 7x7 kernel. A frame with no strong edge keeps the 7x7 kernel.
+    sharp = ref.luminance(photo("box.png"))
+    soft = blurred(sharp, 1.5)
+    for luma, kernel in ((sharp, 1), (soft, 2), (np.full((40, 50), 90, np.uint8), 2)):
+        assert ref.frame_kernel(luma, 3) == kernel
+        assert ref.frame_kernel(luma, 0) == 0  # the fixed kernels stay as they are
+        np.testing.assert_array_equal(
+            ref.detect(luma, {"blur": 3}), ref.detect(luma, {"blur": kernel})
+        )
+    n_sharp, n_strong = ref.edge_width_counts(sharp)
+    assert 2 * n_sharp >= n_strong > 50
+    n_sharp, n_strong = ref.edge_width_counts(soft)
+    assert 0 < 2 * n_sharp < n_strong
+    assert ref.edge_width_counts(np.full((40, 50), 90, np.uint8)) == (0, 0)
+
+
+def test_edge_width_counts_are_the_normalised_ratio_on_a_16_px_grid() -> None:
+    # The integer test (250 |g5|² >= 324 |g7|² after a shift) against the ratio in floats: the
+    # samples at (8 + 16i, 8 + 16j) whose 7x7 step-normalised |g| is at least 20 grey levels,
+    # sharp where (|g5| / 48) / (|g7| / 40) >= sqrt(0.9), away from the boundary itself.
+    luma = ref.luminance(photo("home.jpg"))
+    g5 = np.hypot(*ref.gradient(luma, 1))[8::16, 8::16] / 48
+    g7 = np.hypot(*ref.gradient(luma, 2))[8::16, 8::16] / 40
+    strong = g7 >= 20
+    ratio = g5[strong] / g7[strong]
+    n_sharp, n_strong = ref.edge_width_counts(luma)
+    assert n_strong == strong.sum() > 50
+    tau = np.sqrt(0.9)
+    assert (ratio >= tau * 1.001).sum() <= n_sharp <= (ratio >= tau * 0.999).sum()
 
 
 def test_a_quiet_frame_takes_the_faint_threshold_and_a_noisy_one_not() -> None:

@@ -12,8 +12,8 @@ detector's steps (web/lib/stages/<name>.js; the merge is stages/merge.js):
 stage  module          twin functions                              GPU passes
 =====  ==============  ==========================================  =============================
 1      ``luminance``   ``luminance``                               luminance
-2      ``atoms``       ``gradient``, ``frame_noise``, ``atoms``    gradient.x, gradient.y,
-                                                                   noise.tiles, noise, atoms
+2      ``atoms``       ``frame_noise``, ``frame_kernel``,          noise.tiles, noise,
+                       ``gradient``, ``atoms``                     gradient.x, gradient.y, atoms
 3      ``segment_map`` ``link``, ``cut_corners``,                  pyramid, gather, blocks, rank,
                        ``predecessor``                             link, corner
                                                                    (+ predecessor.glsl)
@@ -59,7 +59,10 @@ from .atoms import (
     Atoms,
     angle_bins,
     atoms,
+    edge_width_counts,
+    frame_kernel,
     frame_noise,
+    frame_sharp,
     gradient,
     nms_direction,
     noise_counts,
@@ -177,10 +180,13 @@ __all__ = [
     "bin_axes",
     "cut_corners",
     "detect",
+    "edge_width_counts",
     "extend_ends",
     "first_offset",
     "fitted_direction",
+    "frame_kernel",
     "frame_noise",
+    "frame_sharp",
     "from_atoms",
     "gradient",
     "in_layer",
@@ -244,7 +250,8 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
     opts = validate_options(options)
     luma = luminance(image)
-    gx, gy = gradient(luma, opts["blur"])
+    # The kernel (atoms.frame_kernel): `blur` 3 picks the 5×5 or the 7×7 by the edges' width.
+    gx, gy = gradient(luma, frame_kernel(luma, opts["blur"]))
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
     # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the
     # faint-edge mode is on (faintThreshold below threshold, compared as noise.frag compares

@@ -183,6 +183,56 @@ def frame_noise(luma: np.ndarray) -> tuple[bool, bool]:
     return 2 * quiet <= total, 2 * clean <= total
 
 
+# The frame's edge width (passes noise.tiles, noise; ``blur`` 3): which kernel suits the frame.
+# The 5×5 kernel keeps a sharp edge's corners and short sides that the 7×7 one rounds away, and
+# the 7×7 one averages more noise; which wins depends on how wide the frame's edges are, not on
+# its noise (docs/HISTORY.md, "The 5×5 kernel on quiet frames"). Both kernels have the same gain
+# on a ramp (128 per grey level of slope) but not on an ideal step: 48 per grey level for the
+# 5×5, 40 for the 7×7 (the sums of D's positive taps times S's sum, 3·16 and 10·64 / 16). So on
+# an edge wider than both kernels |g₅| / |g₇| → 1, and on an ideal step it is 48 / 40 = 1.2:
+# normalised to a step, ρ = (40 |g₅|) / (48 |g₇|) runs from 0.83 (wide) to 1 (sharp).
+# The frame is *sharp* when at least half of its *strong* samples (7×7 |g| of a step of at least
+# EDGE_STRONG_STEP grey levels) have ρ ≥ τ, τ² = 9/10 (τ ≈ 0.949): exactly, in integers,
+# 40²·|g₅|² ≥ 48²·τ²·|g₇|², i.e. (÷ 6.4) 250·|g₅|² ≥ 324·|g₇|², both squares shifted right by
+# EDGE_SQUARE_SHIFT first so that the products stay below 2^31 (|g|² < 2^30; a strong sample's
+# |g₇|² ≥ 640 000, so the shift changes ρ² by less than 4·10⁻⁴). The samples are the pixels
+# (8 + 16i, 8 + 16j): 40 × 30 at 640×480, each a 7×7 window of luma (an 8 px grid decides the
+# same on every synthetic frame and scores the same on YorkUrban, at 4× the cost). τ lies
+# inside the plateau that the tuning frames showed (0.93–0.965; docs/HISTORY.md).
+EDGE_STEP = 16  # the samples' spacing, px (the first at EDGE_STEP / 2)
+EDGE_STRONG_STEP = 20  # grey levels of an ideal step: strong where 40 |g₇| is at least this
+EDGE_STRONG2 = (40 * EDGE_STRONG_STEP) ** 2  # |g₇|² of that step: 640 000
+EDGE_SQUARE_SHIFT = 8
+EDGE_SHARP_G5 = 250  # 250 |g₅|² ≥ 324 |g₇|²: ρ² ≥ 9/10
+EDGE_SHARP_G7 = 324
+
+
+def edge_width_counts(luma: np.ndarray) -> tuple[int, int]:
+    """(sharp samples, strong samples) of the frame's edge width (see EDGE_STEP)."""
+    g5 = gradient(luma, 1)
+    g7 = gradient(luma, 2)
+    sample = (slice(EDGE_STEP // 2, None, EDGE_STEP),) * 2
+    a = g5[0][sample].astype(np.int64) ** 2 + g5[1][sample].astype(np.int64) ** 2
+    b = g7[0][sample].astype(np.int64) ** 2 + g7[1][sample].astype(np.int64) ** 2
+    strong = b >= EDGE_STRONG2
+    a, b = a >> EDGE_SQUARE_SHIFT, b >> EDGE_SQUARE_SHIFT
+    sharp = strong & (EDGE_SHARP_G5 * a >= EDGE_SHARP_G7 * b)
+    return int(np.count_nonzero(sharp)), int(np.count_nonzero(strong))
+
+
+def frame_sharp(luma: np.ndarray) -> bool:
+    """Whether the frame's edges are sharp: at least half of its strong samples (and at least
+    one) are (``edge_width_counts``); ``blur`` 3 then takes the 5×5 kernel, else the 7×7."""
+    sharp, strong = edge_width_counts(luma)
+    return strong > 0 and 2 * sharp >= strong
+
+
+def frame_kernel(luma: np.ndarray, blur: int) -> int:
+    """The gradient kernel that option ``blur`` gives this frame: 0–2 as they are, 3 (auto) 1 on
+    a sharp frame and 2 otherwise."""
+    return (1 if frame_sharp(luma) else 2) if blur == 3 else blur
+
+
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
     (from the window-summed gradient, see ``orientation_gradient``)."""

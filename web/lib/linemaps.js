@@ -256,7 +256,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { passes } = programs;
     const { width, height } = size;
     atoms.run(passes, luminance.frame, { threshold: opts.threshold,
-      faintThreshold: opts.faintThreshold, width, height }, timer);
+      faintThreshold: opts.faintThreshold, blur: opts.blur, width, height }, timer);
     segmentMap.compact(passes, atoms.mask, timer);
     if (async) {
       ensureNodes(async.expectedAtoms);
@@ -419,7 +419,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
   function sizedTextures() {
     if (!size) return {};
     return { frame: luminance.frame, luminance: luminance.luminance, half: atoms.half,
-      gradient: atoms.gradient, base: atoms.mask, index: segmentMap.index };
+      gradient: atoms.gradient, base: atoms.mask, index: segmentMap.index,
+      'noise.tiles': atoms.tiles, noise: atoms.noise };
   }
 
   const detector = {

@@ -1,11 +1,12 @@
 // Stage 2 of the talk, atoms: line hypotheses at every pixel and angle bin. A line atom is a
 // pixel where the gradient is strong (|g| ≥ threshold) and turns neither way along the line
-// in its bin: no edge along, an edge across (atom.glsl). Passes: gradient.x and gradient.y
-// (the separable gradient kernel, kernels.glsl; luma from luma.glsl); noise.tiles and noise,
-// the frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
-// levels; threshold on a noisier one) and whether it is clean (σ ≲ 1.2: the NFA test of stage
-// 5 takes a lower gradient bound there); then atoms, which writes the atom mask: four pixels
-// per texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
+// in its bin: no edge along, an edge across (atom.glsl). Passes: noise.tiles and noise, the
+// frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
+// levels; threshold on a noisier one), whether it is clean (σ ≲ 1.2: the NFA test of stage 5
+// takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 then takes the
+// 5×5 kernel, else the 7×7); gradient.x and gradient.y (the separable gradient kernel,
+// kernels.glsl; luma from luma.glsl); then atoms, which writes the atom mask: four pixels per
+// texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
 
 import { uniformValue } from '../options.js';
 import { ResourceGroup } from '../resources.js';
@@ -14,6 +15,10 @@ import { ResourceGroup } from '../resources.js';
 export const NOISE_STEP = 4;
 /** …in a NOISE_TILES × NOISE_TILES grid of tiles, one fragment each (noise.frag sums them). */
 export const NOISE_TILES = 16;
+/** The edge-width samples lie every EDGE_STEP px, the first at EDGE_STEP / 2 (noise_tiles.frag). */
+export const EDGE_STEP = 16;
+/** `blur` 3: the kernel follows the frame's edge width (kernels.glsl). */
+export const BLUR_PER_FRAME = 3;
 
 export class AtomsStage {
   constructor(gl) {
@@ -30,8 +35,8 @@ export class AtomsStage {
     this.half = quarter('gradient.half');
     this.gradient = quarter('gradient');
     this.mask = g.texture('pyramid.base', Math.ceil(width / 4), height, 'r32i');
-    this.tiles = g.texture('noise.tiles', NOISE_TILES, NOISE_TILES, 'rg32i');
-    this.noise = g.texture('noise', 1, 1, 'rg32i');
+    this.tiles = g.texture('noise.tiles', NOISE_TILES, NOISE_TILES, 'rgba32i');
+    this.noise = g.texture('noise', 1, 1, 'rgba32i');
     this.targets = {
       half: g.target('gradient.half', [this.half]),
       gradient: g.target('gradient', [this.gradient]),
@@ -42,33 +47,44 @@ export class AtomsStage {
   }
 
   /**
-   * The gradient, once; the frame's threshold and whether it is clean; the line atoms and
-   * their mask. `frame`: stage 1's frame texture.
+   * The frame's threshold, whether it is clean and whether it is sharp; the gradient, once;
+   * the line atoms and their mask. `frame`: stage 1's frame texture.
    */
-  run(passes, frame, { threshold, faintThreshold, width, height }, timer) {
+  run(passes, frame, { threshold, faintThreshold, blur, width, height }, timer) {
     const t = this.targets;
-    passes['gradient.x'].run(t.half, { u_frame: frame });
-    timer.done('gradient.x', t.half);
-    passes['gradient.y'].run(t.gradient, { u_half: this.half });
-    timer.done('gradient.y', t.gradient);
     // The 2×2 blocks every NOISE_STEP pixels (top-left pixel at most W - 2, H - 2), in a
-    // NOISE_TILES² grid of tiles (noise_tiles.frag; the twin's noise_counts).
+    // NOISE_TILES² grid of tiles (noise_tiles.frag; the twin's noise_counts); the edge-width
+    // samples at EDGE_STEP / 2 + EDGE_STEP·i, at most W - 1, H - 1 (edge_width_counts).
     const blocks = [width, height].map((n) => Math.max(Math.floor((n - 2) / NOISE_STEP) + 1, 0));
+    const samples = [width, height].map((n) =>
+      Math.max(Math.floor((n - 1 - EDGE_STEP / 2) / EDGE_STEP) + 1, 0));
     // ceil((16·threshold)²), the schema's transform: atoms.frag compares the integer |g|² with
     // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
     const threshold2 = uniformValue('detector', 'threshold', threshold);
     const faintThreshold2 = uniformValue('detector', 'faintThreshold', faintThreshold);
-    // With the two equal (the default: the faint-edge mode off) noise.frag's output does not
-    // depend on the counts (the same threshold² either way, never clean), so noise.tiles, its
-    // one pass over the frame, is skipped (stale or zero counts are then never looked at).
-    if (faintThreshold2 !== threshold2) {
-      passes['noise.tiles'].run(t.tiles, { u_frame: frame },
-        { u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)) });
+    // With the two equal (the faint-edge mode off, the default) and a fixed kernel, noise.frag's
+    // output is never read for what the counts decide (the same threshold² either way, never
+    // clean, the kernel compiled in), so noise.tiles, the one pass here that walks the frame,
+    // is skipped (stale or zero counts are then never looked at).
+    // Each half of the pass is left empty (no blocks, no samples) where nothing reads it.
+    const faint = faintThreshold2 !== threshold2;
+    const perFrame = blur === BLUR_PER_FRAME;
+    if (faint || perFrame) {
+      const counted = faint ? blocks : [0, 0];
+      const sampled = perFrame ? samples : [0, 0];
+      passes['noise.tiles'].run(t.tiles, { u_frame: frame }, {
+        u_blocks: counted, u_tile: counted.map((n) => Math.ceil(n / NOISE_TILES)),
+        u_samples: sampled, u_sampleTile: sampled.map((n) => Math.ceil(n / NOISE_TILES)),
+      });
       timer.done('noise.tiles', t.tiles);
     }
     passes.noise.run(t.noise, { u_tiles: this.tiles }, { u_total: blocks[0] * blocks[1],
       u_threshold2: threshold2, u_faintThreshold2: faintThreshold2 });
     timer.done('noise', t.noise);
+    passes['gradient.x'].run(t.half, { u_frame: frame, u_noise: this.noise });
+    timer.done('gradient.x', t.half);
+    passes['gradient.y'].run(t.gradient, { u_half: this.half, u_noise: this.noise });
+    timer.done('gradient.y', t.gradient);
     passes.atoms.run(t.atoms, { u_gradient: this.gradient, u_noise: this.noise },
       { u_width: width });
     timer.done('atoms', t.atoms);

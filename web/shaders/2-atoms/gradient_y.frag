@@ -5,6 +5,9 @@
 // @include 2-atoms/kernels.glsl
 // @include common/packed.glsl
 uniform isampler2D u_half;
+#if BLUR == 3
+uniform isampler2D u_noise;  // z: 1 where the frame takes the 5×5 kernel, 0 the 7×7
+#endif
 out ivec4 o_gradient;
 
 // high4(a) - high4(b) with one shift instead of two (a shift costs about seven additions on
@@ -13,6 +16,24 @@ out ivec4 o_gradient;
 // the s halves lie in [0, 2^14)).
 ivec4 highDifference(ivec4 a, ivec4 b) {
   return ((a - b) - ((a & 0xffff) - (b & 0xffff))) >> 16;
+}
+
+// (s, d) per row: gx smooths d down the column, gy differentiates s. S is symmetric and D
+// antisymmetric (kernels.glsl): one multiplication per pair of rows (SwiftShader's JIT does
+// not factor them itself). The d halves of two rows add in their packed form, since the low
+// 16 bits of a sum are the sum of the low halves and |d| ≤ 20·255, so two fit; the s halves
+// subtract after their shift. Then the rounding right shift (a zero shift: none); gx's folds
+// into its packing, as ((x + h) >> s) · 2^16 = ((x + h) & -2^s) · 2^(16 - s): masks and a
+// multiplication instead of a shift (packed.glsl). For kernels.glsl's KERNEL_k(M).
+#define COLUMN(s0, s1, s2, s3, s4, s5, s6, d0, d1, d2, d4, d5, d6, shift) columnPass( \
+  s0 * low4(r0 + r6) + s1 * low4(r1 + r5) + s2 * low4(r2 + r4) + s3 * low4(r3), \
+  d4 * highDifference(r4, r2) + d5 * highDifference(r5, r1) + d6 * highDifference(r6, r0), \
+  shift)
+
+ivec4 columnPass(ivec4 gx, ivec4 gy, int shift) {
+  if (shift == 0) return pack2(gx, gy);
+  int half_ = 1 << (shift - 1);
+  return ((gx + half_) & -(1 << shift)) * (65536 >> shift) + (((gy + half_) >> shift) & 0xffff);
 }
 
 void main() {
@@ -25,21 +46,14 @@ void main() {
   ivec4 r4 = texelFetch(u_half, ivec2(o.x, min(o.y + 1, y1)), 0);
   ivec4 r5 = KERNEL_RADIUS >= 2 ? texelFetch(u_half, ivec2(o.x, min(o.y + 2, y1)), 0) : ivec4(0);
   ivec4 r6 = KERNEL_RADIUS >= 3 ? texelFetch(u_half, ivec2(o.x, min(o.y + 3, y1)), 0) : ivec4(0);
-  // (s, d) per row: gx smooths d down the column, gy differentiates s. S is symmetric and D
-  // antisymmetric (kernels.glsl): one multiplication per pair of rows (SwiftShader's JIT does
-  // not factor them itself). The d halves of two rows add in their packed form, since the low
-  // 16 bits of a sum are the sum of the low halves and |d| ≤ 20·255, so two fit; the s halves
-  // subtract after their shift.
-  ivec4 gx = KS0 * low4(r0 + r6) + KS1 * low4(r1 + r5) + KS2 * low4(r2 + r4) + KS3 * low4(r3);
-  ivec4 gy = KD4 * highDifference(r4, r2) + KD5 * highDifference(r5, r1) +
-             KD6 * highDifference(r6, r0);
-  if (KERNEL_SHIFT > 0) {
-    // Rounded by a right shift; gx's folds into its packing, as ((x + h) >> s) · 2^16 =
-    // ((x + h) & -2^s) · 2^(16 - s): masks and a multiplication instead of a shift (packed.glsl).
-    const int half_ = 1 << (KERNEL_SHIFT - 1);
-    o_gradient = ((gx + half_) & -(1 << KERNEL_SHIFT)) * (65536 >> KERNEL_SHIFT) +
-                 (((gy + half_) >> KERNEL_SHIFT) & 0xffff);
-  } else {
-    o_gradient = pack2(gx, gy);
-  }
+#if BLUR == 3
+  FRAME_TAPS(u_noise)
+  o_gradient = FRAME_KERNEL(COLUMN);
+#elif BLUR == 0
+  o_gradient = KERNEL_0(COLUMN);
+#elif BLUR == 1
+  o_gradient = KERNEL_1(COLUMN);
+#else
+  o_gradient = KERNEL_2(COLUMN);
+#endif
 }

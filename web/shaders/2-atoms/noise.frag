@@ -6,7 +6,9 @@
 // threshold: the two are one faint-edge mode, off by default (its cost: docs/ALGORITHM.md,
 // "The frame's noise"). Out: x = the frame's threshold², read by
 // atoms (the atom test) and gather (the strong edges of the corner cut); y = 1 on a clean
-// frame, read by nfa (its gradient bound).
+// frame, read by nfa (its gradient bound); z = 1 on a sharp frame (at least half its strong
+// edge-width samples sharp, and at least one strong: atoms.py's frame_sharp), read by the
+// gradient passes where `blur` is 3 (the 5×5 kernel; else the 7×7).
 uniform isampler2D u_tiles;
 uniform int u_total;            // the blocks sampled: u_blocks.x · u_blocks.y of noise.tiles
 uniform int u_threshold2;       // ceil((16·threshold)²)
@@ -14,11 +16,12 @@ uniform int u_faintThreshold2;  // ceil((16·faintThreshold)²)
 out ivec4 o_noise;
 
 void main() {
-  ivec2 above = ivec2(0);
+  ivec4 above = ivec4(0);  // (quiet, clean, sharp, strong) counts
   for (int y = 0; y < 16; y++) {
-    for (int x = 0; x < 16; x++) above += texelFetch(u_tiles, ivec2(x, y), 0).xy;
+    for (int x = 0; x < 16; x++) above += texelFetch(u_tiles, ivec2(x, y), 0);
   }
-  bvec2 atMost = lessThanEqual(2 * above, ivec2(u_total));  // (quiet, clean)
+  bvec2 atMost = lessThanEqual(2 * above.xy, ivec2(u_total));  // (quiet, clean)
   bool clean = atMost.y && u_faintThreshold2 < u_threshold2;
-  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), 0, 0);
+  bool sharp = above.w > 0 && 2 * above.z >= above.w;
+  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), int(sharp), 0);
 }
