@@ -155,8 +155,12 @@ def test_a_circle_is_many_short_chords_on_the_circle() -> None:
     radius = 80.0
     image = synthetic.circle(radius=radius, size=256)
     seg = ref.detect(image)
-    assert len(seg) >= 12
     centre = np.array([127.5, 127.5])
+    # Many chords, not a few long ones. (Not one per 42° of arc all round: a chord spans up to
+    # 42° of arc, whose normals reach the NFA test's ±22.5° tolerance, so whether the chords
+    # centred on the axes pass is borderline — the 7×7 kernel's pass, the 5×5's, which this
+    # clean frame takes, do not.)
+    assert len(seg) >= 8
     for x1, y1, x2, y2 in seg[:, :4]:
         mid = np.array([(x1 + x2) / 2, (y1 + y2) / 2])
         assert abs(np.hypot(*(mid - centre)) - radius) < 2.5
@@ -335,10 +339,14 @@ def test_the_per_frame_kernel_follows_the_edges_width() -> None:
     # box.png's edges are about a pixel wide: most of its strong samples keep |g5| / |g7| (each
     # normalised to a step) near 1, so `blur` 3 takes the 5x5 kernel, and its line list is the
     # 5x5 kernel's. Blurred by σ 1.5 its edges are wider than both kernels and the ratio falls
-    # towards 40/48: the 7x7 kernel. A frame with no strong edge keeps the 7x7 kernel.
+    # towards 40/48: the 7x7 kernel — unless the frame is clean (noise σ ≲ 1.2, frame_noise),
+    # where the 7x7's averaging is not needed: a flat frame, and the blurred box without its
+    # JPEG noise (box.png blurred reads noisy enough: its blocks' median |g|² is above 8).
     sharp = ref.luminance(photo("box.png"))
     soft = blurred(sharp, 1.5)
-    for luma, kernel in ((sharp, 1), (soft, 2), (np.full((40, 50), 90, np.uint8), 2)):
+    assert not ref.frame_noise(soft)[1]
+    flat = np.full((40, 50), 90, np.uint8)
+    for luma, kernel in ((sharp, 1), (soft, 2), (flat, 1)):
         assert ref.frame_kernel(luma, 3) == kernel
         assert ref.frame_kernel(luma, 0) == 0  # the fixed kernels stay as they are
         np.testing.assert_array_equal(
@@ -348,7 +356,8 @@ def test_the_per_frame_kernel_follows_the_edges_width() -> None:
     assert 2 * n_sharp >= n_strong > 50
     n_sharp, n_strong = ref.edge_width_counts(soft)
     assert 0 < 2 * n_sharp < n_strong
-    assert ref.edge_width_counts(np.full((40, 50), 90, np.uint8)) == (0, 0)
+    assert ref.edge_width_counts(flat) == (0, 0)
+    assert not ref.frame_sharp(flat) and ref.frame_noise(flat)[1]
 
 
 def test_edge_width_counts_are_the_normalised_ratio_on_a_16_px_grid() -> None:

@@ -229,8 +229,10 @@ def frame_sharp(luma: np.ndarray) -> bool:
 
 def frame_kernel(luma: np.ndarray, blur: int) -> int:
     """The gradient kernel that option ``blur`` gives this frame: 0–2 as they are, 3 (auto) 1 on
-    a sharp frame and 2 otherwise."""
-    return (1 if frame_sharp(luma) else 2) if blur == 3 else blur
+    a sharp or a clean frame (``frame_noise``) and 2 otherwise."""
+    if blur != 3:
+        return blur
+    return 1 if frame_sharp(luma) or frame_noise(luma)[1] else 2
 
 
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:

@@ -62,18 +62,17 @@ export class AtomsStage {
     // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
     const threshold2 = uniformValue('detector', 'threshold', threshold);
     const faintThreshold2 = uniformValue('detector', 'faintThreshold', faintThreshold);
-    // With the two equal (the faint-edge mode off, the default) and a fixed kernel, noise.frag's
-    // output is never read for what the counts decide (the same threshold² either way, never
-    // clean, the kernel compiled in), so noise.tiles, the one pass here that walks the frame,
-    // is skipped (stale or zero counts are then never looked at).
-    // Each half of the pass is left empty (no blocks, no samples) where nothing reads it.
-    const faint = faintThreshold2 !== threshold2;
+    // With the two equal (the faint-edge mode off) and a fixed kernel, noise.frag's output is
+    // never read for what the counts decide (the same threshold² either way, never clean, the
+    // kernel compiled in), so noise.tiles, the one pass here that walks the frame, is skipped
+    // (stale or zero counts are then never looked at). The edge-width samples are left empty
+    // where the kernel is fixed; the blocks are counted for either use (the clean bound also
+    // picks the kernel).
     const perFrame = blur === BLUR_PER_FRAME;
-    if (faint || perFrame) {
-      const counted = faint ? blocks : [0, 0];
+    if (faintThreshold2 !== threshold2 || perFrame) {
       const sampled = perFrame ? samples : [0, 0];
       passes['noise.tiles'].run(t.tiles, { u_frame: frame }, {
-        u_blocks: counted, u_tile: counted.map((n) => Math.ceil(n / NOISE_TILES)),
+        u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)),
         u_samples: sampled, u_sampleTile: sampled.map((n) => Math.ceil(n / NOISE_TILES)),
       });
       timer.done('noise.tiles', t.tiles);
