@@ -3,8 +3,8 @@
 // in its bin: no edge along, an edge across (atom.glsl). Passes: noise.tiles and noise, the
 // frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
 // levels; threshold on a noisier one), whether it is clean (σ ≲ 1.2: the NFA test of stage 5
-// takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 then takes the
-// 5×5 kernel, else the 7×7); gradient.x and gradient.y (the separable gradient kernel,
+// takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 takes the 5×5
+// kernel on a sharp or clean frame, else the 7×7); gradient.x and gradient.y (the separable gradient kernel,
 // kernels.glsl; luma from luma.glsl); then atoms, which writes the atom mask: four pixels per
 // texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
 
@@ -17,7 +17,7 @@ export const NOISE_STEP = 4;
 export const NOISE_TILES = 16;
 /** The edge-width samples lie every EDGE_STEP px, the first at EDGE_STEP / 2 (noise_tiles.frag). */
 export const EDGE_STEP = 16;
-/** `blur` 3: the kernel follows the frame's edge width (kernels.glsl). */
+/** `blur` 3: the kernel follows the frame's edge width and noise (kernels.glsl, noise.frag). */
 export const BLUR_PER_FRAME = 3;
 
 export class AtomsStage {

@@ -16,7 +16,7 @@
 uniform sampler2D u_frame;
 uniform ivec2 u_blocks;      // the sampled blocks: ⌊(W - 2) / NOISE_STEP⌋ + 1 by ⌊(H - 2) / …⌋ + 1
 uniform ivec2 u_tile;        // blocks per tile: ⌈u_blocks / 16⌉
-uniform ivec2 u_samples;     // the edge-width samples: ⌊(W - 5) / EDGE_STEP⌋ + 1 by …
+uniform ivec2 u_samples;     // the edge-width samples: ⌊(W - 9) / EDGE_STEP⌋ + 1 by …
 uniform ivec2 u_sampleTile;  // samples per tile: ⌈u_samples / 16⌉
 out ivec4 o_count;
 
