@@ -357,7 +357,8 @@ def test_the_per_frame_kernel_follows_the_edges_width() -> None:
     n_sharp, n_strong = ref.edge_width_counts(soft)
     assert 0 < 2 * n_sharp < n_strong
     assert ref.edge_width_counts(flat) == (0, 0)
-    assert not ref.frame_sharp(flat) and ref.frame_noise(flat)[1]
+    assert not ref.frame_sharp(flat)
+    assert ref.frame_noise(flat)[1]  # clean: hence the 5x5 kernel
 
 
 def test_edge_width_counts_are_the_normalised_ratio_on_a_16_px_grid() -> None:
