@@ -189,8 +189,9 @@ PER_FRAME = {"blur": 3}
 
 @functools.cache
 def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
-    """Frames for `blur` 3: two sharp photos, two soft ones, box.png blurred (soft), a flat
-    frame (no strong sample) and sizes that are not multiples of the 16 px sample grid."""
+    """Frames for `blur` 3: two sharp photos, two that keep the 7x7, box.png blurred (keeps
+    it), a flat frame (clean, no strong sample: the 5x5) and sizes that are not multiples of
+    the 16 px sample grid."""
     rng = np.random.default_rng(4)
     soft_box = synthetic.gaussian_blur(photo("box.png"), 1.5)
     small = np.where(rng.random((13, 21)) < 0.5, 40, 200).astype(np.uint8)
@@ -208,17 +209,18 @@ def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
 
 @engines
 def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
-    # `blur` 3: passes noise.tiles and noise count the frame's edge width, and the gradient
-    # passes take the 5x5 or the 7x7 kernel from the noise texel's z, as the twin's
-    # edge_width_counts and frame_kernel decide. Both kernels must be taken.
+    # `blur` 3: passes noise.tiles and noise count the frame's noise blocks and edge width, and
+    # the gradient passes take the 5x5 or the 7x7 kernel from the noise texel's z, as the
+    # twin's noise_counts, edge_width_counts and frame_kernel decide. Both kernels are taken.
     kernels = set()
     for label, image in per_frame_cases():
         out = harness.stages(image, ["gradient", "noise.tiles", "noise"], PER_FRAME)
         luma = ref.luminance(image)
         kernel = ref.frame_kernel(luma, 3)
         kernels.add(kernel)
-        counts = out["noise.tiles"].reshape(-1, 4)[:, 2:].sum(axis=0)
-        assert tuple(counts) == ref.edge_width_counts(luma), label
+        counts = out["noise.tiles"].reshape(-1, 4).sum(axis=0)
+        assert tuple(counts[:2]) == ref.noise_counts(luma)[:2], label  # the clean bound's
+        assert tuple(counts[2:]) == ref.edge_width_counts(luma), label
         assert out["noise"][0, 0, 2] == int(kernel == 1), label
         gx, gy = ref.gradient(luma, kernel)
         np.testing.assert_array_equal(out["gradient"][..., 0], gx, err_msg=f"{label} gx")

@@ -250,7 +250,7 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
     opts = validate_options(options)
     luma = luminance(image)
-    # The kernel (atoms.frame_kernel): `blur` 3 picks the 5×5 or the 7×7 by the edges' width.
+    # The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a sharp or clean frame.
     gx, gy = gradient(luma, frame_kernel(luma, opts["blur"]))
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
     # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the

@@ -185,8 +185,10 @@ def frame_noise(luma: np.ndarray) -> tuple[bool, bool]:
 
 # The frame's edge width (passes noise.tiles, noise; ``blur`` 3): which kernel suits the frame.
 # The 5×5 kernel keeps a sharp edge's corners and short sides that the 7×7 one rounds away, and
-# the 7×7 one averages more noise; which wins depends on how wide the frame's edges are, not on
-# its noise (docs/HISTORY.md, "The 5×5 kernel on quiet frames"). Both kernels have the same gain
+# the 7×7 one averages more noise. Which wins follows how wide the frame's edges are, and, on a
+# clean frame (frame_noise: σ ≲ 1.2), there is no noise for the 7×7 to average; the noise
+# statistic alone cannot pick it, since a textured photo's blocks read as noisy as a noisy
+# frame's (docs/HISTORY.md, "The 5×5 kernel on quiet frames"). Both kernels have the same gain
 # on a ramp (128 per grey level of slope) but not on an ideal step: 48 per grey level for the
 # 5×5, 40 for the 7×7 (the sums of D's positive taps times S's sum, 3·16 and 10·64 / 16). So on
 # an edge wider than both kernels |g₅| / |g₇| → 1, and on an ideal step it is 48 / 40 = 1.2:
