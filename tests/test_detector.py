@@ -443,7 +443,10 @@ def test_the_rank_puts_straight_edges_before_bent_runs(harness: Harness) -> None
     # the scene. By strength (length × contrast / 255, the rank before) such a chord outranks
     # the square's sides; by the rank, whose straightness weight takes it down to 0.1, it comes
     # after all of them (12 against 3 on the twin). nfa is -log10 NFA: at least 1 (the test's
-    # ε = 0.1) on every reported segment, and far above it on a clean side.
+    # ε = 0.1) on every reported segment, and far above it on a clean side. On the 7x7 kernel:
+    # this unblurred frame is sharp, and the 5x5 kernel, which `blur` 3 would take, breaks the
+    # disc's outline into 25 px chords straight to 0.1 px rms, high-contrast lines by any
+    # local measure, which no straightness weight can tell from the square's sides.
     h, w = 160, 320
     yy, xx = np.mgrid[0:h, 0:w]
     image = np.full((h, w), 100.0)
@@ -451,8 +454,9 @@ def test_the_rank_puts_straight_edges_before_bent_runs(harness: Harness) -> None
     image[50:110, 210:270] += 40
     image += np.random.default_rng(0).normal(0, 4, image.shape)
     image = np.clip(np.rint(image), 0, 255).astype(np.uint8)
-    got = harness.detect(image)
-    assert_same_segments(got.segments, ref.detect(image), "square and disc")
+    options = {"blur": 2}
+    got = harness.detect(image, options)
+    assert_same_segments(got.segments, ref.detect(image, options), "square and disc")
     x = np.minimum(got.column("x1"), got.column("x2"))
     square, disc = x > 180, x < 160
     assert square.sum() == 4, f"{square.sum()} sides"

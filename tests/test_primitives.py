@@ -348,8 +348,12 @@ def test_sudoku_cells_are_closed_by_crossings(harness: Harness) -> None:
     first = len(ends.quads)
     np.testing.assert_array_equal(det.quads.segments[:first], ends.quads.segments)
     cell, err = sudoku_cells(det.quads.corners[first:])
-    assert err.max() <= 0.25, (
-        f"a crossing quad that is no cell: {det.quads.corners[first:][err > 0.25]}"
+    # A cell's quad may run along the inner edges of the thick lines (the outer border and the
+    # 3x3 boxes' lines, 5-10 px): up to 0.26 cells from the lines' centres, which the
+    # homography of the grid's outer corners puts at whole cells; a quad across two cells is
+    # half a cell off or more.
+    assert err.max() <= 0.3, (
+        f"a crossing quad that is no cell: {det.quads.corners[first:][err > 0.3]}"
     )
     assert (cell >= 0).all()
     assert (cell <= 8).all()
