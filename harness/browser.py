@@ -685,6 +685,8 @@ class AsyncHarness:
             fields=list(raw["fields"]),
             ms=float(raw["ms"]),
             timings={k: float(v) for k, v in raw.get("timings", {}).items()},
+            kernel=int(raw["kernel"]),
+            threshold=float(raw["threshold"]),
             quads=raw.get("quads"),
             parallel=raw.get("parallel"),
             markers=raw.get("markers"),

@@ -63,7 +63,8 @@ class ReferenceBackend:
         marker_options: dict[str, Any] | None = None,
     ) -> Detection:
         start = time.perf_counter()
-        segments = reference.detect(image, options)
+        stages = reference.run(image, options)
+        segments = stages.segments
         found: dict[str, Any] = {}
         h, w = image.shape[:2]
         plain = [k for k in (kinds or []) if k != "markers"]
@@ -89,6 +90,8 @@ class ReferenceBackend:
             segments=segments,
             fields=list(reference.FIELDS),
             ms=(time.perf_counter() - start) * 1000.0,
+            kernel=stages.kernel,
+            threshold=stages.threshold,
             quads=found.get("quads"),
             parallel=found.get("parallel"),
             markers=found.get("markers"),

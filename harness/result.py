@@ -27,6 +27,10 @@ class Detection:
     fields: list[str]
     ms: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
+    # What the frame took: the gradient kernel's width (3, 5 or 7; with ``blur`` 3 the frame's
+    # choice) and the atom threshold (``faintThreshold`` on a quiet frame, else ``threshold``).
+    kernel: int | None = None
+    threshold: float | None = None
     quads: Quads | None = None  # when the primitive stage ran (see harness/primitives.py)
     parallel: Parallels | None = None
     markers: Markers | None = None  # when markers were asked for (harness/markers_decode.py)
@@ -61,6 +65,8 @@ class Detection:
             "height": self.height,
             "ms": round(self.ms, 3),
             "timings": {k: round(v, 3) for k, v in self.timings.items()},
+            "kernel": self.kernel,
+            "threshold": self.threshold,
             "count": len(self),
             "segments": self.records(),
         }

@@ -88,6 +88,9 @@ def test_detector_flags_and_the_reference_backend_agree() -> None:
     assert g["options"] == c["options"]
     gs, cs = g["results"][0]["segments"], c["results"][0]["segments"]
     assert len(gs) == len(cs) > 10
+    # What the frame took: box.png's edges are sharp, so `blur` 3 takes the 5x5 on both.
+    for key, value in (("kernel", 5), ("threshold", 30)):
+        assert g["results"][0][key] == c["results"][0][key] == value, key
     for a, b in zip(gs, cs, strict=True):
         assert a["bin"] == b["bin"]
         assert a["atoms"] == b["atoms"]

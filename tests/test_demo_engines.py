@@ -78,9 +78,13 @@ def test_demo_image_gives_the_harness_line_list(demo: Harness) -> None:
     assert unmatched_edges(result["segments"]) == []
     # The page's line list is the harness's, to the bit: the same library, the same frame.
     shown = np.array(result["segments"], np.float32).reshape(-1, len(ref.FIELDS))
+    stat = demo.evaluate("() => document.getElementById('stat-kernel').textContent")
     demo.open("harness.html")
-    direct = demo.detect(np.repeat(gray[:, :, None], 3, axis=2)).segments
-    np.testing.assert_array_equal(shown, direct)
+    direct = demo.detect(np.repeat(gray[:, :, None], 3, axis=2))
+    np.testing.assert_array_equal(shown, direct.segments)
+    # …and the kernel and threshold the frame took, shown on the page too.
+    assert (result["kernel"], result["threshold"]) == (direct.kernel, direct.threshold)
+    assert stat == f"{direct.kernel}×{direct.kernel}, threshold {direct.threshold:g}"
     demo.goto("index.html")
     demo.wait_for(READY)
 

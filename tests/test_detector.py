@@ -120,12 +120,17 @@ def faint_cases() -> tuple[tuple[str, np.ndarray, np.ndarray, int], ...]:
 @engines
 def test_gpu_matches_reference_with_the_faint_threshold(harness: Harness, engine: str) -> None:
     # The quiet-frame switch (passes noise.tiles, noise) is off by default: this is its parity.
-    changed = 0
+    # The result reports the threshold each frame took (14 on a quiet one, else 30).
+    changed, took = 0, set()
     for label, image, cpu, default_count in faint_cases():
         gpu = harness.detect(image, FAINT)
         assert_same_segments(gpu.segments, cpu, f"{label} (faintThreshold 14)")
+        quiet = ref.frame_noise(ref.luminance(image))[0]
+        assert gpu.threshold == (14 if quiet else 30), label
+        took.add(gpu.threshold)
         changed += len(cpu) != default_count
     assert changed >= 3, "faintThreshold 14 should change the line list of several quiet frames"
+    assert took == {14, 30}, "both thresholds should be taken"
 
 
 STAGES = [
@@ -211,7 +216,8 @@ def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
 def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
     # `blur` 3: passes noise.tiles and noise count the frame's noise blocks and edge width, and
     # the gradient passes take the 5x5 or the 7x7 kernel from the noise texel's z, as the
-    # twin's noise_counts, edge_width_counts and frame_kernel decide. Both kernels are taken.
+    # twin's noise_counts, edge_width_counts and frame_kernel decide. Both kernels are taken,
+    # and the result says which (its `kernel`: the width, 5 or 7).
     kernels = set()
     for label, image in per_frame_cases():
         out = harness.stages(image, ["gradient", "noise.tiles", "noise"], PER_FRAME)
@@ -225,9 +231,9 @@ def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
         gx, gy = ref.gradient(luma, kernel)
         np.testing.assert_array_equal(out["gradient"][..., 0], gx, err_msg=f"{label} gx")
         np.testing.assert_array_equal(out["gradient"][..., 1], gy, err_msg=f"{label} gy")
-        assert_same_segments(
-            harness.detect(image, PER_FRAME).segments, ref.detect(image, PER_FRAME), label
-        )
+        gpu, cpu = harness.detect(image, PER_FRAME), ref.run(image, PER_FRAME)
+        assert_same_segments(gpu.segments, cpu.segments, label)
+        assert gpu.kernel == cpu.kernel == 2 * kernel + 3, label
     assert kernels == {1, 2}
 
 
@@ -255,11 +261,11 @@ def test_gradient_matches_the_reference_for_every_kernel(harness: Harness, blur:
         np.testing.assert_array_equal(out["atoms"][..., 2].astype(np.int32), bins, err_msg=size)
     photo_image = photo("building.jpg")
     options = {"blur": blur}
+    found = harness.detect(photo_image, options)
     assert_same_segments(
-        harness.detect(photo_image, options).segments,
-        ref.detect(photo_image, options),
-        f"building.jpg blur {blur}",
+        found.segments, ref.detect(photo_image, options), f"building.jpg blur {blur}"
     )
+    assert found.kernel == 2 * blur + 3  # a fixed kernel's width, reported as the frame's
 
 
 def test_tables_are_the_same_in_javascript_and_python(harness: Harness) -> None:
@@ -556,6 +562,8 @@ def test_async_read_back_gives_the_same_line_list(harness: Harness) -> None:
     second = harness.detect_raw(image, method="detectAsync")
     assert second["truncated"] is False
     np.testing.assert_array_equal(second["segments"], expected["segments"])
+    for key in ("kernel", "threshold"):  # what the frame took, read with the list
+        assert first[key] == second[key] == expected[key], key
     if not first["truncated"]:
         np.testing.assert_array_equal(first["segments"], expected["segments"])
 

@@ -244,7 +244,7 @@ function deliver(result, src, ms) {
   app.lastResult = {
     segments, fields: [...SEGMENT_FIELDS], stride, count, width: result.width,
     height: result.height, timings: { ...result.timings }, truncated: !!result.truncated,
-    source: src.kind, frame: app.frames,
+    kernel: result.kernel, threshold: result.threshold, source: src.kind, frame: app.frames,
   };
   if (result.quads) app.lastResult.quads = quadList(result.quads);
   if (result.parallel) app.lastResult.parallel = pairList(result.parallel);
@@ -411,6 +411,7 @@ function showStats(result, ms) {
   app.fps = fps;
   $('stat-fps').textContent = times.length > 1 ? fps.toFixed(1) : '–';
   $('stat-size').textContent = `${result.width}×${result.height}`;
+  $('stat-kernel').textContent = `${result.kernel}×${result.kernel}, threshold ${result.threshold}`;
   const found = [result.quads ? `${result.quads.count} quads` : '',
     result.parallel ? `${result.parallel.count} pairs` : '',
     result.markers ? `${result.markers.count} markers` : ''].filter(Boolean).join(', ');

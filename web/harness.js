@@ -136,6 +136,8 @@ async function start() {
       width: result.width,
       height: result.height,
       atoms: result.atoms,
+      kernel: result.kernel,
+      threshold: result.threshold,
       ms: result.timings.upload + result.timings.pipeline, // upload to the 1-pixel sync
       timings: result.timings,
       ...primitivesOut(result),
@@ -148,7 +150,8 @@ async function start() {
     return {
       segments: toBase64(result.segments), stride: result.stride, fields: result.fields,
       count: result.count, width: result.width, height: result.height,
-      truncated: result.truncated, atoms: result.atoms, ms: result.timings.total,
+      truncated: result.truncated, atoms: result.atoms, kernel: result.kernel,
+      threshold: result.threshold, ms: result.timings.total,
       timings: result.timings, ...primitivesOut(result),
     };
   };

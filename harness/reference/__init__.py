@@ -244,6 +244,8 @@ class Stages:
     start: np.ndarray  # line-list: the start flags (scan.last writes them, starts counts them)
     segments: np.ndarray  # line-list: after the merge, the score filter and the NFA test
     options: dict[str, Any] = field(default_factory=dict)
+    kernel: int = 0  # what the frame took: the gradient kernel's width (3, 5, 7), as JS reports
+    threshold: float = 0.0  # …and the atom threshold (faintThreshold on a quiet frame)
 
 
 def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
@@ -251,7 +253,8 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     opts = validate_options(options)
     luma = luminance(image)
     # The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a sharp or clean frame.
-    gx, gy = gradient(luma, frame_kernel(luma, opts["blur"]))
+    kernel = frame_kernel(luma, opts["blur"])
+    gx, gy = gradient(luma, kernel)
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
     # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the
     # faint-edge mode is on (faintThreshold below threshold, compared as noise.frag compares
@@ -260,8 +263,11 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     clean = clean and uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
         uniform_value("detector", "threshold", opts["threshold"])
     )
-    at = atoms(gx, gy, opts["faintThreshold" if quiet else "threshold"], opts["angleBins"])
-    return from_atoms(luma, gx, gy, at, opts, clean=clean)
+    threshold = opts["faintThreshold" if quiet else "threshold"]
+    at = atoms(gx, gy, threshold, opts["angleBins"])
+    stages = from_atoms(luma, gx, gy, at, opts, clean=clean)
+    stages.kernel, stages.threshold = 2 * kernel + 3, float(threshold)
+    return stages
 
 
 def from_atoms(

@@ -23,11 +23,11 @@ import { defaultsOf, limitsOf, validateGroup } from './options.js';
 import { fetchPassSources, NODE_WIDTH, OUT_WIDTH, Programs } from './passes.js';
 import { createPrimitiveStage, validateKinds, validatePrimitiveOptions } from './primitives.js';
 import { validateMarkerOptions } from './markers.js';
-import { HEADER_BYTES, passTimer, ReadbackPool, whenDone } from './readback.js';
+import { HEADER_BYTES, NOISE_OFFSET, passTimer, ReadbackPool, whenDone } from './readback.js';
 import { interleave, longestOf, SEGMENT_FIELDS } from './records.js';
 import { sourceSize } from './source.js';
 import { gradientImage, indexImage, nodeImage } from './stage-images.js';
-import { AtomsStage } from './stages/atoms.js';
+import { AtomsStage, frameTaken } from './stages/atoms.js';
 import { LineListStage, ROW_BYTES } from './stages/line-list.js';
 import { LuminanceStage } from './stages/luminance.js';
 import { ScanStage } from './stages/scan.js';
@@ -210,7 +210,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const head = new ArrayBuffer(headBytes);
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, read.buffer);
     gl.getBufferSubData(gl.PIXEL_PACK_BUFFER, 0, new Uint8Array(head));
-    const header = new Int32Array(head, 0, 8);
+    const header = new Int32Array(head, 0, HEADER_BYTES / 4);
     const atomTotal = topCount(header, 0);
     const listTotal = topCount(header, 4);
     const count = Math.min(listTotal, maxSegments);
@@ -235,7 +235,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       });
     }
     gl.bindBuffer(gl.PIXEL_PACK_BUFFER, null);
-    return { atomTotal, listTotal, count, planes };
+    return { atomTotal, listTotal, count, planes, noise: header.subarray(NOISE_OFFSET / 4) };
   }
 
   /**
@@ -255,7 +255,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const timer = passTimer(gl, profile);
     const { passes } = programs;
     const { width, height } = size;
-    atoms.run(passes, luminance.frame, { threshold: opts.threshold,
+    const taken = atoms.run(passes, luminance.frame, { threshold: opts.threshold,
       faintThreshold: opts.faintThreshold, blur: opts.blur, width, height }, timer);
     segmentMap.compact(passes, atoms.mask, timer);
     if (async) {
@@ -274,8 +274,11 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       marked: Math.min(history.markBound, opts.maxSegments) }, timer);
     const { timings } = timer;
     if (async) {
-      intoBuffer(async.buffer, () => lineList.queueCount(16));
-      return { timings, scan: scanState };
+      intoBuffer(async.buffer, () => {
+        lineList.queueCount(16);
+        atoms.queueNoise(NOISE_OFFSET);
+      });
+      return { timings, scan: scanState, taken };
     }
     // The pipeline's end: the one read-back, of the counts and the list's first rows, waits
     // for the GPU.
@@ -284,13 +287,15 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     intoBuffer(read, () => {
       segmentMap.queueAtoms(0);
       lineList.queueCount(16);
+      atoms.queueNoise(NOISE_OFFSET);
     });
     queueList(read, first, false);
     const list = readList(read, opts.maxSegments);
     listReads.give(read);
     const { atomTotal, listTotal } = list;
     return { timings, scan: scanState, atomTotal,
-      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal, list };
+      atomCount: Math.min(atomTotal, segmentMap.capacity), listTotal, list,
+      frame: frameTaken(list.noise, taken) };
   }
 
   // --- primitives (web/lib/primitives.js) -------------------------------------------------
@@ -340,7 +345,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
       run = runPipeline(profile);
       Object.entries(first).forEach(([k, v]) => { run.timings[k] = (run.timings[k] || 0) + v; });
     }
-    const { timings, scan: scanState, atomCount, listTotal: total, list } = run;
+    const { timings, scan: scanState, atomCount, listTotal: total, list, frame } = run;
     history.last = { scan: scanState, atomCount };
     history.expectAtoms = Math.max(history.expectAtoms, atomCount);
     const { count } = list;
@@ -358,7 +363,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return {
       segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
       count: segments.length / SEGMENT_FIELDS.length, total,
-      width, height, atoms: atomCount, ...found,
+      width, height, atoms: atomCount, ...frame, ...found,
       timings: { ...timings, upload: t1 - t0, pipeline: t2 - t1, readback: t3 - t2,
         total: performance.now() - t0 },
     };
@@ -372,7 +377,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const read = readbacks.take(lineList.rows * ROW_BYTES);
     const maxSegments = opts.maxSegments; // as queued: setOptions may change it meanwhile
     const expectedAtoms = Math.max(history.expectAtoms, Math.ceil((width * height) / 16));
-    const { scan: scanState } = runPipeline(false, { buffer: read, expectedAtoms });
+    const { scan: scanState, taken } = runPipeline(false, { buffer: read, expectedAtoms });
     queueList(read, firstRows(), true);
     const bound = request && history.primitiveBound &&
       history.primitiveBound.size === `${width}x${height}`
@@ -388,7 +393,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     } finally {
       gl.deleteSync(sync);
     }
-    const { atomTotal, listTotal: total, count, planes } = readList(read, maxSegments);
+    const { atomTotal, listTotal: total, count, planes, noise } = readList(read, maxSegments);
+    const frame = frameTaken(noise, taken);
     history.markBound = Math.ceil(count * 1.25) + 64;
     readbacks.give(read);
     history.expectAtoms = Math.max(history.expectAtoms, atomTotal);
@@ -409,7 +415,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     return {
       segments, stride: SEGMENT_FIELDS.length, fields: SEGMENT_FIELDS,
       count: segments.length / SEGMENT_FIELDS.length, total, width, height, atoms: atomTotal,
-      ...found,
+      ...frame, ...found,
       truncated: atomTotal > nodeCapacity,
       timings: { queue: queued - t0, wait: t1 - queued, total: t1 - t0 },
     };
@@ -524,7 +530,9 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * Reads back a stage of the last frame as an RGBA typed array in image space: 'gradient'
      * (gx, gy, |g|², 0), 'atoms', 'index' ((node, bin, 0, 0), -1 where there is no atom),
      * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
-     * as harness/reference/ has them).
+     * as harness/reference/ has them); or a texture as it is: 'frame', 'luminance', 'half',
+     * 'base', 'noise.tiles' (16×16 tiles' counts: quiet blocks, clean blocks, sharp and strong
+     * edge-width samples) and 'noise' (1×1: threshold², clean, 5×5 kernel taken, 0).
      */
     readStage(name) {
       const { last } = history;

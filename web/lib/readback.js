@@ -4,8 +4,13 @@
 
 import { ContextLostError } from './gl.js';
 
-/** Bytes before the planes in a read-back buffer: [atom total, segment total], RGBA int32. */
-export const HEADER_BYTES = 32;
+/**
+ * Bytes before the planes in a read-back buffer, three RGBA int32 texels: the atom total's
+ * and the segment total's pyramid tops, and the noise texel (what the frame took).
+ */
+export const HEADER_BYTES = 48;
+/** The noise texel's byte offset in the header. */
+export const NOISE_OFFSET = 32;
 
 /**
  * The per-pass timer of a run: with `profile`, `done(name, target)` waits for the GPU (a

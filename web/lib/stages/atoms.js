@@ -19,9 +19,25 @@ export const NOISE_TILES = 16;
 export const EDGE_STEP = 16;
 /** `blur` 3: the kernel follows the frame's edge width and noise (kernels.glsl, noise.frag). */
 export const BLUR_PER_FRAME = 3;
+/** The gradient kernel's width for `blur` 0, 1, 2 (kernels.glsl's KERNEL_0, 1, 2). */
+export const KERNEL_WIDTHS = [3, 5, 7];
+
+/**
+ * What a frame took, from the noise texel (AtomsStage.queueNoise) and the settings that
+ * AtomsStage.run returned for it: `kernel`, the gradient kernel's width (3, 5 or 7: `blur` 3's
+ * choice is the texel's z), and `threshold`, the atom threshold (faintThreshold where the
+ * texel's threshold² is its, threshold otherwise; the two are one value with the faint-edge
+ * mode off).
+ */
+export function frameTaken(texel, taken) {
+  const blur = taken.blur === BLUR_PER_FRAME ? 2 - texel[2] : taken.blur;
+  const faint = texel[0] === taken.faintThreshold2;
+  return { kernel: KERNEL_WIDTHS[blur], threshold: faint ? taken.faintThreshold : taken.threshold };
+}
 
 export class AtomsStage {
   constructor(gl) {
+    this.gl = gl;
     this.sized = new ResourceGroup(gl); // per frame size
     this.half = this.gradient = this.mask = this.targets = null;
     this.tiles = this.noise = null;
@@ -48,7 +64,8 @@ export class AtomsStage {
 
   /**
    * The frame's threshold, whether it is clean and whether it is sharp; the gradient, once;
-   * the line atoms and their mask. `frame`: stage 1's frame texture.
+   * the line atoms and their mask. `frame`: stage 1's frame texture. Returns the settings
+   * that frameTaken() reads the noise texel against.
    */
   run(passes, frame, { threshold, faintThreshold, blur, width, height }, timer) {
     const t = this.targets;
@@ -87,6 +104,18 @@ export class AtomsStage {
     passes.atoms.run(t.atoms, { u_gradient: this.gradient, u_noise: this.noise },
       { u_width: width });
     timer.done('atoms', t.atoms);
+    return { blur, threshold, faintThreshold, faintThreshold2 };
+  }
+
+  /**
+   * Queues a copy of the noise texel (the threshold² taken, clean, the 5×5 kernel taken) to
+   * byte `offset` of the bound PIXEL_PACK_BUFFER; it does not wait.
+   */
+  queueNoise(offset) {
+    const { gl } = this;
+    gl.bindFramebuffer(gl.FRAMEBUFFER, this.targets.noise.framebuffer);
+    gl.readPixels(0, 0, 1, 1, gl.RGBA_INTEGER, gl.INT, offset);
+    gl.bindFramebuffer(gl.FRAMEBUFFER, null);
   }
 
   release() {
