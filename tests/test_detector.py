@@ -194,13 +194,20 @@ PER_FRAME = {"blur": 3}
 
 @functools.cache
 def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
-    """Frames for `blur` 3: two sharp photos, two that keep the 7x7, box.png blurred (keeps
-    it), a flat frame (clean, no strong sample: the 5x5) and sizes that are not multiples of
-    the 16 px sample grid."""
+    """Frames for `blur` 3: a noisy one (the 9x9), two sharp photos, two that keep the 7x7,
+    box.png blurred (its texture reads as noise: the 9x9), a flat frame (clean, no strong
+    sample: the 5x5) and sizes that are not multiples of the 16 px sample grid."""
     rng = np.random.default_rng(4)
     soft_box = synthetic.gaussian_blur(photo("box.png"), 1.5)
     small = np.where(rng.random((13, 21)) < 0.5, 40, 200).astype(np.uint8)
+    # A noisy frame (σ 12) that takes the 9x9: a blurred black-to-white step whose white side
+    # drives the 9x9's S·L to its bound, 128 × 255, and dark and bright squares.
+    step = np.zeros((90, 131))
+    step[:, 60:] = 255
+    step[20:50, 10:40], step[40:70, 80:110] = 200, 40
+    noisy = synthetic.gaussian_blur(step, 2.0) + rng.normal(0, 12, step.shape)
     return (
+        ("noisy step", np.clip(np.rint(noisy), 0, 255).astype(np.uint8)),
         ("box.png", photo("box.png")),
         ("sudoku.png", photo("sudoku.png")),
         ("left01.jpg", photo("left01.jpg")),
@@ -215,9 +222,9 @@ def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
 @engines
 def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
     # `blur` 3: passes noise.tiles and noise count the frame's noise blocks and edge width, and
-    # the gradient passes take the 5x5 or the 7x7 kernel from the noise texel's z, as the
-    # twin's noise_counts, edge_width_counts and frame_kernel decide. Both kernels are taken,
-    # and the result says which (its `kernel`: the width, 5 or 7).
+    # the gradient passes take the 5x5, the 7x7 or the 9x9 kernel from the noise texel's z, as
+    # the twin's noise_counts, edge_width_counts and frame_kernel decide. All three are taken,
+    # and the result says which (its `kernel`: the width, 5, 7 or 9).
     kernels = set()
     for label, image in per_frame_cases():
         out = harness.stages(image, ["gradient", "noise.tiles", "noise"], PER_FRAME)
@@ -227,14 +234,14 @@ def test_the_per_frame_kernel_matches_the_reference(harness: Harness) -> None:
         counts = out["noise.tiles"].reshape(-1, 4).sum(axis=0)
         assert tuple(counts[:2]) == ref.noise_counts(luma)[:2], label  # the clean bound's
         assert tuple(counts[2:]) == ref.edge_width_counts(luma), label
-        assert out["noise"][0, 0, 2] == int(kernel == 1), label
+        assert out["noise"][0, 0, 2] == kernel, label
         gx, gy = ref.gradient(luma, kernel)
         np.testing.assert_array_equal(out["gradient"][..., 0], gx, err_msg=f"{label} gx")
         np.testing.assert_array_equal(out["gradient"][..., 1], gy, err_msg=f"{label} gy")
         gpu, cpu = harness.detect(image, PER_FRAME), ref.run(image, PER_FRAME)
         assert_same_segments(gpu.segments, cpu.segments, label)
         assert gpu.kernel == cpu.kernel == 2 * kernel + 3, label
-    assert kernels == {1, 2}
+    assert kernels == {1, 2, 3}
 
 
 @pytest.mark.parametrize("blur", [0, 1, 2])

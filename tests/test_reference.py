@@ -311,10 +311,12 @@ def test_short_clean_faint_sides_are_found_and_were_not_before() -> None:
 def test_runs_in_pure_noise_are_rejected(sigma: float) -> None:
     # Noise lays down many short runs of atoms (hundreds at σ 20 with every filter off); their
     # gradients are not aligned beyond chance, so the NFA test rejects every one of them even
-    # with no score cut at all.
+    # with no score cut at all. On the 7x7 kernel: the default's kernel per frame may average
+    # most of the runs away before any test (the 9x9 at σ 12).
     rng = np.random.default_rng(1)
     noise = np.clip(np.rint(128 + rng.normal(0, sigma, (240, 320))), 0, 255).astype(np.uint8)
-    assert len(ref.detect(noise, {"minScore": 0, "logEpsilon": 1000})) > 20
+    assert len(ref.detect(noise, {"minScore": 0, "logEpsilon": 1000, "blur": 2})) > 20
+    assert len(ref.detect(noise, {"minScore": 0, "blur": 2})) == 0
     assert len(ref.detect(noise, {"minScore": 0})) == 0
 
 
@@ -339,14 +341,23 @@ def test_the_per_frame_kernel_follows_the_edges_width() -> None:
     # box.png's edges are about a pixel wide: most of its strong samples keep |g5| / |g7| (each
     # normalised to a step) near 1, so `blur` 3 takes the 5x5 kernel, and its line list is the
     # 5x5 kernel's. Blurred by σ 1.5 its edges are wider than both kernels and the ratio falls
-    # towards 40/48: the 7x7 kernel — unless the frame is clean (noise σ ≲ 1.2, frame_noise),
-    # where the 7x7's averaging is not needed: a flat frame, and the blurred box without its
-    # JPEG noise (box.png blurred reads noisy enough: its blocks' median |g|² is above 8).
+    # towards 40/48: not the 5x5 kernel — unless the frame is clean (noise σ ≲ 1.2,
+    # frame_noise), where the 7x7's averaging is not needed: a flat frame. A wide-edged frame
+    # takes the 7x7 where it is quiet (σ ≲ 5.4: a drawn square blurred, with noise σ 3) and the
+    # 9x9 where it is not (the blurred box: its texture and JPEG noise leave more than half of
+    # its blocks' |g|² above 160).
     sharp = ref.luminance(photo("box.png"))
     soft = blurred(sharp, 1.5)
-    assert not ref.frame_noise(soft)[1]
+    assert ref.frame_noise(soft) == (False, False)
+    drawn = np.full((120, 160), 60.0)
+    drawn[30:90, 40:120] = 200
+    rng = np.random.default_rng(0)
+    drawn = np.clip(
+        np.rint(synthetic.gaussian_blur(drawn, 1.5) + rng.normal(0, 3, drawn.shape)), 0, 255
+    ).astype(np.uint8)
+    assert ref.frame_noise(drawn) == (True, False)
     flat = np.full((40, 50), 90, np.uint8)
-    for luma, kernel in ((sharp, 1), (soft, 2), (flat, 1)):
+    for luma, kernel in ((sharp, 1), (soft, 3), (drawn, 2), (flat, 1)):
         assert ref.frame_kernel(luma, 3) == kernel
         assert ref.frame_kernel(luma, 0) == 0  # the fixed kernels stay as they are
         np.testing.assert_array_equal(

@@ -16,28 +16,37 @@ from ..options import uniform_value
 from .common import TAN_22_5, TAN_67_5, sector_boundaries
 from .common import shift as _shift
 
-# Separable gradient kernels, 7 taps (zero-padded): smoothing S across the derivative D, and a
-# right shift after the second pass. All three have the same gain (128 per gray level of slope),
-# so one threshold means the same edge strength: blur 0 is Sobel ×16, blur 1 a binomial (σ ≈ 1)
-# and its derivative, blur 2 a wider binomial (σ ≈ 1.2).
+# Separable gradient kernels, 9 taps (zero-padded): smoothing S across the derivative D, and a
+# right shift after the second pass. All four have the same gain (128 per gray level of slope),
+# so one threshold means the same edge strength: kernel 0 is Sobel ×16, 1 a binomial (σ ≈ 1)
+# and its derivative, 2 a wider binomial (σ ≈ 1.2), 3 the widest (σ ≈ 1.6: the binomial of 11
+# taps ÷ 8, rounded, its outer taps 0, and the derivative of the binomial of 9 ÷ 4, its first
+# moment made 128 again). Options ``blur`` 0–2 name kernels 0–2; ``blur`` 3 (per frame) takes
+# 1, 2 or 3 by the frame's edge width and noise (``frame_kernel``). Kernel 3's S sums to 128
+# (S·L ≤ 128·255 < 2^15, the packed half's bound) and D's positive taps to 32.
 GRADIENT_KERNELS: dict[int, tuple[tuple[int, ...], tuple[int, ...], int]] = {
-    0: ((0, 0, 16, 32, 16, 0, 0), (0, 0, -1, 0, 1, 0, 0), 0),
-    1: ((0, 1, 4, 6, 4, 1, 0), (0, -1, -2, 0, 2, 1, 0), 0),
-    2: ((1, 6, 15, 20, 15, 6, 1), (-1, -4, -5, 0, 5, 4, 1), 4),
+    0: ((0, 0, 0, 16, 32, 16, 0, 0, 0), (0, 0, 0, -1, 0, 1, 0, 0, 0), 0),
+    1: ((0, 0, 1, 4, 6, 4, 1, 0, 0), (0, 0, -1, -2, 0, 2, 1, 0, 0), 0),
+    2: ((0, 1, 6, 15, 20, 15, 6, 1, 0), (0, -1, -4, -5, 0, 5, 4, 1, 0), 4),
+    3: ((1, 6, 15, 26, 32, 26, 15, 6, 1), (-2, -7, -12, -11, 0, 11, 12, 7, 2), 7),
 }
+KERNEL_TAPS = 9
+WIDEST_KERNEL = 3  # ``blur`` 3 takes it on a noisy frame (frame_kernel)
 
 
 def gradient(luma: np.ndarray, blur: int = 1) -> tuple[np.ndarray, np.ndarray]:
-    """Integer gradient (gx, gy), x right and y down, in two separable passes; borders clamp to
-    the edge. Pass x: (S·L, D·L) along rows; pass y: gx = S·(D·L), gy = D·(S·L) along columns,
-    then ``(v + half) >> shift``. Every intermediate stays below 2^31 (|g| ≤ 24480)."""
+    """Integer gradient (gx, gy) of kernel ``blur`` (0–3, GRADIENT_KERNELS), x right and y
+    down, in two separable passes; borders clamp to the edge. Pass x: (S·L, D·L) along rows;
+    pass y: gx = S·(D·L), gy = D·(S·L) along columns, then ``(v + half) >> shift``. Every
+    intermediate stays below 2^31 (|g| ≤ 24480)."""
     smooth_k, diff_k, shift = GRADIENT_KERNELS[blur]
     y = luma.astype(np.int32)
-    rows = [_shift(y, d - 3, 0) for d in range(7)]
-    smooth_x = sum(k * r for k, r in zip(smooth_k, rows, strict=True))
-    diff_x = sum(k * r for k, r in zip(diff_k, rows, strict=True))
-    gx = sum(k * _shift(diff_x, 0, d - 3) for d, k in enumerate(smooth_k))
-    gy = sum(k * _shift(smooth_x, 0, d - 3) for d, k in enumerate(diff_k))
+    r = KERNEL_TAPS // 2
+    rows = [_shift(y, d - r, 0) for d in range(KERNEL_TAPS)]
+    smooth_x = sum(k * q for k, q in zip(smooth_k, rows, strict=True) if k)
+    diff_x = sum(k * q for k, q in zip(diff_k, rows, strict=True) if k)
+    gx = sum(k * _shift(diff_x, 0, d - r) for d, k in enumerate(smooth_k) if k)
+    gy = sum(k * _shift(smooth_x, 0, d - r) for d, k in enumerate(diff_k) if k)
     if shift:
         half = 1 << (shift - 1)
         gx, gy = (gx + half) >> shift, (gy + half) >> shift
@@ -230,11 +239,16 @@ def frame_sharp(luma: np.ndarray) -> bool:
 
 
 def frame_kernel(luma: np.ndarray, blur: int) -> int:
-    """The gradient kernel that option ``blur`` gives this frame: 0–2 as they are, 3 (auto) 1 on
-    a sharp or a clean frame (``frame_noise``) and 2 otherwise."""
+    """The gradient kernel that option ``blur`` gives this frame: 0–2 as they are; 3 (per
+    frame) 1 on a sharp or a clean frame (``frame_noise``), else 3 (the widest) on a noisy one
+    (not quiet: noise σ ≳ 5.4 grey levels, where the 7×7 leaves runs of atoms broken by the
+    noise), else 2."""
     if blur != 3:
         return blur
-    return 1 if frame_sharp(luma) or frame_noise(luma)[1] else 2
+    quiet, clean = frame_noise(luma)
+    if frame_sharp(luma) or clean:
+        return 1
+    return 2 if quiet else WIDEST_KERNEL
 
 
 def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:

@@ -4,8 +4,8 @@
 // frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
 // levels; threshold on a noisier one), whether it is clean (σ ≲ 1.2: the NFA test of stage 5
 // takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 takes the 5×5
-// kernel on a sharp or clean frame, else the 7×7); gradient.x and gradient.y (the separable gradient kernel,
-// kernels.glsl; luma from luma.glsl); then atoms, which writes the atom mask: four pixels per
+// kernel on a sharp or clean frame, else the 9×9 on a noisy one, else the 7×7); gradient.x and
+// gradient.y (the separable gradient kernel, kernels.glsl; luma from luma.glsl); then atoms, which writes the atom mask: four pixels per
 // texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
 
 import { uniformValue } from '../options.js';
@@ -19,18 +19,18 @@ export const NOISE_TILES = 16;
 export const EDGE_STEP = 16;
 /** `blur` 3: the kernel follows the frame's edge width and noise (kernels.glsl, noise.frag). */
 export const BLUR_PER_FRAME = 3;
-/** The gradient kernel's width for `blur` 0, 1, 2 (kernels.glsl's KERNEL_0, 1, 2). */
-export const KERNEL_WIDTHS = [3, 5, 7];
+/** The gradient kernels' widths (kernels.glsl's KERNEL_0 … 3; `blur` 0–2 name the first three). */
+export const KERNEL_WIDTHS = [3, 5, 7, 9];
 
 /**
  * What a frame took, from the noise texel (AtomsStage.queueNoise) and the settings that
- * AtomsStage.run returned for it: `kernel`, the gradient kernel's width (3, 5 or 7: `blur` 3's
- * choice is the texel's z), and `threshold`, the atom threshold (faintThreshold where the
+ * AtomsStage.run returned for it: `kernel`, the gradient kernel's width (3, 5, 7 or 9: `blur`
+ * 3's choice is the texel's z), and `threshold`, the atom threshold (faintThreshold where the
  * texel's threshold² is its, threshold otherwise; the two are one value with the faint-edge
  * mode off).
  */
 export function frameTaken(texel, taken) {
-  const blur = taken.blur === BLUR_PER_FRAME ? 2 - texel[2] : taken.blur;
+  const blur = taken.blur === BLUR_PER_FRAME ? texel[2] : taken.blur;
   const faint = texel[0] === taken.faintThreshold2;
   return { kernel: KERNEL_WIDTHS[blur], threshold: faint ? taken.faintThreshold : taken.threshold };
 }

@@ -6,10 +6,10 @@
 // threshold: the two are one faint-edge mode, off by default (its cost: docs/ALGORITHM.md,
 // "The frame's noise"). Out: x = the frame's threshold², read by
 // atoms (the atom test) and gather (the strong edges of the corner cut); y = 1 on a clean
-// frame, read by nfa (its gradient bound); z = 1 where `blur` 3 takes the 5×5 kernel (else the
-// 7×7), read by the gradient passes: on a sharp frame (at least half its strong edge-width
-// samples sharp, and at least one strong: atoms.py's frame_sharp) or a clean one
-// (frame_kernel).
+// frame, read by nfa (its gradient bound); z = the kernel `blur` 3 takes (kernels.glsl), read
+// by the gradient passes: 1, the 5×5, on a sharp frame (at least half its strong edge-width
+// samples sharp, and at least one strong: atoms.py's frame_sharp) or a clean one; else 3, the
+// 9×9, on a noisy one (not quiet); else 2, the 7×7 (frame_kernel).
 uniform isampler2D u_tiles;
 uniform int u_total;            // the blocks sampled: u_blocks.x · u_blocks.y of noise.tiles
 uniform int u_threshold2;       // ceil((16·threshold)²)
@@ -24,7 +24,9 @@ void main() {
   bvec2 atMost = lessThanEqual(2 * above.xy, ivec2(u_total));  // (quiet, clean)
   bool clean = atMost.y && u_faintThreshold2 < u_threshold2;
   // The 5×5 kernel where the edges are sharp, or where the noise is too low to need the 7×7's
-  // averaging (the clean bound, whether or not the faint-edge mode is on).
-  bool sharp = (above.w > 0 && 2 * above.z >= above.w) || atMost.y;
-  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), int(sharp), 0);
+  // averaging (the clean bound, whether or not the faint-edge mode is on); the 9×9 where the
+  // noise is above the quiet bound (σ ≳ 5.4), whose runs of atoms the 7×7 leaves broken.
+  bool fine = (above.w > 0 && 2 * above.z >= above.w) || atMost.y;
+  int kernel = fine ? 1 : (atMost.x ? 2 : 3);
+  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), kernel, 0);
 }

@@ -29,11 +29,10 @@ const int EDGE_SQUARE_SHIFT = 8;   // both squares < 2^30 before, so 324 · (b >
 const int EDGE_SHARP_G5 = 250;     // sharp: 250 |g₅|² ≥ 324 |g₇|² (ρ² ≥ 9/10)
 const int EDGE_SHARP_G7 = 324;
 
-// A kernel's taps as arrays (kernels.glsl's KERNEL_k(M)).
-#define SMOOTH(s0, s1, s2, s3, s4, s5, s6, d0, d1, d2, d4, d5, d6, shift) \
-  int[7](s0, s1, s2, s3, s4, s5, s6)
-#define DERIVATIVE(s0, s1, s2, s3, s4, s5, s6, d0, d1, d2, d4, d5, d6, shift) \
-  int[7](d0, d1, d2, 0, d4, d5, d6)
+// A kernel's taps at offsets -3 .. 3 as arrays (kernels.glsl's KERNEL_k(M); the 5×5's and
+// the 7×7's taps at ±4 are 0).
+#define SMOOTH(c, s1, s2, s3, s4, d1, d2, d3, d4, shift) int[7](s3, s2, s1, c, s1, s2, s3)
+#define DERIVATIVE(c, s1, s2, s3, s4, d1, d2, d3, d4, shift) int[7](-d3, -d2, -d1, 0, d1, d2, d3)
 const int S5[7] = KERNEL_1(SMOOTH), D5[7] = KERNEL_1(DERIVATIVE);
 const int S7[7] = KERNEL_2(SMOOTH), D7[7] = KERNEL_2(DERIVATIVE);
 
