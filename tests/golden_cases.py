@@ -109,6 +109,13 @@ def scene_noisy() -> np.ndarray:
     return degrade(scene(), spec, np.random.default_rng(2017))
 
 
+def scene_very_noisy() -> np.ndarray:
+    """The same scene blurred (σ 0.8 px) with Gaussian noise of σ 10 gray levels: above the
+    quiet bound, so that ``blur`` 3 takes the 9x9 kernel."""
+    spec = Degradation(blur_sigma=0.8, noise_sigma=10.0, jpeg_quality=None)
+    return degrade(scene(), spec, np.random.default_rng(2018))
+
+
 SYNTHETIC: dict[str, Callable[[], np.ndarray]] = {
     "synth-rectangle": rectangle,
     "synth-rotated-square-17": rotated_square,
@@ -119,6 +126,7 @@ SYNTHETIC: dict[str, Callable[[], np.ndarray]] = {
     "synth-edge-33": edge_33,
     "synth-scene": scene,
     "synth-scene-noisy": scene_noisy,
+    "synth-scene-very-noisy": scene_very_noisy,
 }
 
 PHOTO_FILES: dict[str, str] = {
