@@ -685,8 +685,9 @@ class AsyncHarness:
             fields=list(raw["fields"]),
             ms=float(raw["ms"]),
             timings={k: float(v) for k, v in raw.get("timings", {}).items()},
-            kernel=int(raw["kernel"]),
-            threshold=float(raw["threshold"]),
+            # None from a page older than these fields (bench-paired runs web/ at a base commit)
+            kernel=None if raw.get("kernel") is None else int(raw["kernel"]),
+            threshold=None if raw.get("threshold") is None else float(raw["threshold"]),
             quads=raw.get("quads"),
             parallel=raw.get("parallel"),
             markers=raw.get("markers"),
