@@ -113,10 +113,11 @@ def _images(paths: Sequence[str]) -> list[tuple[str, np.ndarray]]:
 
 
 def _digest(detection: Any) -> str:
-    """The line list's bytes, and the primitives' JSON when they ran (timings left out)."""
+    """The line list's bytes, and the primitives' JSON when they ran (timings left out, and
+    what the frame took: a base commit's page may not report it)."""
     digest = hashlib.sha256(np.ascontiguousarray(detection.segments).tobytes())
     record = detection.to_json("")
-    for key in ("ms", "timings", "segments"):
+    for key in ("ms", "timings", "segments", "kernel", "threshold"):
         record.pop(key, None)
     digest.update(json.dumps(record, sort_keys=True).encode())
     return digest.hexdigest()
