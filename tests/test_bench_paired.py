@@ -64,3 +64,25 @@ def test_pairs_tell_a_changed_output_from_the_same(tmp_path: Path) -> None:
     assert differ[0].head_segments < differ[0].base_segments
     assert min(same[0].base_ms, same[0].head_ms, differ[0].head_ms) > 0
     assert "| chromium | scene |" in bench_paired.table(differ, "HEAD")
+
+
+def test_a_base_page_from_before_the_frame_fields_pairs_as_the_same(tmp_path: Path) -> None:
+    """A base commit's page that does not report `kernel` and `threshold` (older than them)
+    still pairs, and the same line list is 'same output'."""
+    scene, _ = make_scene(np.random.default_rng(3), 160, 120)
+    older = tmp_path / "web"
+    with bench_paired.exported_web("HEAD") as head:
+        shutil.copytree(head, older)
+        page = older / "harness.js"
+        text = page.read_text()
+        stripped = text.replace("kernel: result.kernel,", "").replace(
+            "threshold: result.threshold,", ""
+        )
+        assert stripped.count("result.kernel") == 0 < text.count("result.kernel")
+        page.write_text(stripped)
+        settings = bench_paired.PairSettings(rounds=1, frames=1, warmup=0, options={})
+        rows, notes = bench_paired.run_pairs(
+            ["chromium"], older, head, [("scene", scene)], settings, lambda _text: None
+        )
+    assert notes == []
+    assert [r.same_output for r in rows] == [True]
