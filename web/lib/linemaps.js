@@ -532,7 +532,7 @@ export async function createLineDetector(canvasOrGl, options = {}) {
      * 'links', 'scan.a0' … 'scan.b1' (node codes as pixel codes (y·W + x)·2 + slot,
      * as harness/reference/ has them); or a texture as it is: 'frame', 'luminance', 'half',
      * 'base', 'noise.tiles' (16×16 tiles' counts: quiet blocks, clean blocks, sharp and strong
-     * edge-width samples) and 'noise' (1×1: threshold², clean, 5×5 kernel taken, 0).
+     * edge-width samples) and 'noise' (1×1: threshold², clean, the kernel taken 1–3, 0).
      */
     readStage(name) {
       const { last } = history;

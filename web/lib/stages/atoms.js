@@ -108,7 +108,7 @@ export class AtomsStage {
   }
 
   /**
-   * Queues a copy of the noise texel (the threshold² taken, clean, the 5×5 kernel taken) to
+   * Queues a copy of the noise texel (the threshold² taken, clean, the kernel taken, 1–3) to
    * byte `offset` of the bound PIXEL_PACK_BUFFER; it does not wait.
    */
   queueNoise(offset) {
