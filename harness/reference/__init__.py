@@ -252,14 +252,14 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
     opts = validate_options(options)
     luma = luminance(image)
-    # The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a sharp or clean frame.
-    kernel = frame_kernel(luma, opts["blur"])
-    gx, gy = gradient(luma, kernel)
-    # The frame's noise (passes noise.tiles, noise, atoms.frame_noise): a quiet frame's atoms
-    # take the faint threshold; a clean frame's NFA test the lower gradient bound, where the
-    # faint-edge mode is on (faintThreshold below threshold, compared as noise.frag compares
-    # its uniforms).
+    # The frame's noise (passes noise.tiles, noise, atoms.frame_noise), once: a quiet frame's
+    # atoms take the faint threshold; a clean frame's NFA test the lower gradient bound, where
+    # the faint-edge mode is on (faintThreshold below threshold, compared as noise.frag
+    # compares its uniforms). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a
+    # sharp or clean frame, the 9×9 on a noisy one.
     quiet, clean = frame_noise(luma)
+    kernel = frame_kernel(luma, opts["blur"], (quiet, clean))
+    gx, gy = gradient(luma, kernel)
     clean = clean and uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
         uniform_value("detector", "threshold", opts["threshold"])
     )

@@ -238,14 +238,14 @@ def frame_sharp(luma: np.ndarray) -> bool:
     return strong > 0 and 2 * sharp >= strong
 
 
-def frame_kernel(luma: np.ndarray, blur: int) -> int:
+def frame_kernel(luma: np.ndarray, blur: int, noise: tuple[bool, bool] | None = None) -> int:
     """The gradient kernel that option ``blur`` gives this frame: 0–2 as they are; 3 (per
     frame) 1 on a sharp or a clean frame (``frame_noise``), else 3 (the widest) on a noisy one
     (not quiet: noise σ ≳ 5.4 grey levels, where the 7×7 leaves runs of atoms broken by the
-    noise), else 2."""
+    noise), else 2. ``noise``: ``frame_noise(luma)`` where the caller has it already."""
     if blur != 3:
         return blur
-    quiet, clean = frame_noise(luma)
+    quiet, clean = frame_noise(luma) if noise is None else noise
     if frame_sharp(luma) or clean:
         return 1
     return 2 if quiet else WIDEST_KERNEL

@@ -5,8 +5,9 @@
 // levels; threshold on a noisier one), whether it is clean (σ ≲ 1.2: the NFA test of stage 5
 // takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 takes the 5×5
 // kernel on a sharp or clean frame, else the 9×9 on a noisy one, else the 7×7); gradient.x and
-// gradient.y (the separable gradient kernel, kernels.glsl; luma from luma.glsl); then atoms, which writes the atom mask: four pixels per
-// texel, the base of the HistoPyramid that compacts the atoms into the node list (stage 3).
+// gradient.y (the separable gradient kernel, kernels.glsl; luma from luma.glsl); then atoms,
+// which writes the atom mask: four pixels per texel, the base of the HistoPyramid that compacts
+// the atoms into the node list (stage 3).
 
 import { uniformValue } from '../options.js';
 import { ResourceGroup } from '../resources.js';
