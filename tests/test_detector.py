@@ -663,11 +663,13 @@ def test_every_kind_of_source_gives_the_same_segments(harness: Harness) -> None:
     assert "expected 4×4×4 = 64" in errors["short"]
 
 
-def regular_polygon(sides: int, rotation: float, radius: float = 60.0, size: int = 200):
-    """A bright regular polygon (contrast 60) on a dark ground, and its sides as (K, 4)."""
+def regular_polygon(
+    sides: int, rotation: float, radius: float = 60.0, size: int = 200, contrast: float = 60.0
+):
+    """A bright regular polygon on a dark ground, and its sides as (K, 4)."""
     ang = rotation + 2 * np.pi * np.arange(sides) / sides
     poly = size / 2 + radius * np.column_stack([np.cos(ang), np.sin(ang)])
-    image = synthetic.render_polygons(size, size, 100.0, [(poly, 160.0)])
+    image = synthetic.render_polygons(size, size, 100.0, [(poly, 100.0 + contrast)])
     return image, np.hstack([poly, np.roll(poly, -1, axis=0)])
 
 
@@ -697,6 +699,29 @@ def test_every_side_of_a_many_sided_polygon_is_its_own_segment(
         assert (got[:, 4] < 1.2 * side).all(), f"a segment spans two sides: {got[:, 4].max()}"
         missed = [k for k, t in enumerate(truth) if not side_found(got, t, 3.0)]
         assert not missed, f"{sides}-gon at {rotation}: sides {missed} not found"
+
+
+@pytest.mark.parametrize(("sides", "contrast", "noise"), [(16, 60.0, 3.0), (12, 24.0, 0.0)])
+def test_a_shallow_or_faint_corner_is_cut(
+    harness: Harness, sides: int, contrast: float, noise: float
+) -> None:
+    # A 16-gon turns by 22.5°; with noise (σ 3: the 7×7 kernel) the kernel rounds each corner
+    # over about ±4 px, so the corner pass must compare a node's direction with one 8 links
+    # on, past the rounding (4 links on, both lay inside it and a run went round the corner).
+    # A 12-gon of 24 grey levels on a clean frame is below 3× the threshold; a clean frame's
+    # strong edges start at 2×. Every side is its own segment, found to 4 px.
+    rng = np.random.default_rng(sides)
+    for rotation in (0.1, 0.37, 0.71):
+        image, truth = regular_polygon(sides, rotation, contrast=contrast)
+        if noise:
+            image = np.clip(image + rng.normal(0.0, noise, image.shape), 0, 255).astype(np.uint8)
+        label = f"{sides}-gon of {contrast:g} at {rotation}, noise {noise:g}"
+        got = harness.detect(image).segments
+        assert_same_segments(got, ref.detect(image), label)
+        side = np.hypot(truth[0, 2] - truth[0, 0], truth[0, 3] - truth[0, 1])
+        assert (got[:, 4] < 1.4 * side).all(), f"{label}: a segment spans two sides"
+        missed = [k for k, t in enumerate(truth) if not side_found(got, t, 4.0)]
+        assert not missed, f"{label}: sides {missed} not found"
 
 
 @pytest.mark.parametrize("tip", [10.0, 20.0])

@@ -128,8 +128,8 @@ from .luminance import luminance
 from .scan import ScanState, scan_init, scan_step
 from .segment_map import (
     CORNER_AGREE,
-    CORNER_LOOKAHEADS,
-    CORNER_STEPS,
+    CORNER_FAR,
+    CORNER_NEAR,
     CORNER_TAN,
     cut_corners,
     first_offset,
@@ -141,8 +141,8 @@ __all__ = [
     "CONTRAST_REACH",
     "CONTRAST_SAMPLES",
     "CORNER_AGREE",
-    "CORNER_LOOKAHEADS",
-    "CORNER_STEPS",
+    "CORNER_FAR",
+    "CORNER_NEAR",
     "CORNER_TAN",
     "DEFAULT_OPTIONS",
     "END_EXTENSION",
@@ -255,17 +255,18 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     # The frame's noise (passes noise.tiles, noise, atoms.frame_noise), once: a quiet frame's
     # atoms take the faint threshold; a clean frame's NFA test the lower gradient bound, where
     # the faint-edge mode is on (faintThreshold below threshold, compared as noise.frag
-    # compares its uniforms). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a
-    # sharp or clean frame, the 9×9 on a noisy one.
+    # compares its uniforms); a clean frame's corner cut its lower strong bound, whatever
+    # the mode (atoms.STRONG_CLEAN). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a sharp or
+    # clean frame, the 9×9 on a noisy one.
     quiet, clean = frame_noise(luma)
     kernel = frame_kernel(luma, opts["blur"], (quiet, clean))
     gx, gy = gradient(luma, kernel)
-    clean = clean and uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
+    faint = uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
         uniform_value("detector", "threshold", opts["threshold"])
     )
     threshold = opts["faintThreshold" if quiet else "threshold"]
-    at = atoms(gx, gy, threshold, opts["angleBins"])
-    stages = from_atoms(luma, gx, gy, at, opts, clean=clean)
+    at = atoms(gx, gy, threshold, opts["angleBins"], clean=clean)
+    stages = from_atoms(luma, gx, gy, at, opts, clean=clean and faint)
     stages.kernel, stages.threshold = 2 * kernel + 3, float(threshold)
     return stages
 

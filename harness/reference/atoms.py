@@ -64,8 +64,9 @@ class Atoms:
     # components fit in [-128, 127] (``reduced_direction``); the corner test compares these.
     # None (atoms made by hand): no corner is ever cut.
     direction: np.ndarray | None = None
-    # bool HxW, |g|² ≥ 9 × threshold² (an edge of 3× the threshold; exact, |g|² // 9): only
-    # there is a corner cut (segment_map.cut_corners). None: no corner is ever cut.
+    # bool HxW, |g|² ≥ 9 × threshold² (an edge of 3× the threshold; exact, |g|² // 9), on a
+    # clean frame 4 × threshold² (2×): only there is a corner cut (segment_map.cut_corners).
+    # None: no corner is ever cut.
     strong: np.ndarray | None = None
 
 
@@ -251,9 +252,21 @@ def frame_kernel(luma: np.ndarray, blur: int, noise: tuple[bool, bool] | None = 
     return 2 if quiet else WIDEST_KERNEL
 
 
-def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
+# The corner cut's strong edges (segment_map.cut_corners), |g|² against a multiple of the
+# threshold²: 9 (a step of 3× the threshold), where noise makes a weaker edge's direction
+# wander past the cut's 15°; 4 (2×) on a clean frame (σ ≲ 1.2), where a step of 2× the
+# threshold, 24 grey levels, still has its direction to well under a degree (so a faint
+# polygon's corners are cut too).
+STRONG = 9
+STRONG_CLEAN = 4
+
+
+def atoms(
+    gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int, clean: bool = False
+) -> Atoms:
     """Line atoms: edge across (|g|² ≥ threshold²), a maximum across the edge, and its bin
-    (from the window-summed gradient, see ``orientation_gradient``)."""
+    (from the window-summed gradient, see ``orientation_gradient``). ``clean``: the frame is
+    clean (``frame_noise``), which lowers the corner cut's strong bound (``Atoms.strong``)."""
     mag2 = gx.astype(np.int32) ** 2 + gy.astype(np.int32) ** 2  # < 2^31: |g| ≤ 24480
     dx, dy = nms_direction(gx, gy)
     h, w = gx.shape
@@ -277,7 +290,7 @@ def atoms(gx: np.ndarray, gy: np.ndarray, threshold: float, bins: int) -> Atoms:
     b = np.where(is_atom, angle_bins(ox, oy, bins), -1).astype(np.int32)
     offset[~is_atom] = 0.0
     direction = np.where(is_atom[..., None], reduced_direction(ox, oy), 0).astype(np.int32)
-    strong = is_atom & (mag2 // 9 >= t2)
+    strong = is_atom & (mag2 // (STRONG_CLEAN if clean else STRONG) >= t2)
     return Atoms(
         bin=b,
         offset=offset,

@@ -52,12 +52,17 @@ def link(at: Atoms, bins: int, gap: int) -> np.ndarray:
     )
 
 
-# Corners (cut_corners): a run is cut where its atoms' direction turns by more than
-# atan(CORNER_TAN / 1024) = 15° from an atom to each of the atoms CORNER_STEPS, 2·CORNER_STEPS
-# … CORNER_LOOKAHEADS·CORNER_STEPS links ahead, those agreeing with each other within
-# atan(CORNER_AGREE / 1024) = 5°, on edges of at least 3× the threshold.
-CORNER_STEPS = 4
-CORNER_LOOKAHEADS = 3
+# Corners (cut_corners): a run is cut where its atoms' direction has turned by more than
+# atan(CORNER_TAN / 1024) = 15° from an atom to the atoms CORNER_NEAR and CORNER_FAR links
+# ahead, those two agreeing with each other within atan(CORNER_AGREE / 1024) = 5°, on edges of
+# at least 3× the threshold (2× on a clean frame, Atoms.strong).
+# Why 8 links, not 4: the kernel and the 3×3 window of the direction round a corner over
+# about their width (±2 px with the 5×5, ±4 px with the 7×7), and a node and the node 4 links
+# on both lie inside that zone for every node near the corner, so the turn between them is a
+# fraction of the corner's; a 22° turn went uncut on the 7×7. 8 links on reaches past the zone
+# from a node before it; CORNER_FAR, 4 further, says the far side is straight.
+CORNER_NEAR = 8
+CORNER_FAR = 12
 CORNER_TAN = 274  # round(1024 · tan 15°)
 CORNER_AGREE = 90  # round(1024 · tan 5°)
 
@@ -75,18 +80,17 @@ def cut_corners(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
 
     Layer k holds bins k and k + 1 (45° at 16 bins), so a run would follow a turn of up to
     about 45° and its fit would span two sides. Per atom and slot, the layer's raw links (none
-    cut yet, so no atom's result depends on another's) are followed CORNER_STEPS, 2 ·
-    CORNER_STEPS … CORNER_LOOKAHEADS · CORNER_STEPS links ahead. The link is removed — the run
-    ends at this atom and its successor starts the next — where the chain reaches that far, the
-    direction (``Atoms.direction``) at every look-ahead has turned from this atom's by more
-    than 15°, consecutive look-aheads agree within 5° (the far side is straight), and the edge
-    is strong (``Atoms.strong``). A look-ahead only sees forward, so at a corner rounded by the
+    cut yet, so no atom's result depends on another's) are followed CORNER_NEAR and CORNER_FAR
+    links ahead. The link is removed — the run ends at this atom and its successor starts the
+    next — where the chain reaches that far, the direction (``Atoms.direction``) at both
+    look-aheads has turned from this atom's by more than 15°, the two agree within 5° (the far
+    side is straight), and the edge is strong (``Atoms.strong``). A look-ahead only sees forward, so at a corner rounded by the
     kernel every atom whose look-aheads lie past the turn is cut: the few atoms of the rounded
     corner fall out as runs too short to report, and the end refinement and extension
-    (line_list) walk the ends back to the corner. The last three conditions keep noise, which
+    (line_list) walk the ends back to the corner. The last two conditions keep noise, which
     makes an edge's direction wander by more than 15° where it is weak (a step under 3× the
     threshold) or crowded by a parallel edge, from cutting straight edges: a wandering
-    direction is not straight for 12 atoms. Exact integer tests."""
+    direction does not agree with itself 4 atoms on. Exact integer tests."""
     if at.direction is None or at.strong is None:
         return succ
     offsets = layer_offsets(bins, gap)
@@ -94,27 +98,25 @@ def cut_corners(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
     yy, xx = np.mgrid[0:h, 0:w]
     out = succ.copy()
     d = at.direction.astype(np.int64)
-    reach = CORNER_STEPS * CORNER_LOOKAHEADS
     for slot in (0, 1):
         layer = slot_layer(at.bin, slot, bins)
         x, y = xx.copy(), yy.copy()
         code = succ[..., slot].copy()
         alive = (at.bin >= 0) & (code > 0)  # the chain reaches this far
         cut = alive & at.strong
-        previous = None
-        for i in range(1, reach + 1):
+        near = d
+        for i in range(1, CORNER_FAR + 1):
             o = offsets[layer, np.maximum(code - 1, 0)]
             x = np.where(alive, x + o[..., 0], x)
             y = np.where(alive, y + o[..., 1], y)
-            if i % CORNER_STEPS == 0:
-                ahead = d[y, x]
-                cut &= _turn(d, ahead, CORNER_TAN)
-                if previous is not None:
-                    cut &= ~_turn(previous, ahead, CORNER_AGREE)
-                previous = ahead
-            if i < reach:
+            if i == CORNER_NEAR:
+                near = d[y, x]
+                cut &= _turn(d, near, CORNER_TAN)
+            if i < CORNER_FAR:
                 code = np.where(alive, succ[y, x, slot_in(at.bin[y, x], layer)], 0)
                 alive &= code > 0
+        far = d[y, x]
+        cut &= _turn(d, far, CORNER_TAN) & ~_turn(near, far, CORNER_AGREE)
         out[..., slot] = np.where(cut & alive, 0, succ[..., slot])
     return out
 

@@ -80,21 +80,16 @@ export class AtomsStage {
     // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
     const threshold2 = uniformValue('detector', 'threshold', threshold);
     const faintThreshold2 = uniformValue('detector', 'faintThreshold', faintThreshold);
-    // With the two equal (the faint-edge mode off) and a fixed kernel, noise.frag's output is
-    // never read for what the counts decide (the same threshold² either way, never clean, the
-    // kernel compiled in), so noise.tiles, the one pass here that walks the frame, is skipped
-    // (stale or zero counts are then never looked at). The edge-width samples are left empty
-    // where the kernel is fixed; the blocks are counted for either use (the clean bound also
-    // picks the kernel).
+    // The blocks are counted on every frame: the clean bound picks the kernel and the corner
+    // cut's finer turn (corner.frag), the quiet bound the threshold. The edge-width samples
+    // are left empty where the kernel is fixed (nothing reads the sharp count then).
     const perFrame = blur === BLUR_PER_FRAME;
-    if (faintThreshold2 !== threshold2 || perFrame) {
-      const sampled = perFrame ? samples : [0, 0];
-      passes['noise.tiles'].run(t.tiles, { u_frame: frame }, {
-        u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)),
-        u_samples: sampled, u_sampleTile: sampled.map((n) => Math.ceil(n / NOISE_TILES)),
-      });
-      timer.done('noise.tiles', t.tiles);
-    }
+    const sampled = perFrame ? samples : [0, 0];
+    passes['noise.tiles'].run(t.tiles, { u_frame: frame }, {
+      u_blocks: blocks, u_tile: blocks.map((n) => Math.ceil(n / NOISE_TILES)),
+      u_samples: sampled, u_sampleTile: sampled.map((n) => Math.ceil(n / NOISE_TILES)),
+    });
+    timer.done('noise.tiles', t.tiles);
     passes.noise.run(t.noise, { u_tiles: this.tiles }, { u_total: blocks[0] * blocks[1],
       u_threshold2: threshold2, u_faintThreshold2: faintThreshold2 });
     timer.done('noise', t.noise);

@@ -95,8 +95,8 @@ export class SegmentMapStage {
    * The node list (gather), the index map (blocks, rank) and the successors (link, then
    * corner: what the scan reads is `tex.links`, the links with those at corners removed).
    * `gradient`: stage 2's gradient; `tables`: the bins' and layers' tables (tables.js);
-   * `noise`: stage 2's noise texture, the frame's threshold² (gather marks the strong edges
-   * for corner).
+   * `noise`: stage 2's noise texture, the frame's threshold² and whether it is clean (gather
+   * marks the strong edges for corner: 3× the threshold, 2× on a clean frame).
    */
   run(passes, { gradient, noise, tables, width }, timer) {
     const p = this.pyramid;

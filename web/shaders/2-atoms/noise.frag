@@ -9,7 +9,9 @@
 // frame, read by nfa (its gradient bound); z = the kernel `blur` 3 takes (kernels.glsl), read
 // by the gradient passes: 1, the 5×5, on a sharp frame (at least half its strong edge-width
 // samples sharp, and at least one strong: atoms.py's frame_sharp) or a clean one; else 3, the
-// 9×9, on a noisy one (not quiet); else 2, the 7×7 (frame_kernel).
+// 9×9, on a noisy one (not quiet); else 2, the 7×7 (frame_kernel); w = 1 on a clean frame
+// whatever the faint-edge mode, read by gather (the corner cut's strong edges: 2× the
+// threshold where a frame is clean, not 3×; atoms.py's STRONG_CLEAN).
 uniform isampler2D u_tiles;
 uniform int u_total;            // the blocks sampled: u_blocks.x · u_blocks.y of noise.tiles
 uniform int u_threshold2;       // ceil((16·threshold)²)
@@ -28,5 +30,6 @@ void main() {
   // noise is above the quiet bound (σ ≳ 5.4), whose runs of atoms the 7×7 leaves broken.
   bool fine = (above.w > 0 && 2 * above.z >= above.w) || atMost.y;
   int kernel = fine ? 1 : (atMost.x ? 2 : 3);
-  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), kernel, 0);
+  o_noise = ivec4(atMost.x ? u_faintThreshold2 : u_threshold2, int(clean), kernel,
+                 int(atMost.y));
 }

@@ -15,7 +15,7 @@
 // (corner.frag, packDirection). The node list is drawn only as far as it is allocated: atoms
 // beyond it are left out (see rank).
 uniform sampler2D u_bins;     // row 0: (boundary B_j x, y) fixed point
-uniform isampler2D u_noise;   // pass noise: x = the frame's threshold², as atoms.frag
+uniform isampler2D u_noise;   // pass noise: x = the frame's threshold², as atoms.frag; w clean
 layout(location = 0) out ivec4 o_node;
 layout(location = 1) out vec4 o_geometry;
 
@@ -77,8 +77,10 @@ void main() {
     j += 1;
   }
   j = wrapBin(j);
-  // |g|² ≥ 9·threshold² without overflow
-  int strong = g.z / 9 >= texelFetch(u_noise, ivec2(0), 0).x ? 1 << 16 : 0;
+  // |g|² ≥ 9·threshold² without overflow; 4·threshold² on a clean frame (noise w), whose
+  // directions are exact enough for weaker edges (atoms.py's STRONG, STRONG_CLEAN)
+  ivec4 noise = texelFetch(u_noise, ivec2(0), 0);
+  int strong = g.z / (noise.w == 1 ? 4 : 9) >= noise.x ? 1 << 16 : 0;
   o_node = ivec4(p, j, packDirection(sum) | strong);
   o_geometry = vec4(delta * vec2(d), m0, 0.0);
 }
