@@ -256,8 +256,8 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     # atoms take the faint threshold; a clean frame's NFA test the lower gradient bound, where
     # the faint-edge mode is on (faintThreshold below threshold, compared as noise.frag
     # compares its uniforms); a clean frame's corner cut its lower strong bound, whatever
-    # the mode (atoms.STRONG_CLEAN). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5 on a sharp or
-    # clean frame, the 9×9 on a noisy one.
+    # the mode (atoms.STRONG_CLEAN). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5
+    # on a sharp or clean frame, the 9×9 on a noisy one.
     quiet, clean = frame_noise(luma)
     kernel = frame_kernel(luma, opts["blur"], (quiet, clean))
     gx, gy = gradient(luma, kernel)

@@ -84,13 +84,14 @@ def cut_corners(at: Atoms, succ: np.ndarray, bins: int, gap: int) -> np.ndarray:
     links ahead. The link is removed — the run ends at this atom and its successor starts the
     next — where the chain reaches that far, the direction (``Atoms.direction``) at both
     look-aheads has turned from this atom's by more than 15°, the two agree within 5° (the far
-    side is straight), and the edge is strong (``Atoms.strong``). A look-ahead only sees forward, so at a corner rounded by the
-    kernel every atom whose look-aheads lie past the turn is cut: the few atoms of the rounded
-    corner fall out as runs too short to report, and the end refinement and extension
-    (line_list) walk the ends back to the corner. The last two conditions keep noise, which
-    makes an edge's direction wander by more than 15° where it is weak (a step under 3× the
-    threshold) or crowded by a parallel edge, from cutting straight edges: a wandering
-    direction does not agree with itself 4 atoms on. Exact integer tests."""
+    side is straight), and the edge is strong (``Atoms.strong``). A look-ahead only sees
+    forward, so at a corner rounded by the kernel every atom whose look-aheads lie past the
+    turn is cut: the few atoms of the rounded corner fall out as runs too short to report, and
+    the end refinement and extension (line_list) walk the ends back to the corner. The last
+    two conditions keep noise, which makes an edge's direction wander by more than 15° where
+    it is weak (a step under 3× the threshold) or crowded by a parallel edge, from cutting
+    straight edges: a wandering direction does not agree with itself 4 atoms on. Exact
+    integer tests."""
     if at.direction is None or at.strong is None:
         return succ
     offsets = layer_offsets(bins, gap)
