@@ -28,7 +28,8 @@ class Detection:
     ms: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
     # What the frame took: the gradient kernel's width (3, 5 or 7; with ``blur`` 3 the frame's
-    # choice) and the atom threshold (``faintThreshold`` on a quiet frame, else ``threshold``).
+    # choice) and the atom threshold (``cleanThreshold`` on a clean frame, ``faintThreshold``
+    # on a quiet one, else ``threshold``).
     kernel: int | None = None
     threshold: float | None = None
     quads: Quads | None = None  # when the primitive stage ran (see harness/primitives.py)

@@ -387,6 +387,29 @@ def test_edge_width_counts_are_the_normalised_ratio_on_a_16_px_grid() -> None:
     assert (ratio >= tau * 1.001).sum() <= n_sharp <= (ratio >= tau * 0.999).sum()
 
 
+def test_a_clean_frame_takes_the_clean_threshold() -> None:
+    # A rectangle 10 grey levels above the background without noise: a clean frame (σ ≲ 1.2),
+    # which takes cleanThreshold (14) by default, so its sides are found; with cleanThreshold
+    # at threshold (off) they are not (the 5×5's |g| at a step of 10 blurred by σ 0.7 is under
+    # 16 × 30: 48 per grey level at an ideal step); a lower faintThreshold wins there too.
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 10
+    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    assert ref.frame_noise(ref.luminance(clean)) == (True, True)
+    found = ref.run(clean)
+    assert found.threshold == 14
+    assert (np.abs(np.sort(found.segments[:, 4]) - [60, 60, 80, 80]) < 2).all()
+    assert len(ref.detect(clean, {"cleanThreshold": 30})) == 0, "cleanThreshold 30 is off"
+    assert ref.run(clean, {"faintThreshold": 10}).threshold == 10
+    # On a quiet frame that is not clean (σ 2), cleanThreshold does nothing.
+    rng = np.random.default_rng(2)
+    quiet = np.clip(
+        np.rint(synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)), 0, 255
+    ).astype(np.uint8)
+    assert ref.frame_noise(ref.luminance(quiet)) == (True, False)
+    np.testing.assert_array_equal(ref.detect(quiet, {"cleanThreshold": 1}), ref.detect(quiet))
+
+
 def test_a_quiet_frame_takes_the_faint_threshold_and_a_noisy_one_not() -> None:
     # A rectangle 12 grey levels above the background under noise of σ 2 (a quiet frame): its
     # edges stay under threshold (30) and above a faintThreshold of 14.

@@ -245,28 +245,40 @@ class Stages:
     segments: np.ndarray  # line-list: after the merge, the score filter and the NFA test
     options: dict[str, Any] = field(default_factory=dict)
     kernel: int = 0  # what the frame took: the gradient kernel's width (3, 5, 7), as JS reports
-    threshold: float = 0.0  # …and the atom threshold (faintThreshold on a quiet frame)
+    threshold: float = 0.0  # …and the atom threshold (frame_threshold's option's value)
+
+
+def frame_threshold(opts: dict[str, Any], quiet: bool, clean: bool) -> str:
+    """The option whose value a frame's atoms take (pass noise): on a clean frame the lower of
+    ``cleanThreshold`` and ``faintThreshold`` (a clean frame is quiet too; compared as uniforms,
+    as noise.frag's min, ties to cleanThreshold), on a quiet one ``faintThreshold``, else
+    ``threshold``."""
+    if clean:
+        clean2 = uniform_value("detector", "cleanThreshold", opts["cleanThreshold"])
+        faint2 = uniform_value("detector", "faintThreshold", opts["faintThreshold"])
+        return "cleanThreshold" if clean2 <= faint2 else "faintThreshold"
+    return "faintThreshold" if quiet else "threshold"
 
 
 def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     """The whole pipeline on one image (gray HxW or RGB(A) uint8)."""
     opts = validate_options(options)
     luma = luminance(image)
-    # The frame's noise (passes noise.tiles, noise, atoms.frame_noise), once: a quiet frame's
-    # atoms take the faint threshold; a clean frame's NFA test the lower gradient bound, where
-    # the faint-edge mode is on (faintThreshold below threshold, compared as noise.frag
-    # compares its uniforms); a clean frame's corner cut its lower strong bound, whatever
-    # the mode (atoms.STRONG_CLEAN). The kernel (atoms.frame_kernel): `blur` 3 takes the 5×5
-    # on a sharp or clean frame, the 9×9 on a noisy one.
+    # The frame's noise (passes noise.tiles, noise, atoms.frame_noise), once: the threshold
+    # (frame_threshold: cleanThreshold or faintThreshold on a clean frame, faintThreshold on a
+    # quiet one); a clean frame's NFA test the lower gradient bound where its threshold is
+    # below `threshold` (compared as noise.frag compares its uniforms), its corner cut the
+    # lower strong bound (atoms.STRONG_CLEAN). The kernel (atoms.frame_kernel): `blur` 3
+    # takes the 5×5 on a sharp or clean frame, the 9×9 on a noisy one.
     quiet, clean = frame_noise(luma)
     kernel = frame_kernel(luma, opts["blur"], (quiet, clean))
     gx, gy = gradient(luma, kernel)
-    faint = uniform_value("detector", "faintThreshold", opts["faintThreshold"]) < (
-        uniform_value("detector", "threshold", opts["threshold"])
+    threshold = opts[frame_threshold(opts, quiet, clean)]
+    below = uniform_value("detector", "threshold", threshold) < uniform_value(
+        "detector", "threshold", opts["threshold"]
     )
-    threshold = opts["faintThreshold" if quiet else "threshold"]
     at = atoms(gx, gy, threshold, opts["angleBins"], clean=clean)
-    stages = from_atoms(luma, gx, gy, at, opts, clean=clean and faint)
+    stages = from_atoms(luma, gx, gy, at, opts, clean=clean and below)
     stages.kernel, stages.threshold = 2 * kernel + 3, float(threshold)
     return stages
 

@@ -160,8 +160,10 @@ def reduced_direction(ox: np.ndarray, oy: np.ndarray) -> np.ndarray:
 #   threshold ``faintThreshold``; noisier frames (a camera at high gain) keep ``threshold``,
 #   which noise of σ ≈ 7 needs (on the 7×7 kernel's gradient, noise alone reaches 14 Sobel
 #   units often enough to lay down runs the NFA test must then reject one by one);
-# - NOISE_CLEAN_MEDIAN2, σ ≲ 1.2 grey levels: a *clean* frame, where the NFA test takes the
-#   lower gradient bound (line_list.NFA_MIN_GRADIENT2_CLEAN), so edges of 8–15 grey levels count.
+# - NOISE_CLEAN_MEDIAN2, σ ≲ 1.2 grey levels: a *clean* frame, whose atoms take the lower of
+#   ``cleanThreshold`` (14) and ``faintThreshold`` (noise that low lays down no runs at 14), and
+#   where the NFA test takes the lower gradient bound (line_list.NFA_MIN_GRADIENT2_CLEAN), so
+#   edges of 8–15 grey levels count.
 # A textured photo's median is its texture's as well as its noise's: a frame of foliage or
 # brick (median |g|² 200–400) keeps ``threshold``, as before.
 NOISE_STEP = 4  # the sampled blocks' top-left pixels: every 4th column and row

@@ -256,7 +256,8 @@ export async function createLineDetector(canvasOrGl, options = {}) {
     const { passes } = programs;
     const { width, height } = size;
     const taken = atoms.run(passes, luminance.frame, { threshold: opts.threshold,
-      faintThreshold: opts.faintThreshold, blur: opts.blur, width, height }, timer);
+      faintThreshold: opts.faintThreshold, cleanThreshold: opts.cleanThreshold, blur: opts.blur,
+      width, height }, timer);
     segmentMap.compact(passes, atoms.mask, timer);
     if (async) {
       ensureNodes(async.expectedAtoms);

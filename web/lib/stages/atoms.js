@@ -1,11 +1,11 @@
 // Stage 2 of the talk, atoms: line hypotheses at every pixel and angle bin. A line atom is a
 // pixel where the gradient is strong (|g| ≥ threshold) and turns neither way along the line
 // in its bin: no edge along, an edge across (atom.glsl). Passes: noise.tiles and noise, the
-// frame's threshold (faintThreshold on a quiet frame, its noise σ at most about 5.4 grey
-// levels; threshold on a noisier one), whether it is clean (σ ≲ 1.2: the NFA test of stage 5
-// takes a lower gradient bound there) and whether its edges are sharp (`blur` 3 takes the 5×5
-// kernel on a sharp or clean frame, else the 9×9 on a noisy one, else the 7×7); gradient.x and
-// gradient.y (the separable gradient kernel, kernels.glsl; luma from luma.glsl); then atoms,
+// frame's threshold (cleanThreshold on a clean frame, σ ≲ 1.2, where the NFA test of stage 5
+// takes a lower gradient bound too; faintThreshold on a quiet frame, its noise σ at most about
+// 5.4 grey levels; threshold on a noisier one) and whether its edges are sharp (`blur` 3
+// takes the 5×5 kernel on a sharp or clean frame, else the 9×9 on a noisy one, else the 7×7);
+// gradient.x and gradient.y (the separable gradient kernel, kernels.glsl; luma from luma.glsl); then atoms,
 // which writes the atom mask: four pixels per texel, the base of the HistoPyramid that compacts
 // the atoms into the node list (stage 3).
 
@@ -26,14 +26,15 @@ export const KERNEL_WIDTHS = [3, 5, 7, 9];
 /**
  * What a frame took, from the noise texel (AtomsStage.queueNoise) and the settings that
  * AtomsStage.run returned for it: `kernel`, the gradient kernel's width (3, 5, 7 or 9: `blur`
- * 3's choice is the texel's z), and `threshold`, the atom threshold (faintThreshold where the
- * texel's threshold² is its, threshold otherwise; the two are one value with the faint-edge
- * mode off).
+ * 3's choice is the texel's z), and `threshold`, the atom threshold: the option whose
+ * threshold² the texel holds (threshold, faintThreshold, cleanThreshold; options with equal
+ * squares are one value).
  */
 export function frameTaken(texel, taken) {
   const blur = taken.blur === BLUR_PER_FRAME ? texel[2] : taken.blur;
-  const faint = texel[0] === taken.faintThreshold2;
-  return { kernel: KERNEL_WIDTHS[blur], threshold: faint ? taken.faintThreshold : taken.threshold };
+  const option = ['threshold', 'faintThreshold', 'cleanThreshold']
+    .find((name) => texel[0] === taken.squares[name]) ?? 'threshold';
+  return { kernel: KERNEL_WIDTHS[blur], threshold: taken[option] };
 }
 
 export class AtomsStage {
@@ -68,7 +69,7 @@ export class AtomsStage {
    * the line atoms and their mask. `frame`: stage 1's frame texture. Returns the settings
    * that frameTaken() reads the noise texel against.
    */
-  run(passes, frame, { threshold, faintThreshold, blur, width, height }, timer) {
+  run(passes, frame, { threshold, faintThreshold, cleanThreshold, blur, width, height }, timer) {
     const t = this.targets;
     // The 2×2 blocks every NOISE_STEP pixels (top-left pixel at most W - 2, H - 2), in a
     // NOISE_TILES² grid of tiles (noise_tiles.frag; the twin's noise_counts); the edge-width
@@ -80,6 +81,7 @@ export class AtomsStage {
     // it exactly (the kernels' gain is 16 × the Sobel unit); noise.frag picks one of the two.
     const threshold2 = uniformValue('detector', 'threshold', threshold);
     const faintThreshold2 = uniformValue('detector', 'faintThreshold', faintThreshold);
+    const cleanThreshold2 = uniformValue('detector', 'cleanThreshold', cleanThreshold);
     // The blocks are counted on every frame: the clean bound picks the kernel and the corner
     // cut's finer turn (corner.frag), the quiet bound the threshold. The edge-width samples
     // are left empty where the kernel is fixed (nothing reads the sharp count then).
@@ -91,7 +93,8 @@ export class AtomsStage {
     });
     timer.done('noise.tiles', t.tiles);
     passes.noise.run(t.noise, { u_tiles: this.tiles }, { u_total: blocks[0] * blocks[1],
-      u_threshold2: threshold2, u_faintThreshold2: faintThreshold2 });
+      u_threshold2: threshold2, u_faintThreshold2: faintThreshold2,
+      u_cleanThreshold2: cleanThreshold2 });
     timer.done('noise', t.noise);
     passes['gradient.x'].run(t.half, { u_frame: frame, u_noise: this.noise });
     timer.done('gradient.x', t.half);
@@ -100,7 +103,8 @@ export class AtomsStage {
     passes.atoms.run(t.atoms, { u_gradient: this.gradient, u_noise: this.noise },
       { u_width: width });
     timer.done('atoms', t.atoms);
-    return { blur, threshold, faintThreshold, faintThreshold2 };
+    return { blur, threshold, faintThreshold, cleanThreshold, squares: {
+      threshold: threshold2, faintThreshold: faintThreshold2, cleanThreshold: cleanThreshold2 } };
   }
 
   /**
