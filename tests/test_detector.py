@@ -133,6 +133,27 @@ def test_gpu_matches_reference_with_the_faint_threshold(harness: Harness, engine
     assert took == {14, 30}, "both thresholds should be taken"
 
 
+@engines
+def test_a_clean_frame_takes_the_clean_threshold_on_the_gpu(harness: Harness) -> None:
+    # A rectangle 10 grey levels above a noiseless ground (a clean frame): by default it takes
+    # cleanThreshold (14) and its four sides are found, as in the twin; with cleanThreshold at
+    # threshold it takes 30 and finds none. A frame with noise of σ 2 (quiet, not clean) keeps
+    # 30 whatever cleanThreshold says.
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 10
+    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    found = harness.detect(clean)
+    assert_same_segments(found.segments, ref.detect(clean), "clean rectangle")
+    assert found.threshold == 14
+    assert len(found.segments) == 4
+    off = harness.detect(clean, {"cleanThreshold": 30})
+    assert off.threshold == 30
+    assert len(off.segments) == 0
+    rng = np.random.default_rng(2)
+    quiet = np.clip(np.rint(clean + rng.normal(0, 2.0, clean.shape)), 0, 255).astype(np.uint8)
+    assert harness.detect(quiet, {"cleanThreshold": 1}).threshold == 30
+
+
 STAGES = [
     "gradient",
     "atoms",
