@@ -271,8 +271,10 @@ chain links them, or lack a side the open chain of three does not close. A side 
 from the line list (cut by an occluder, too faint, or an edge within a small fraction of a
 degree of the boundary between two layers' central halves, a limit of the detector: see
 `ALGORITHM.md`) is closed by the open chain of three when the luma shows its edge. In
-`high` most of the 34 misses lack one side or more (broken by noise into pieces the merge
-does not join, or too faint). Precision: in `clean` and `low` every reported quad is a real
+`high` most of the 34 misses (2026-12-24, on the 7×7 kernel) lacked one side or more (broken
+by noise into pieces the merge does not join, or too faint); since `blur` 3 takes the 9×9
+kernel on these frames (noise σ 12), 15 are left (recall 0.787 → 0.906), not recounted by
+cause. Precision: in `clean` and `low` every reported quad is a real
 one (inner marker patterns are not counted, see above); in `high` the false positives, when
 counted (two, 2026-12-24), were real rectangles with one corner 11 px off (an open chain whose
 first side stops short of the corner, so the fitted closing side follows it). None is
