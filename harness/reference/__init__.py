@@ -249,15 +249,19 @@ class Stages:
 
 
 def frame_threshold(opts: dict[str, Any], quiet: bool, clean: bool) -> str:
-    """The option whose value a frame's atoms take (pass noise): on a clean frame the lower of
-    ``cleanThreshold`` and ``faintThreshold`` (a clean frame is quiet too; compared as uniforms,
-    as noise.frag's min, ties to cleanThreshold), on a quiet one ``faintThreshold``, else
-    ``threshold``."""
+    """The option whose value a frame's atoms take: noise.frag's threshold² (on a clean frame
+    the lower of ``cleanThreshold``'s and ``faintThreshold``'s, a clean frame being quiet too;
+    on a quiet one ``faintThreshold``'s; else ``threshold``'s), read back as JS's frameTaken
+    reads it: the first of threshold, faintThreshold, cleanThreshold with that square."""
+    square = {k: uniform_value("detector", k, opts[k]) for k in THRESHOLD_OPTIONS}
     if clean:
-        clean2 = uniform_value("detector", "cleanThreshold", opts["cleanThreshold"])
-        faint2 = uniform_value("detector", "faintThreshold", opts["faintThreshold"])
-        return "cleanThreshold" if clean2 <= faint2 else "faintThreshold"
-    return "faintThreshold" if quiet else "threshold"
+        taken = min(square["cleanThreshold"], square["faintThreshold"])
+    else:
+        taken = square["faintThreshold" if quiet else "threshold"]
+    return next(k for k in THRESHOLD_OPTIONS if square[k] == taken)
+
+
+THRESHOLD_OPTIONS = ("threshold", "faintThreshold", "cleanThreshold")
 
 
 def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
