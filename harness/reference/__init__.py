@@ -248,17 +248,19 @@ class Stages:
     threshold: float = 0.0  # …and the atom threshold (frame_threshold's option's value)
 
 
-def frame_threshold(opts: dict[str, Any], quiet: bool, clean: bool) -> str:
-    """The option whose value a frame's atoms take: noise.frag's threshold² (on a clean frame
-    the lower of ``cleanThreshold``'s and ``faintThreshold``'s, a clean frame being quiet too;
-    on a quiet one ``faintThreshold``'s; else ``threshold``'s), read back as JS's frameTaken
-    reads it: the first of threshold, faintThreshold, cleanThreshold with that square."""
+def frame_threshold(opts: dict[str, Any], quiet: bool, clean: bool) -> tuple[str, bool]:
+    """The option whose value a frame's atoms take, and whether its square is below
+    ``threshold``'s: noise.frag's threshold² (on a clean frame the lower of
+    ``cleanThreshold``'s and ``faintThreshold``'s, a clean frame being quiet too; on a quiet one
+    ``faintThreshold``'s; else ``threshold``'s), read back as JS's frameTaken reads it: the
+    first of threshold, faintThreshold, cleanThreshold with that square."""
     square = {k: uniform_value("detector", k, opts[k]) for k in THRESHOLD_OPTIONS}
     if clean:
         taken = min(square["cleanThreshold"], square["faintThreshold"])
     else:
         taken = square["faintThreshold" if quiet else "threshold"]
-    return next(k for k in THRESHOLD_OPTIONS if square[k] == taken)
+    name = next(k for k in THRESHOLD_OPTIONS if square[k] == taken)
+    return name, taken < square["threshold"]
 
 
 THRESHOLD_OPTIONS = ("threshold", "faintThreshold", "cleanThreshold")
@@ -277,10 +279,8 @@ def run(image: np.ndarray, options: dict[str, Any] | None = None) -> Stages:
     quiet, clean = frame_noise(luma)
     kernel = frame_kernel(luma, opts["blur"], (quiet, clean))
     gx, gy = gradient(luma, kernel)
-    threshold = opts[frame_threshold(opts, quiet, clean)]
-    below = uniform_value("detector", "threshold", threshold) < uniform_value(
-        "detector", "threshold", opts["threshold"]
-    )
+    option, below = frame_threshold(opts, quiet, clean)
+    threshold = opts[option]
     at = atoms(gx, gy, threshold, opts["angleBins"], clean=clean)
     stages = from_atoms(luma, gx, gy, at, opts, clean=clean and below)
     stages.kernel, stages.threshold = 2 * kernel + 3, float(threshold)
