@@ -214,6 +214,13 @@ PER_FRAME = {"blur": 3}
 
 
 @functools.cache
+def dark_phone_frame() -> np.ndarray:
+    """A flat dark frame through the broadened high-noise camera (Bayer noise, demosaicked,
+    JPEG): the 2×2 blocks alone would call it clean; their 4×4 blocks' sums do not."""
+    rng = np.random.default_rng(1)
+    return synthetic._camera(np.full((120, 160), 60.0), synthetic.CAMERAS["high"], rng)
+
+
 def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
     """Frames for `blur` 3: a noisy one (the 9x9), two sharp photos, two that keep the 7x7,
     box.png blurred (its texture reads as noise: the 9x9), a flat frame (clean, no strong
@@ -229,6 +236,7 @@ def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
     noisy = synthetic.gaussian_blur(step, 2.0) + rng.normal(0, 12, step.shape)
     return (
         ("noisy step", np.clip(np.rint(noisy), 0, 255).astype(np.uint8)),
+        ("dark phone frame", dark_phone_frame()),  # clean by the 2×2 blocks, not by the 4×4's
         ("box.png", photo("box.png")),
         ("sudoku.png", photo("sudoku.png")),
         ("left01.jpg", photo("left01.jpg")),

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
 import pytest
 
@@ -331,6 +333,28 @@ def test_frame_noise_is_read_from_the_median_block_gradient(
     rng = np.random.default_rng(1)
     noise = np.clip(np.rint(128 + rng.normal(0, sigma, (120, 160))), 0, 255).astype(np.uint8)
     assert ref.frame_noise(ref.luminance(noise)) == (quiet, clean)
+
+
+def test_noise_that_jpeg_and_demosaicking_spread_is_not_clean(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # A flat dark frame through the broadened high-noise camera (σ ≈ 6 per photosite, bilinear
+    # demosaicking, JPEG at quality 35-60): fewer than half its 2×2 blocks have |g|² above the
+    # clean bound, since the smoothing moved the noise to lower frequencies, but the 4×4
+    # blocks' sums keep it (atoms.NOISE_CLEAN_COARSE2), so it is not clean. Noise of σ 0.5
+    # stays clean at both scales.
+    atoms = sys.modules["harness.reference.atoms"]
+    rng = np.random.default_rng(1)
+    calm = np.clip(np.rint(60 + rng.normal(0, 0.5, (120, 160))), 0, 255).astype(np.uint8)
+    frames = [
+        synthetic._camera(np.full(size, 60.0), synthetic.CAMERAS["high"], np.random.default_rng(k))
+        for size, k in (((120, 160), 1), ((241, 322), 4))
+    ]
+    lumas = [ref.luminance(f) for f in frames]
+    assert [ref.frame_noise(luma) for luma in lumas] == [(True, False)] * 2
+    assert ref.frame_noise(ref.luminance(calm)) == (True, True)
+    monkeypatch.setattr(atoms, "NOISE_CLEAN_COARSE2", 2**31 - 1)  # the 2×2 blocks alone
+    assert [ref.frame_noise(luma) for luma in lumas] == [(True, True)] * 2
 
 
 def blurred(image: np.ndarray, sigma: float) -> np.ndarray:

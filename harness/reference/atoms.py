@@ -166,26 +166,49 @@ def reduced_direction(ox: np.ndarray, oy: np.ndarray) -> np.ndarray:
 #   edges of 8–15 grey levels count.
 # A textured photo's median is its texture's as well as its noise's: a frame of foliage or
 # brick (median |g|² 200–400) keeps ``threshold``, as before.
+# Noise that is correlated over a few pixels hides from the 2×2 gradient: JPEG at low quality
+# keeps an 8×8 block's low frequencies and drops its high ones, and demosaicking averages
+# neighbouring photosites, so a dark, noisy phone frame (σ ≈ 6) can show a 2×2 median of 8.
+# So a block counts as clean only when the same gradient one scale up is small too: on the
+# 4×4 block from the same top-left pixel, the 2×2 gradient of its four 2×2 sums. The sums of
+# noise of σ have σ 2σ and lie 2 px apart, so |g|² of the sums is 16× that of 2×2 means;
+# NOISE_CLEAN_COARSE2 = 512 bounds the means' |g|² by 32, σ of the means ≲ 2.4 grey levels
+# (i.i.d. noise: σ ≲ 4.8, so it never decides for white noise, which the fine bound catches
+# first). The tuning frames: broadened low-noise coarse medians 64–260, broadened high-noise
+# 576–1090 (its one 2×2-clean frame, JPEG-flattened, at 576); 352–700 all decide the same.
 NOISE_STEP = 4  # the sampled blocks' top-left pixels: every 4th column and row
 NOISE_QUIET_MEDIAN2 = 160  # 5.5σ² at σ = 5.4 grey levels
 NOISE_CLEAN_MEDIAN2 = 8  # 5.5σ² at σ = 1.2 grey levels
+NOISE_CLEAN_COARSE2 = 512  # the 2×2 sums' |g|²: 16 × 32, σ of the 2×2 means ≲ 2.4
+
+
+def lsd_gradient2(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """LSD's 2×2 |g|² of the values a b / c d (top-left, top-right / bottom-left, bottom-right)."""
+    com1, com2 = d - a, b - c
+    return (com1 + com2) ** 2 + (com1 - com2) ** 2
 
 
 def noise_counts(luma: np.ndarray) -> tuple[int, int, int]:
-    """(blocks with |g|² > NOISE_QUIET_MEDIAN2, blocks with |g|² > NOISE_CLEAN_MEDIAN2, blocks
-    sampled): the 2×2 blocks with top-left pixel (x, y), x and y multiples of NOISE_STEP,
-    x ≤ W - 2, y ≤ H - 2."""
+    """(blocks with |g|² > NOISE_QUIET_MEDIAN2, blocks not clean, blocks sampled): the 2×2
+    blocks with top-left pixel (x, y), x and y multiples of NOISE_STEP, x ≤ W - 2, y ≤ H - 2.
+    A block is not clean when its |g|² > NOISE_CLEAN_MEDIAN2 or its 4×4 block's (the 2×2
+    gradient of the 2×2 sums, pixels beyond the image clamped to its last row and column)
+    > NOISE_CLEAN_COARSE2."""
     y = luma.astype(np.int32)
     h, w = y.shape
     xs, ys = np.arange(0, w - 1, NOISE_STEP), np.arange(0, h - 1, NOISE_STEP)
-    a = y[np.ix_(ys, xs)]
-    b = y[np.ix_(ys, xs + 1)]
-    c = y[np.ix_(ys + 1, xs)]
-    d = y[np.ix_(ys + 1, xs + 1)]
-    com1, com2 = d - a, b - c
-    mag2 = (com1 + com2) ** 2 + (com1 - com2) ** 2
+
+    def at(dy: int, dx: int) -> np.ndarray:
+        return y[np.ix_(np.minimum(ys + dy, h - 1), np.minimum(xs + dx, w - 1))]
+
+    def sums(dy: int, dx: int) -> np.ndarray:
+        return at(dy, dx) + at(dy, dx + 1) + at(dy + 1, dx) + at(dy + 1, dx + 1)
+
+    mag2 = lsd_gradient2(at(0, 0), at(0, 1), at(1, 0), at(1, 1))
+    coarse2 = lsd_gradient2(sums(0, 0), sums(0, 2), sums(2, 0), sums(2, 2))
     quiet = int(np.count_nonzero(mag2 > NOISE_QUIET_MEDIAN2))
-    return quiet, int(np.count_nonzero(mag2 > NOISE_CLEAN_MEDIAN2)), int(mag2.size)
+    unclean = (mag2 > NOISE_CLEAN_MEDIAN2) | (coarse2 > NOISE_CLEAN_COARSE2)
+    return quiet, int(np.count_nonzero(unclean)), int(mag2.size)
 
 
 def frame_noise(luma: np.ndarray) -> tuple[bool, bool]:

@@ -5,7 +5,10 @@
 // NOISE_STEP grid; most blocks hold no edge, so their median |g|² is the noise's (i.i.d.
 // noise of σ grey levels: |g|² exponential with mean 8σ², median ≈ 5.5σ²). One fragment per
 // tile of u_tile blocks (a fixed 16×16 grid of tiles over u_blocks blocks) counts the blocks
-// with |g|² above NOISE_QUIET_MEDIAN2 (x) and above NOISE_CLEAN_MEDIAN2 (y).
+// with |g|² above NOISE_QUIET_MEDIAN2 (x) and the blocks that are not clean (y): |g|² above
+// NOISE_CLEAN_MEDIAN2, or the same gradient of the four 2×2 sums of the 4×4 block from that
+// pixel above NOISE_CLEAN_COARSE2 (noise that JPEG or demosaicking spreads over a few pixels
+// hides from the 2×2 gradient but not from the sums'; atoms.py has the bound's maths).
 // harness/reference/atoms.py (noise_counts) counts the same.
 // The same fragment counts the frame's edge width on its tile of u_sampleTile samples, pixels
 // (8 + 16i, 8 + 16j): the *strong* samples (w; a 7×7 |g₇| of a step of at least EDGE_STRONG_STEP
@@ -23,6 +26,7 @@ out ivec4 o_count;
 const int NOISE_STEP = 4;
 const int NOISE_QUIET_MEDIAN2 = 160;  // 5.5σ² at σ = 5.4 grey levels
 const int NOISE_CLEAN_MEDIAN2 = 8;    // 5.5σ² at σ = 1.2 grey levels
+const int NOISE_CLEAN_COARSE2 = 512;  // the 2×2 sums' |g|²: σ of the 2×2 means ≲ 2.4
 const int EDGE_STEP = 16;
 const int EDGE_STRONG2 = 640000;   // (40 · EDGE_STRONG_STEP)², EDGE_STRONG_STEP = 20
 const int EDGE_SQUARE_SHIFT = 8;   // both squares < 2^30 before, so 324 · (b >> 8) < 2^31
@@ -59,23 +63,37 @@ ivec2 edgeSample(ivec2 p, ivec2 last) {
   return ivec2(int(strong && EDGE_SHARP_G5 * a >= EDGE_SHARP_G7 * b), int(strong));
 }
 
+// LSD's 2×2 |g|² of a b / c d (top-left, top-right / bottom-left, bottom-right).
+int gradient2(int a, int b, int c, int d) {
+  int com1 = d - a, com2 = b - c;
+  int gx = com1 + com2, gy = com1 - com2;
+  return gx * gx + gy * gy;
+}
+
+// The 2×2 sum of lumas from p, pixels beyond the frame clamped to its last row and column.
+int sum2x2(ivec2 p, ivec2 last) {
+  return lumaAt(u_frame, min(p, last)) + lumaAt(u_frame, min(p + ivec2(1, 0), last)) +
+         lumaAt(u_frame, min(p + ivec2(0, 1), last)) + lumaAt(u_frame, min(p + ivec2(1, 1), last));
+}
+
 void main() {
   ivec2 o = ivec2(gl_FragCoord.xy);
   ivec2 first = o * u_tile, last = min(first + u_tile, u_blocks);
+  ivec2 corner = textureSize(u_frame, 0) - 1;  // the frame's last pixel
   ivec2 above = ivec2(0);
   for (int by = first.y; by < last.y; by++) {
     for (int bx = first.x; bx < last.x; bx++) {
       ivec2 b = ivec2(bx, by) * NOISE_STEP;
       int a = lumaAt(u_frame, b), r = lumaAt(u_frame, b + ivec2(1, 0));
       int c = lumaAt(u_frame, b + ivec2(0, 1)), d = lumaAt(u_frame, b + ivec2(1, 1));
-      int com1 = d - a, com2 = r - c;
-      int gx = com1 + com2, gy = com1 - com2;
-      int mag2 = gx * gx + gy * gy;
-      above += ivec2(int(mag2 > NOISE_QUIET_MEDIAN2), int(mag2 > NOISE_CLEAN_MEDIAN2));
+      int mag2 = gradient2(a, r, c, d);
+      int coarse2 = gradient2(a + r + c + d, sum2x2(b + ivec2(2, 0), corner),
+                              sum2x2(b + ivec2(0, 2), corner), sum2x2(b + ivec2(2, 2), corner));
+      bool unclean = mag2 > NOISE_CLEAN_MEDIAN2 || coarse2 > NOISE_CLEAN_COARSE2;
+      above += ivec2(int(mag2 > NOISE_QUIET_MEDIAN2), int(unclean));
     }
   }
   ivec2 edges = ivec2(0);
-  ivec2 corner = textureSize(u_frame, 0) - 1;  // the frame's last pixel
   ivec2 firstSample = o * u_sampleTile, lastSample = min(firstSample + u_sampleTile, u_samples);
   for (int sy = firstSample.y; sy < lastSample.y; sy++) {
     for (int sx = firstSample.x; sx < lastSample.x; sx++) {
