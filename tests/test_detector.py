@@ -154,6 +154,26 @@ def test_a_clean_frame_takes_the_clean_threshold_on_the_gpu(harness: Harness) ->
     assert harness.detect(quiet, {"cleanThreshold": 1}).threshold == 30
 
 
+@engines
+def test_a_clean_frame_takes_the_clean_strength_cut_on_the_gpu(harness: Harness) -> None:
+    # As the twin's test: a 14 px square 10 grey levels up on a clean frame, whose sides'
+    # strength (≈ 0.56) is under minScore, is kept by cleanMinScore (0) and pass nfa's test, on
+    # the merged list and on the fitted one (mergeGap -1); cleanMinScore 0.75 cuts it again, and
+    # a frame that is not clean ignores cleanMinScore.
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 10
+    image[50:64, 130:144] += 10
+    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    for options, count in (({}, 8), ({"mergeGap": -1}, 8), ({"cleanMinScore": 0.75}, 4)):
+        found = harness.detect(clean, options).segments
+        assert_same_segments(found, ref.detect(clean, options), f"clean square {options}")
+        assert len(found) == count, options
+    rng = np.random.default_rng(2)
+    quiet = np.clip(np.rint(clean + rng.normal(0, 2.0, clean.shape)), 0, 255).astype(np.uint8)
+    ignored = harness.detect(quiet, {"cleanMinScore": 1e6}).segments
+    assert_same_segments(ignored, harness.detect(quiet).segments, "σ 2: not clean")
+
+
 STAGES = [
     "gradient",
     "atoms",
@@ -447,8 +467,9 @@ def test_merge_is_exact_with_more_long_segments_than_its_long_list_holds(
 
 def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
     # Two 16 px squares: one faint (contrast 30: each side scores about 16 × 30 / 255 ≈ 1.9,
-    # above the default cut but below 2.2), one strong (contrast 120), and a long faint edge
-    # (200 px at contrast 30 scores ≈ 24). All are clean, so the NFA test keeps every side.
+    # above minScore's default but below 2.2), one strong (contrast 120), and a long faint edge
+    # (200 px at contrast 30 scores ≈ 24). All are clean, so the NFA test keeps every side, and
+    # the frame is clean, so its strength cut is cleanMinScore's, and minScore does not count.
     image = np.full((120, 300), 100, np.uint8)
     image[30:46, 30:46] = 130
     image[30:46, 90:106] = 220
@@ -461,9 +482,10 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
 
     for options in (
         {},
-        {"minScore": 0},
+        {"cleanMinScore": 0.75},
+        {"cleanMinScore": 2.2},
+        {"cleanMinScore": 2.2, "mergeGap": -1},
         {"minScore": 2.2},
-        {"minScore": 2.2, "mergeGap": -1},
         {"mergeGap": -1},
     ):
         got = harness.detect(image, options).segments
@@ -474,7 +496,8 @@ def test_min_score_drops_short_faint_segments_only(harness: Harness) -> None:
         faint = sides(got, 25, 51, 25, 51)
         assert sides(got, 85, 111, 25, 51) == 4, f"{options}: the strong square has 4 sides"
         assert sides(got, 45, 255, 75, 85) == 1, f"{options}: the long faint edge is kept"
-        assert faint == (4 if opts["minScore"] < 1.9 else 0), f"{options}: {faint} faint sides"
+        cut = opts["cleanMinScore"]
+        assert faint == (4 if cut < 1.9 else 0), f"{options}: {faint} faint sides"
 
 
 @engines

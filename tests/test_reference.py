@@ -306,7 +306,8 @@ def test_short_clean_faint_sides_are_found_and_were_not_before() -> None:
         on_x = min(abs(x1 - (x0 + d)) for x0 in (30, 110) for d in (-0.5, 11.5)) < 1.0
         on_y = min(abs(y1 - (y0 + d)) for y0 in (20, 60) for d in (-0.5, 11.5)) < 1.0
         assert (on_x and abs(x2 - x1) < 1.0) or (on_y and abs(y2 - y1) < 1.0)
-    assert len(ref.detect(image, {"minScore": 2.2, "logEpsilon": 1000})) == 0  # the old default
+    # the old default cut (on a clean frame it is cleanMinScore's)
+    assert len(ref.detect(image, {"cleanMinScore": 2.2, "logEpsilon": 1000})) == 0
 
 
 @pytest.mark.parametrize("sigma", [12.0, 20.0])
@@ -432,6 +433,33 @@ def test_a_clean_frame_takes_the_clean_threshold() -> None:
     ).astype(np.uint8)
     assert ref.frame_noise(ref.luminance(quiet)) == (True, False)
     np.testing.assert_array_equal(ref.detect(quiet, {"cleanThreshold": 1}), ref.detect(quiet))
+
+
+def test_a_clean_frame_takes_the_clean_strength_cut() -> None:
+    # A clean frame (as above) with a 14 px square 10 grey levels above the background: its
+    # sides' strength, length × contrast / 255 ≈ 0.56, is under minScore (0.75), but a clean
+    # frame takes cleanMinScore (0) and its NFA test alone keeps them. cleanMinScore at
+    # minScore cuts them again; a clean frame ignores minScore, a frame that is not clean
+    # ignores cleanMinScore.
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 10
+    image[50:64, 130:144] += 10
+    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    found = ref.detect(clean)
+    lengths = np.sort(found[:, ref.FIELDS.index("length")])
+    assert (np.abs(lengths - [14, 14, 14, 14, 60, 60, 80, 80]) < 1).all(), lengths
+    short = found[found[:, ref.FIELDS.index("length")] < 20]
+    assert (
+        short[:, ref.FIELDS.index("length")] * short[:, ref.FIELDS.index("contrast")] < 0.75 * 255
+    ).all()
+    assert len(ref.detect(clean, {"cleanMinScore": 0.75})) == 4
+    np.testing.assert_array_equal(ref.detect(clean, {"minScore": 1e6}), found)
+    assert len(ref.detect(clean, {"cleanMinScore": 1e6})) == 0
+    rng = np.random.default_rng(2)
+    quiet = np.clip(
+        np.rint(synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)), 0, 255
+    ).astype(np.uint8)
+    np.testing.assert_array_equal(ref.detect(quiet, {"cleanMinScore": 1e6}), ref.detect(quiet))
 
 
 def test_a_quiet_frame_takes_the_faint_threshold_and_a_noisy_one_not() -> None:

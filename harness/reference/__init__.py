@@ -296,7 +296,8 @@ def from_atoms(
     clean: bool = False,
 ) -> Stages:
     """Stages segment-map, scan and line-list (with the merge) from given line atoms; ``clean``:
-    the frame is clean (``frame_noise``), so the NFA test takes its lower gradient bound."""
+    the frame is clean (``frame_noise``) and its threshold below ``threshold``, so the NFA test
+    takes its lower gradient bound and the strength cut ``cleanMinScore``."""
     bins, gap = opts["angleBins"], opts["gap"]
     h, w = at.bin.shape
     succ = cut_corners(at, link(at, bins, gap), bins, gap)
@@ -312,8 +313,11 @@ def from_atoms(
     # The score filter and the NFA test (keep_scored, keep_valid), the rank (rank_segments:
     # score becomes the rank, nfa is set), then the extension of the ends to a tip
     # (extend_ends): pass nfa validates and ranks the refined segment, then moves its ends.
+    # A clean frame's strength cut is cleanMinScore's (pass nfa takes it from the noise texel's
+    # y, as it takes the gradient bound): no noise lays down faint runs there.
     f32 = np.float32
-    keep = merged[:, FIELDS.index("score")] >= f32(opts["minScore"])
+    min_score = opts["cleanMinScore"] if clean else opts["minScore"]
+    keep = merged[:, FIELDS.index("score")] >= f32(min_score)
     merged, steps = merged[keep], steps[keep]
     bound = NFA_MIN_GRADIENT2_CLEAN if clean else NFA_MIN_GRADIENT2
     log_nfa = segment_log10_nfa(merged, luma, bins, bound)

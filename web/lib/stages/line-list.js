@@ -96,12 +96,11 @@ export class LineListStage {
       u_nodes: nodes.nodes, u_geometry: nodes.geometry,
       u_a: scanState.textures[0], u_b: scanState.textures[1],
       u_bins: tables.bins, u_frame: frame,
-    }, { u_levels: p.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH,
-      u_minScore: opts.mergeGap >= 0 ? 0 : opts.minScore }); // the merge filters its chains
+    }, { u_levels: p.levels, u_maxSegments: opts.maxSegments, u_outWidth: OUT_WIDTH });
     timer.done('linelist', this.target);
     if (opts.mergeGap >= 0) {
       this.merge.run(passes, this, { blockLevel: atomsPyramid.blockLevel, width, height,
-        mergeGap: opts.mergeGap, minScore: opts.minScore, maxSegments: opts.maxSegments,
+        mergeGap: opts.mergeGap, maxSegments: opts.maxSegments,
         marked }, timer);
     }
     this.validate(passes, { frame, noise, width, height, opts }, timer);
@@ -122,7 +121,9 @@ export class LineListStage {
     }, { u_levels: this.pyramid.levels, u_maxSegments: opts.maxSegments, u_p: 2 / bins,
       u_cos2: Math.cos((2 * Math.PI) / bins) ** 2,
       u_logTests: Math.log10(width * height * bins * NFA_WIDTHS),
-      u_logEpsilon: uniformValue('detector', 'logEpsilon', opts.logEpsilon) });
+      u_logEpsilon: uniformValue('detector', 'logEpsilon', opts.logEpsilon),
+      u_minScore: uniformValue('detector', 'minScore', opts.minScore),
+      u_cleanMinScore: uniformValue('detector', 'cleanMinScore', opts.cleanMinScore) });
     timer.done('nfa', this.validatedTarget);
   }
 

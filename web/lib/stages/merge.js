@@ -66,7 +66,7 @@ export class MergeStep {
    * Merges the line list `list` (the line-list stage) into `list.mergedTarget`. `marked`: how
    * many entries merge.mark scatters a point for (see LineListStage.run).
    */
-  run(passes, list, { blockLevel, width, height, mergeGap, minScore, maxSegments, marked },
+  run(passes, list, { blockLevel, width, height, mergeGap, maxSegments, marked },
     timer) {
     const m = this.m;
     const { rows } = list;
@@ -114,7 +114,7 @@ export class MergeStep {
     }
     // The last pass of jumps writes the merged list.
     passes['merge.out'].run(listRows(list.mergedTarget), { ...lookup, u_a: read.textures[0],
-      u_b: read.textures[1] }, { ...u, u_minScore: minScore });
+      u_b: read.textures[1] }, u);
     timer.done('merge', list.mergedTarget);
   }
 

@@ -13,7 +13,6 @@
 // keeps its chains' outer ones, and nfa moves the ends by them once a segment is validated.
 uniform int u_maxSegments;
 uniform int u_outWidth;
-uniform float u_minScore;  // without the merge: segments scoring less are dropped (length 0)
 uniform isampler2D u_nodes;
 uniform sampler2D u_geometry;
 uniform isampler2D u_flags;  // per node code: 1 = starts a segment (scan.last, startMask)
@@ -212,7 +211,6 @@ void main() {
   vec2 p2 = vec2(c.x + v.x * t2, c.y + v.y * t2);
   float length_ = t2 - t1;
 
-  if (score < u_minScore) return;
   o_ends = vec4(p1, p2);
   o_shape = vec4(length_, angle, float(layer | (k1 << 6) | (k2 << 11)), score);
   o_extra = vec4(contrast, angle < 180.0 ? 1.0 : -1.0, n, rms);

@@ -31,6 +31,8 @@ uniform float u_p;          // 2 / bins: the share of directions within one bin 
 uniform float u_cos2;       // cos²(360° / bins)
 uniform float u_logTests;   // log10(W·H·bins·3)
 uniform float u_logEpsilon;
+uniform float u_minScore;       // the strength cut before the test (merged chains: summed)
+uniform float u_cleanMinScore;  // the same where the noise texel's y is 1
 uniform isampler2D u_noise; // pass noise: y = 1 where the frame is clean
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
@@ -84,10 +86,14 @@ void main() {
   o_ends = o_shape = o_extra = vec4(0.0);
   if (i >= min(pyramidTotal(), u_maxSegments)) return;
   vec4 shape = texelFetch(u_shape, t, 0);
-  if (shape.x <= 0.0) return;  // merged away, or below minScore
+  if (shape.x <= 0.0) return;  // merged away
+  // A clean frame whose threshold is below threshold (the noise texel's y): the NFA counts
+  // fainter gradients and the strength cut is cleanMinScore's (no noise lays down faint runs
+  // there, so the test alone judges); elsewhere LSD's bound and minScore.
+  bool clean = texelFetch(u_noise, ivec2(0), 0).y == 1;
+  if (shape.w < (clean ? u_cleanMinScore : u_minScore)) return;
   vec4 ends = texelFetch(u_ends, t, 0);
-  int bound = texelFetch(u_noise, ivec2(0), 0).y == 1 ? NFA_MIN_GRADIENT2_CLEAN
-                                                      : NFA_MIN_GRADIENT2;
+  int bound = clean ? NFA_MIN_GRADIENT2_CLEAN : NFA_MIN_GRADIENT2;
   vec2 e = ends.zw - ends.xy;
   vec2 v = e / max(shape.x, 1e-6);
   int m = max(1, int(floor(shape.x)));

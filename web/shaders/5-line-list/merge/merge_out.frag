@@ -6,12 +6,10 @@
 // (merge_chain.glsl), which writes the merged line list from each chain's final state (so no
 // pass reads the state again). A chain head reports from its own start to its tail's end, with
 // summed score and atoms, length-weighted contrast and the largest rms; the other pieces of a
-// chain write zeros (length 0) and are dropped when the list is read back, as are chains whose
-// summed score is below u_minScore. The bin field keeps the head's bin and the extension steps
-// of the chain's outer ends (bits 6-10: the head's at p1, 11-15: the tail's at p2; see
-// linelist.frag), which nfa applies.
-uniform float u_minScore;
-
+// chain write zeros (length 0) and are dropped when the list is read back (pass nfa cuts
+// the chains whose summed score is below minScore). The bin field keeps the head's bin and
+// the extension steps of the chain's outer ends (bits 6-10: the head's at p1, 11-15: the
+// tail's at p2; see linelist.frag), which nfa applies.
 layout(location = 0) out vec4 o_ends;
 layout(location = 1) out vec4 o_shape;
 layout(location = 2) out vec4 o_extra;
@@ -26,7 +24,6 @@ void main() {
   vec4 b;
   jump(a, b);
   if (a.w == 0) return;
-  if (b.x < u_minScore) return;
   ivec2 tail = listTexel(a.y);
   vec2 p1 = texelFetch(u_ends, t, 0).xy;
   vec2 p2 = texelFetch(u_ends, tail, 0).zw;
