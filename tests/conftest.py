@@ -113,6 +113,25 @@ def end_errors(segments: np.ndarray, sides: np.ndarray) -> np.ndarray:
     return np.minimum(same, swapped)
 
 
+def clean_rectangle(square: bool = False) -> np.ndarray:
+    """The clean-frame tests' scene, 160×120: an 80×60 rectangle 10 grey levels above a ground
+    of 100 (with ``square``, also a 14 px square 10 above it), blurred by σ 0.7 as a lens
+    would, no noise: a clean frame (noise σ ≲ 1.2)."""
+    from harness import synthetic
+
+    image = np.full((120, 160), 100.0)
+    image[30:90, 40:120] += 10
+    if square:
+        image[50:64, 130:144] += 10
+    return np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+
+
+def with_noise(image: np.ndarray, sigma: float = 2.0, seed: int = 2) -> np.ndarray:
+    """``image`` with Gaussian noise of ``sigma`` grey levels (σ 2: a quiet frame, not clean)."""
+    rng = np.random.default_rng(seed)
+    return np.clip(np.rint(image + rng.normal(0, sigma, image.shape)), 0, 255).astype(np.uint8)
+
+
 def reports_per_side(seg: np.ndarray, sides: np.ndarray, tol: float = 1.5) -> np.ndarray:
     """How many segments have both ends within ``tol`` px of each side's ends."""
     return (end_errors(seg, sides) < tol).sum(axis=0)

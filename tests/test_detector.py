@@ -11,7 +11,7 @@ import pytest
 from harness import Harness, HarnessError, synthetic
 from harness import reference as ref
 
-from .conftest import photo, photo_names, reports_per_side
+from .conftest import clean_rectangle, photo, photo_names, reports_per_side, with_noise
 
 pytestmark = pytest.mark.browser
 # The tests marked `engines` run in every engine of the matrix (tests/conftest.py): a
@@ -139,9 +139,7 @@ def test_a_clean_frame_takes_the_clean_threshold_on_the_gpu(harness: Harness) ->
     # cleanThreshold (14) and its four sides are found, as in the twin; with cleanThreshold at
     # threshold it takes 30 and finds none. A frame with noise of σ 2 (quiet, not clean) keeps
     # 30 whatever cleanThreshold says.
-    image = np.full((120, 160), 100.0)
-    image[30:90, 40:120] += 10
-    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    clean = clean_rectangle()
     found = harness.detect(clean)
     assert_same_segments(found.segments, ref.detect(clean), "clean rectangle")
     assert found.threshold == 14
@@ -149,9 +147,7 @@ def test_a_clean_frame_takes_the_clean_threshold_on_the_gpu(harness: Harness) ->
     off = harness.detect(clean, {"cleanThreshold": 30})
     assert off.threshold == 30
     assert len(off.segments) == 0
-    rng = np.random.default_rng(2)
-    quiet = np.clip(np.rint(clean + rng.normal(0, 2.0, clean.shape)), 0, 255).astype(np.uint8)
-    assert harness.detect(quiet, {"cleanThreshold": 1}).threshold == 30
+    assert harness.detect(with_noise(clean), {"cleanThreshold": 1}).threshold == 30
 
 
 @engines
@@ -160,16 +156,12 @@ def test_a_clean_frame_takes_the_clean_strength_cut_on_the_gpu(harness: Harness)
     # strength (≈ 0.56) is under minScore, is kept by cleanMinScore (0) and pass nfa's test, on
     # the merged list and on the fitted one (mergeGap -1); cleanMinScore 0.75 cuts it again, and
     # a frame that is not clean ignores cleanMinScore.
-    image = np.full((120, 160), 100.0)
-    image[30:90, 40:120] += 10
-    image[50:64, 130:144] += 10
-    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    clean = clean_rectangle(square=True)
     for options, count in (({}, 8), ({"mergeGap": -1}, 8), ({"cleanMinScore": 0.75}, 4)):
         found = harness.detect(clean, options).segments
         assert_same_segments(found, ref.detect(clean, options), f"clean square {options}")
         assert len(found) == count, options
-    rng = np.random.default_rng(2)
-    quiet = np.clip(np.rint(clean + rng.normal(0, 2.0, clean.shape)), 0, 255).astype(np.uint8)
+    quiet = with_noise(clean)
     ignored = harness.detect(quiet, {"cleanMinScore": 1e6}).segments
     assert_same_segments(ignored, harness.detect(quiet).segments, "σ 2: not clean")
 

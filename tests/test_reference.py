@@ -10,7 +10,7 @@ import pytest
 from harness import reference as ref
 from harness import synthetic
 
-from .conftest import end_errors, photo, reports_per_side
+from .conftest import clean_rectangle, end_errors, photo, reports_per_side, with_noise
 
 
 def test_float_luma_of_the_shaders_is_the_integer_formula_for_every_colour() -> None:
@@ -417,9 +417,7 @@ def test_a_clean_frame_takes_the_clean_threshold() -> None:
     # which takes cleanThreshold (14) by default, so its sides are found; with cleanThreshold
     # at threshold (off) they are not (the 5×5's |g| at a step of 10 blurred by σ 0.7 is under
     # 16 × 30: 48 per grey level at an ideal step); a lower faintThreshold wins there too.
-    image = np.full((120, 160), 100.0)
-    image[30:90, 40:120] += 10
-    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    clean = clean_rectangle()
     assert ref.frame_noise(ref.luminance(clean)) == (True, True)
     found = ref.run(clean)
     assert found.threshold == 14
@@ -427,10 +425,7 @@ def test_a_clean_frame_takes_the_clean_threshold() -> None:
     assert len(ref.detect(clean, {"cleanThreshold": 30})) == 0, "cleanThreshold 30 is off"
     assert ref.run(clean, {"faintThreshold": 10}).threshold == 10
     # On a quiet frame that is not clean (σ 2), cleanThreshold does nothing.
-    rng = np.random.default_rng(2)
-    quiet = np.clip(
-        np.rint(synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)), 0, 255
-    ).astype(np.uint8)
+    quiet = with_noise(clean)
     assert ref.frame_noise(ref.luminance(quiet)) == (True, False)
     np.testing.assert_array_equal(ref.detect(quiet, {"cleanThreshold": 1}), ref.detect(quiet))
 
@@ -441,10 +436,7 @@ def test_a_clean_frame_takes_the_clean_strength_cut() -> None:
     # frame takes cleanMinScore (0) and its NFA test alone keeps them. cleanMinScore at
     # minScore cuts them again; a clean frame ignores minScore, a frame that is not clean
     # ignores cleanMinScore.
-    image = np.full((120, 160), 100.0)
-    image[30:90, 40:120] += 10
-    image[50:64, 130:144] += 10
-    clean = np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
+    clean = clean_rectangle(square=True)
     found = ref.detect(clean)
     lengths = np.sort(found[:, ref.FIELDS.index("length")])
     assert (np.abs(lengths - [14, 14, 14, 14, 60, 60, 80, 80]) < 1).all(), lengths
@@ -455,10 +447,8 @@ def test_a_clean_frame_takes_the_clean_strength_cut() -> None:
     assert len(ref.detect(clean, {"cleanMinScore": 0.75})) == 4
     np.testing.assert_array_equal(ref.detect(clean, {"minScore": 1e6}), found)
     assert len(ref.detect(clean, {"cleanMinScore": 1e6})) == 0
-    rng = np.random.default_rng(2)
-    quiet = np.clip(
-        np.rint(synthetic.gaussian_blur(image, 0.7) + rng.normal(0, 2.0, image.shape)), 0, 255
-    ).astype(np.uint8)
+    quiet = with_noise(clean)
+    assert ref.frame_noise(ref.luminance(quiet)) == (True, False)
     np.testing.assert_array_equal(ref.detect(quiet, {"cleanMinScore": 1e6}), ref.detect(quiet))
 
 
