@@ -126,6 +126,16 @@ def clean_rectangle(square: bool = False) -> np.ndarray:
     return np.clip(np.rint(synthetic.gaussian_blur(image, 0.7)), 0, 255).astype(np.uint8)
 
 
+def dark_phone_frame(size: tuple[int, int] = (120, 160), seed: int = 1) -> np.ndarray:
+    """A flat dark frame (grey 60) through the broadened high-noise camera (Bayer noise,
+    demosaicked, JPEG at q35–60): the 2×2 blocks alone would call it clean; the 4×4 blocks'
+    sums do not."""
+    from harness import synthetic
+
+    rng = np.random.default_rng(seed)
+    return synthetic._camera(np.full(size, 60.0), synthetic.CAMERAS["high"], rng)
+
+
 def with_noise(image: np.ndarray, sigma: float = 2.0, seed: int = 2) -> np.ndarray:
     """``image`` with Gaussian noise of ``sigma`` grey levels (σ 2: a quiet frame, not clean)."""
     rng = np.random.default_rng(seed)

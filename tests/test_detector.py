@@ -11,7 +11,14 @@ import pytest
 from harness import Harness, HarnessError, synthetic
 from harness import reference as ref
 
-from .conftest import clean_rectangle, photo, photo_names, reports_per_side, with_noise
+from .conftest import (
+    clean_rectangle,
+    dark_phone_frame,
+    photo,
+    photo_names,
+    reports_per_side,
+    with_noise,
+)
 
 pytestmark = pytest.mark.browser
 # The tests marked `engines` run in every engine of the matrix (tests/conftest.py): a
@@ -226,13 +233,6 @@ PER_FRAME = {"blur": 3}
 
 
 @functools.cache
-def dark_phone_frame() -> np.ndarray:
-    """A flat dark frame through the broadened high-noise camera (Bayer noise, demosaicked,
-    JPEG): the 2×2 blocks alone would call it clean; their 4×4 blocks' sums do not."""
-    rng = np.random.default_rng(1)
-    return synthetic._camera(np.full((120, 160), 60.0), synthetic.CAMERAS["high"], rng)
-
-
 def per_frame_cases() -> tuple[tuple[str, np.ndarray], ...]:
     """Frames for `blur` 3: a noisy one (the 9x9), two sharp photos, two that keep the 7x7,
     box.png blurred (its texture reads as noise: the 9x9), a flat frame (clean, no strong

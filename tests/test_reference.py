@@ -10,7 +10,14 @@ import pytest
 from harness import reference as ref
 from harness import synthetic
 
-from .conftest import clean_rectangle, end_errors, photo, reports_per_side, with_noise
+from .conftest import (
+    clean_rectangle,
+    dark_phone_frame,
+    end_errors,
+    photo,
+    reports_per_side,
+    with_noise,
+)
 
 
 def test_float_luma_of_the_shaders_is_the_integer_formula_for_every_colour() -> None:
@@ -347,10 +354,7 @@ def test_noise_that_jpeg_and_demosaicking_spread_is_not_clean(
     atoms = sys.modules["harness.reference.atoms"]
     rng = np.random.default_rng(1)
     calm = np.clip(np.rint(60 + rng.normal(0, 0.5, (120, 160))), 0, 255).astype(np.uint8)
-    frames = [
-        synthetic._camera(np.full(size, 60.0), synthetic.CAMERAS["high"], np.random.default_rng(k))
-        for size, k in (((120, 160), 1), ((241, 322), 4))
-    ]
+    frames = [dark_phone_frame(), dark_phone_frame((241, 322), seed=4)]
     lumas = [ref.luminance(f) for f in frames]
     assert [ref.frame_noise(luma) for luma in lumas] == [(True, False)] * 2
     assert ref.frame_noise(ref.luminance(calm)) == (True, True)

@@ -182,10 +182,19 @@ NOISE_CLEAN_MEDIAN2 = 8  # 5.5σ² at σ = 1.2 grey levels
 NOISE_CLEAN_COARSE2 = 512  # the 2×2 sums' |g|²: 16 × 32, σ of the 2×2 means ≲ 2.4
 
 
-def lsd_gradient2(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
-    """LSD's 2×2 |g|² of the values a b / c d (top-left, top-right / bottom-left, bottom-right)."""
+def lsd_gradient(
+    a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """LSD's 2×2 gradient (gx, gy) of the values a b / c d (top-left, top-right / bottom-left,
+    bottom-right), luma.glsl's lsdGradient: the NFA test's (line_list) and the noise's."""
     com1, com2 = d - a, b - c
-    return (com1 + com2) ** 2 + (com1 - com2) ** 2
+    return com1 + com2, com1 - com2
+
+
+def lsd_gradient2(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> np.ndarray:
+    """LSD's 2×2 |g|² of a b / c d (see lsd_gradient)."""
+    gx, gy = lsd_gradient(a, b, c, d)
+    return gx * gx + gy * gy
 
 
 def noise_counts(luma: np.ndarray) -> tuple[int, int, int]:

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..options import uniform_value
-from .atoms import Atoms
+from .atoms import Atoms, lsd_gradient
 from .common import (
     bin_axes,
     fitted_direction,
@@ -507,9 +507,7 @@ def nfa_counts(
         inside = (x >= 0) & (x < w - 1) & (y >= 0) & (y < h - 1)
         x0, y0 = np.clip(x, 0, max(w - 2, 0)), np.clip(y, 0, max(h - 2, 0))
         x1, y1 = np.minimum(x0 + 1, w - 1), np.minimum(y0 + 1, h - 1)
-        com1 = lum[y1, x1] - lum[y0, x0]
-        com2 = lum[y0, x1] - lum[y1, x0]
-        gx, gy = com1 + com2, com1 - com2
+        gx, gy = lsd_gradient(lum[y0, x0], lum[y0, x1], lum[y1, x0], lum[y1, x1])
         mag2 = gx * gx + gy * gy
         dot = (-gy).astype(f32) * v[owner, 0] + gx.astype(f32) * v[owner, 1]
         aligned = inside & (mag2 >= min_gradient2) & (dot > 0)

@@ -10,3 +10,11 @@ int lumaAt(sampler2D frame, ivec2 p) {
   float s = dot(texelFetch(frame, p, 0).rgb, vec3(77.0 * 255.0, 150.0 * 255.0, 29.0 * 255.0));
   return int(floor((s + 128.5) * (1.0 / 256.0)));
 }
+
+// LSD's 2×2 gradient (gx, gy) of the lumas a b / c d (top-left, top-right / bottom-left,
+// bottom-right), integers: com1 = d - a, com2 = b - c, gx = com1 + com2, gy = com1 - com2.
+// Pass nfa tests its direction, pass noise.tiles its |g|² (the frame's noise).
+ivec2 lsdGradient(int a, int b, int c, int d) {
+  int com1 = d - a, com2 = b - c;
+  return ivec2(com1 + com2, com1 - com2);
+}

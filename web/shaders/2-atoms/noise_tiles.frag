@@ -63,11 +63,10 @@ ivec2 edgeSample(ivec2 p, ivec2 last) {
   return ivec2(int(strong && EDGE_SHARP_G5 * a >= EDGE_SHARP_G7 * b), int(strong));
 }
 
-// LSD's 2×2 |g|² of a b / c d (top-left, top-right / bottom-left, bottom-right).
+// LSD's 2×2 |g|² of a b / c d (luma.glsl's lsdGradient, as pass nfa takes it).
 int gradient2(int a, int b, int c, int d) {
-  int com1 = d - a, com2 = b - c;
-  int gx = com1 + com2, gy = com1 - com2;
-  return gx * gx + gy * gy;
+  ivec2 g = lsdGradient(a, b, c, d);
+  return g.x * g.x + g.y * g.y;
 }
 
 // The 2×2 sum of lumas from p, pixels beyond the frame clamped to its last row and column.

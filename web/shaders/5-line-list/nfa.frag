@@ -60,10 +60,9 @@ bool aligned(vec2 s, vec2 v, ivec2 size, int bound) {
   if (b.x < 0 || b.y < 0 || b.x >= size.x - 1 || b.y >= size.y - 1) return false;
   int a = lumaAt(u_frame, b), r = lumaAt(u_frame, b + ivec2(1, 0));
   int c = lumaAt(u_frame, b + ivec2(0, 1)), d = lumaAt(u_frame, b + ivec2(1, 1));
-  int com1 = d - a, com2 = r - c;
-  int gx = com1 + com2, gy = com1 - com2;
-  int mag2 = gx * gx + gy * gy;
-  float dot_ = float(-gy) * v.x + float(gx) * v.y;
+  ivec2 g = lsdGradient(a, r, c, d);
+  int mag2 = g.x * g.x + g.y * g.y;
+  float dot_ = float(-g.y) * v.x + float(g.x) * v.y;
   return mag2 >= bound && dot_ > 0.0 && dot_ * dot_ >= u_cos2 * float(mag2);
 }
 
